@@ -1,0 +1,362 @@
+"""Typed configuration: the one home of every gain, gait and plant parameter.
+
+Every parameter lives in a dataclass field with its unit, its allowed range and
+the place in the paper it comes from. Geometry and mass do *not* live here:
+they live in ``models/runner.urdf`` and are read from the plant
+(:class:`runner_drake.model.RunnerGeometry`).
+
+Configs load from YAML (parsed by :mod:`pydrake.common.yaml`). Unknown keys,
+wrong types, non-finite numbers and out-of-range values raise
+:class:`ConfigError` with the dotted name of the field and the allowed range,
+e.g. ``cpg.duty_ratio = 1.2 is out of range: must be in (0, 1)``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from pydrake.common.yaml import yaml_dump_typed, yaml_load
+
+PACKAGE_ROOT = Path(__file__).resolve().parent.parent
+DEFAULT_URDF = PACKAGE_ROOT / "models" / "runner.urdf"
+
+
+class ConfigError(ValueError):
+    """A configuration value is missing, of the wrong type or out of range."""
+
+
+def _param(default, *, lo=None, hi=None, lo_open=False, hi_open=False,
+           choices=None, doc=""):
+    """A dataclass field with a documented allowed range (or set of choices)."""
+    meta = dict(lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open,
+                choices=choices, doc=doc)
+    if isinstance(default, (list, dict)):
+        return field(default_factory=lambda d=default: _deepcopy(d),
+                     metadata=meta)
+    return field(default=default, metadata=meta)
+
+
+def _deepcopy(value):
+    if isinstance(value, list):
+        return [_deepcopy(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _deepcopy(v) for k, v in value.items()}
+    return value
+
+
+def _range_text(meta) -> str:
+    if meta.get("choices"):
+        return "one of " + ", ".join(repr(c) for c in meta["choices"])
+    lo, hi = meta.get("lo"), meta.get("hi")
+    left = "(" if (lo is None or meta.get("lo_open")) else "["
+    right = ")" if (hi is None or meta.get("hi_open")) else "]"
+    lo_s = "-inf" if lo is None else f"{lo:g}"
+    hi_s = "inf" if hi is None else f"{hi:g}"
+    return f"in {left}{lo_s}, {hi_s}{right}"
+
+
+def _check_scalar(name: str, value, meta) -> None:
+    if meta.get("choices"):
+        if value not in meta["choices"]:
+            raise ConfigError(
+                f"{name} = {value!r} is not allowed: must be "
+                f"{_range_text(meta)}")
+        return
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return
+    if not math.isfinite(value):
+        raise ConfigError(f"{name} = {value!r} is not finite: must be "
+                          f"{_range_text(meta)}")
+    lo, hi = meta.get("lo"), meta.get("hi")
+    bad = False
+    if lo is not None:
+        bad |= value <= lo if meta.get("lo_open") else value < lo
+    if hi is not None:
+        bad |= value >= hi if meta.get("hi_open") else value > hi
+    if bad:
+        raise ConfigError(f"{name} = {value!r} is out of range: must be "
+                          f"{_range_text(meta)}")
+
+
+class _Validated:
+    """Mixin: validates every field's range on construction."""
+
+    _prefix = ""
+
+    def __post_init__(self):
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            meta = f.metadata
+            name = f"{self._prefix}{f.name}"
+            if isinstance(value, list):
+                flat = value
+                if value and isinstance(value[0], list):
+                    flat = [v for row in value for v in row]
+                for v in flat:
+                    _check_scalar(name, v, meta)
+            else:
+                _check_scalar(name, value, meta)
+        self.check()
+
+    def check(self) -> None:
+        """Cross-field checks; subclasses override."""
+
+
+# --------------------------------------------------------------------------
+# The schemas.
+
+PAPER_K_T = [[0.0, -1.0, 1.0, -1.0],
+             [-1.0, 0.0, -1.0, 1.0],
+             [1.0, -1.0, 0.0, -1.0],
+             [-1.0, 1.0, -1.0, 0.0]]
+
+
+@dataclass
+class CpgConfig(_Validated):
+    """The Hopf oscillator network of Eq. 2 with the coupling of Eqs. 3-8.
+
+    The oscillators run in normalised units: ``mu0 = 1`` gives a unit limit
+    cycle, and the joint mapping scales x to hip radians (Eq. 10). The paper
+    takes a, b, tau from its ref. [c5] without giving numbers; a = b = 50
+    keeps the trot coupling's effect on the amplitude small (x amplitude
+    within 0.2% of sqrt(mu), r within 3%) and reproduces the paper's Fig. 7:
+    LM oscillators lock to their hip within a quarter cycle for lambda = 5
+    and take several cycles for lambda = 1.
+    """
+    _prefix = "cpg."
+    num_oscillators: int = _param(8, choices=(4, 8), doc=(
+        "8: the paper's extended network (hips 1-4, LM 5-8); 4: the classic "
+        "trot network without LM oscillators"))
+    a: float = _param(50.0, lo=0.0, lo_open=True,
+                      doc="x convergence rate of Eq. 2 (1/s)")
+    b: float = _param(50.0, lo=0.0, lo_open=True,
+                      doc="y convergence rate of Eq. 2 (1/s)")
+    mu0: float = _param(1.0, lo=0.0, lo_open=True,
+                        doc="nominal amplitude parameter mu0 of Eq. 10 (A = sqrt(mu))")
+    tau: float = _param(50.0, lo=0.0, lo_open=True,
+                        doc="steepness of the stance/swing frequency switch of Eq. 2 (1/unit y)")
+    duty_ratio: float = _param(0.5, lo=0.0, hi=1.0, lo_open=True, hi_open=True,
+                               doc="duty ratio beta of Eq. 2 (stance fraction); paper: 0.5")
+    swing_time: float = _param(0.3, lo=0.0, lo_open=True,
+                               doc="swing duration t_sw (s); w_sw = pi / t_sw; paper: 0.3 s")
+    coupling_trot: list = _param(PAPER_K_T, doc="K_t of Eq. 6: hip-hip coupling (4x4)")
+    coupling_lambda: float = _param(4.0, lo=0.0, doc=(
+        "lambda of Eq. 7, K_tc = lambda I; paper: 3..5, its run uses 4"))
+    lm_rest_rate: float = _param(50.0, lo=0.0, lo_open=True, doc=(
+        "rate (1/s) at which a disabled LM oscillator relaxes to rest at the origin"))
+    initial_state: list = _param(
+        [0.02, -0.01, 0.016, -0.02, 0.004, 0.002, -0.006, 0.0], doc=(
+            "initial [x1..x4, y1..y4] of the hip oscillators: a small, perturbed "
+            "start; the trot phase locking comes from K_t"))
+
+    @property
+    def swing_frequency(self) -> float:
+        """w_sw = pi / t_sw (rad/s)."""
+        return math.pi / self.swing_time
+
+    @property
+    def stance_frequency(self) -> float:
+        """w_st = (1 - beta) / beta * w_sw (rad/s), Eq. 2."""
+        return (1.0 - self.duty_ratio) / self.duty_ratio * self.swing_frequency
+
+    @property
+    def gait_period(self) -> float:
+        """T = t_sw + t_st = t_sw / (1 - beta) (s); paper: 0.6 s (1.67 Hz)."""
+        return self.swing_time / (1.0 - self.duty_ratio)
+
+    def check(self) -> None:
+        k = self.coupling_trot
+        if (not isinstance(k, list) or len(k) != 4
+                or any(not isinstance(r, list) or len(r) != 4 for r in k)):
+            raise ConfigError(
+                "cpg.coupling_trot must be a square 4x4 matrix (K_t of Eq. 6), "
+                f"got {k!r}")
+        if len(self.initial_state) != 8:
+            raise ConfigError(
+                "cpg.initial_state must have 8 entries [x1..x4, y1..y4], got "
+                f"{len(self.initial_state)}")
+
+
+@dataclass
+class GaitConfig(_Validated):
+    """Gait amplitudes (paper Section III-B)."""
+    _prefix = "gait."
+    forward_speed: float = _param(0.25, lo=0.0, hi=1.5, lo_open=True, doc=(
+        "commanded forward speed v (m/s); hip amplitude A_h0 = arctan((s/2)/d), "
+        "s = v T / 2 (Eq. 10)"))
+    knee_amplitude: float = _param(0.35, lo=0.0, hi=1.2, doc=(
+        "normal knee swing amplitude A_k0 (rad), Eqs. 13-14"))
+    min_hip_amplitude: float = _param(0.174, lo=0.0, hi=1.0, doc=(
+        "A_hmin (rad): minimum hip amplitude while stepping laterally, so "
+        "legs do not collide (paper Section III-B: 0.174 rad)"))
+
+
+@dataclass
+class PlantConfig(_Validated):
+    """MultibodyPlant settings (see ../shared/drake/NOTES.md)."""
+    _prefix = "plant."
+    time_step: float = _param(1e-3, lo=1e-4, hi=1e-2, doc="discrete plant step (s)")
+    discrete_contact_approximation: str = _param(
+        "sap", choices=("sap", "similar", "lagged"),
+        doc="Drake discrete contact approximation")
+    contact_model: str = _param(
+        "hydroelastic_with_fallback",
+        choices=("hydroelastic_with_fallback", "hydroelastic", "point"),
+        doc="Drake contact model")
+    foot_mesh_resolution: float = _param(0.0, lo=0.0, hi=0.2, doc=(
+        "override of the foot's drake:mesh_resolution_hint (m); 0 keeps the "
+        "URDF's value"))
+    ground_friction: float = _param(0.8, lo=0.0, hi=3.0, lo_open=True,
+                                    doc="ground Coulomb friction (static = dynamic)")
+    urdf: str = _param("", doc="robot model; empty means models/runner.urdf")
+
+    @property
+    def urdf_path(self) -> Path:
+        return Path(self.urdf) if self.urdf else DEFAULT_URDF
+
+
+@dataclass
+class SensingConfig(_Validated):
+    """Body sensing (paper Section V-C)."""
+    _prefix = "sensing."
+    lateral_filter_cutoff_hz: float = _param(1.67, lo=0.0, lo_open=True, doc=(
+        "Butterworth low-pass cut-off (Hz); paper: the walking frequency 1.67 Hz"))
+    lateral_filter_order: int = _param(2, choices=(1, 2, 3, 4), doc=(
+        "Butterworth order; the paper does not give it"))
+
+
+@dataclass
+class SimulationConfig(_Validated):
+    """Simulation length, integrator and what counts as a fall."""
+    _prefix = "simulation."
+    sim_time: float = _param(10.0, lo=0.0, hi=3600.0, lo_open=True,
+                             doc="simulated time (s)")
+    controller_period: float = _param(0.0, lo=0.0, hi=0.02, doc=(
+        "period of the discrete controller events (s); 0 means the plant step"))
+    cpg_max_step: float = _param(0.0, lo=0.0, hi=0.01, doc=(
+        "fixed RK2 step for the continuous CPG state (s); 0 means the plant step"))
+    log_period: float = _param(0.0, lo=0.0, hi=0.1, doc=(
+        "period of the signal logs (s); 0 means the plant step"))
+    settle_time: float = _param(2.0, lo=0.0, doc=(
+        "start-up transient (s) excluded from the steady-trot bands"))
+    fall_angle_deg: float = _param(60.0, lo=0.0, hi=180.0, lo_open=True, doc=(
+        "|roll| or |pitch| beyond this is a fall (deg)"))
+    fall_torso_clearance: float = _param(0.005, lo=0.0, doc=(
+        "the torso touching the ground (its lowest corner below this height, m) "
+        "is a fall"))
+    stop_on_fall: bool = _param(True, doc="end the simulation at a fall")
+
+
+@dataclass
+class Scenario(_Validated):
+    """Everything one simulation needs."""
+    _prefix = ""
+    cpg: CpgConfig = field(default_factory=CpgConfig)
+    gait: GaitConfig = field(default_factory=GaitConfig)
+    plant: PlantConfig = field(default_factory=PlantConfig)
+    sensing: SensingConfig = field(default_factory=SensingConfig)
+    simulation: SimulationConfig = field(default_factory=SimulationConfig)
+
+    def check(self) -> None:
+        if self.simulation.settle_time >= self.simulation.sim_time:
+            # Allowed (short runs), but the steady bands are then empty.
+            pass
+
+
+# --------------------------------------------------------------------------
+# Loading with field-named errors.
+
+def _convert(schema, data, path: str):
+    """Builds an instance of ``schema`` from untyped YAML data."""
+    if dataclasses.is_dataclass(schema):
+        if data is None:
+            data = {}
+        if not isinstance(data, dict):
+            raise ConfigError(f"{path or 'scenario'} must be a mapping, got "
+                              f"{type(data).__name__}")
+        hints = typing.get_type_hints(schema)
+        fields = {f.name: f for f in dataclasses.fields(schema)}
+        unknown = sorted(set(data) - set(fields))
+        if unknown:
+            where = path or "scenario"
+            raise ConfigError(
+                f"unknown key(s) {', '.join(repr(f'{path}{u}') for u in unknown)} "
+                f"in {where.rstrip('.')}: allowed keys are "
+                f"{', '.join(sorted(fields))}")
+        kwargs = {}
+        for name, value in data.items():
+            kwargs[name] = _convert(hints[name], value, f"{path}{name}.")
+        return schema(**kwargs)
+    name = path.rstrip(".")
+    if schema is bool:
+        if not isinstance(value := data, bool):
+            raise ConfigError(f"{name} must be true or false, got {value!r}")
+        return data
+    if schema is int:
+        if isinstance(data, bool) or not isinstance(data, int):
+            raise ConfigError(f"{name} must be an integer, got {data!r}")
+        return data
+    if schema is float:
+        if isinstance(data, bool) or not isinstance(data, (int, float)):
+            raise ConfigError(f"{name} must be a number, got {data!r}")
+        return float(data)
+    if schema is str:
+        if not isinstance(data, str):
+            raise ConfigError(f"{name} must be a string, got {data!r}")
+        return data
+    if schema is list:
+        if not isinstance(data, list):
+            raise ConfigError(f"{name} must be a list, got {data!r}")
+
+        def num(v):
+            if isinstance(v, list):
+                return [num(u) for u in v]
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise ConfigError(f"{name} must hold numbers, got {v!r}")
+            return float(v)
+        return num(data)
+    raise ConfigError(f"{name}: unsupported type {schema!r}")
+
+
+def load_scenario(filename: str | Path | None = None, *, data: str | None = None,
+                  schema=Scenario):
+    """Loads a scenario from a YAML file or string (parsed by pydrake.common.yaml)."""
+    if filename is not None:
+        raw = yaml_load(filename=str(filename))
+    elif data is not None:
+        raw = yaml_load(data=data)
+    else:
+        raw = {}
+    return _convert(schema, raw, "")
+
+
+def scenario_from_dict(raw: dict[str, Any], schema=Scenario):
+    """Builds a scenario from a nested dict with the same checks as YAML."""
+    return _convert(schema, raw, "")
+
+
+def dump_scenario(scenario) -> str:
+    """The scenario as YAML (round-trips through :func:`load_scenario`)."""
+    return yaml_dump_typed(scenario)
+
+
+def with_overrides(scenario, **dotted: Any):
+    """A copy of ``scenario`` with fields replaced, e.g.
+    ``with_overrides(s, **{"simulation.sim_time": 2.0})``; validated."""
+    raw = dataclasses.asdict(scenario)
+    for key, value in dotted.items():
+        node = raw
+        parts = key.split(".")
+        for p in parts[:-1]:
+            if p not in node or not isinstance(node[p], dict):
+                raise ConfigError(f"unknown key {key!r}")
+            node = node[p]
+        if parts[-1] not in node:
+            raise ConfigError(f"unknown key {key!r}")
+        node[parts[-1]] = value
+    return _convert(type(scenario), raw, "")

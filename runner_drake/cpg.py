@@ -1,0 +1,133 @@
+"""The extended CPG network: Hopf oscillators (Eq. 2) and coupling (Eqs. 3-8)."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from .config import ConfigError, CpgConfig
+
+
+def coupling_matrix(k_t, coupling_lambda: float, num_oscillators: int = 8):
+    """The gait matrix K of Eq. 8.
+
+    K = [[K_t, K_ct], [K_tc, K_cc]] = [[K_t, 0], [lambda I, 0]]:
+    K_t (Eq. 6) sets the hip phases, K_tc = lambda I (Eq. 7) drags each LM
+    oscillator to its own hip, K_ct = 0 (the lateral trot obeys the
+    longitudinal one) and K_cc = 0 (the paper's text misprints this as
+    "K_tc = 0"). With ``num_oscillators = 4`` only K_t remains.
+    """
+    k_t = np.asarray(k_t, dtype=float)
+    if k_t.ndim != 2 or k_t.shape[0] != k_t.shape[1] or k_t.shape[0] != 4:
+        raise ConfigError(
+            f"cpg.coupling_trot must be a square 4x4 matrix, got shape {k_t.shape}")
+    if num_oscillators == 4:
+        return k_t.copy()
+    if num_oscillators != 8:
+        raise ConfigError(
+            f"cpg.num_oscillators = {num_oscillators} is not allowed: must be 4 or 8")
+    K = np.zeros((8, 8))
+    K[:4, :4] = k_t
+    K[4:, :4] = coupling_lambda * np.eye(4)
+    return K
+
+
+def hopf_derivatives(x, y, mu, K, a, b, tau, w_st, w_sw):
+    """Right-hand side of Eq. 2 for all oscillators (vectorised).
+
+    dx_i = a (mu_i - r_i^2) x_i - w_i y_i
+    dy_i = b (mu_i - r_i^2) y_i + w_i x_i + sum_j k_ij y_j
+    w_i  = w_st / (exp(-tau y_i) + 1) + w_sw / (exp(tau y_i) + 1)
+
+    The logistic functions are evaluated as 0.5 (1 +- tanh(tau y / 2)), which
+    is the same function without overflow.
+    """
+    r2 = x * x + y * y
+    s = 0.5 * (1.0 + np.tanh(0.5 * tau * y))   # 1 / (exp(-tau y) + 1)
+    w = w_st * s + w_sw * (1.0 - s)
+    grow = mu - r2
+    dx = a * grow * x - w * y
+    dy = b * grow * y + w * x + K @ y
+    return dx, dy
+
+
+class HopfNetwork(LeafSystem):
+    """The CPG network of Eq. 2 as one vectorised system.
+
+    n = 8 (the paper's extended network: oscillators 1-4 drive the hips of
+    legs 1 LF, 2 RF, 3 RH, 4 LH, oscillators 5-8 their LM joints) or n = 4
+    (the classic trot network).
+
+    Inputs:
+        mu (n, unitless, optional): amplitude parameter per oscillator (Eq. 10
+            adapts it); unconnected means ``mu0`` for all.
+        lm_enable (1, optional, only for n = 8): > 0.5 enables oscillators
+            5-8. While disabled they relax to rest at the origin at
+            ``lm_rest_rate``; once enabled they follow Eq. 2 and the coupling
+            lambda y_hip (Eq. 7) starts them in phase with their own hip.
+            Unconnected means disabled.
+
+    State (continuous, 2n): [x_1..x_n, y_1..y_n], unitless.
+
+    Outputs:
+        x (n): oscillator x (drives the hips, LM joints).
+        y (n): oscillator y (> 0 stance, < 0 swing; drives the knees).
+        state_derivative (2n, 1/s): [dx/dt; dy/dt], for joint velocity targets.
+    """
+
+    def __init__(self, config: CpgConfig):
+        super().__init__()
+        self.config = config
+        n = self.n = config.num_oscillators
+        self.K = coupling_matrix(config.coupling_trot, config.coupling_lambda, n)
+        self.a, self.b, self.tau = config.a, config.b, config.tau
+        self.w_sw = config.swing_frequency
+        self.w_st = config.stance_frequency
+        self._mu0 = np.full(n, config.mu0)
+        x0 = np.zeros(2 * n)
+        x0[0:4] = config.initial_state[0:4]
+        x0[n:n + 4] = config.initial_state[4:8]
+        self._x0 = x0
+        self.DeclareContinuousState(BasicVector(x0))
+        self.mu_port = self.DeclareVectorInputPort("mu", n)
+        self.lm_enable_port = (
+            self.DeclareVectorInputPort("lm_enable", 1) if n == 8 else None)
+        xc = {self.xc_ticket()}
+        self.DeclareVectorOutputPort(
+            "x", n, lambda c, o: o.SetFromVector(
+                c.get_continuous_state_vector().CopyToVector()[:n]),
+            prerequisites_of_calc=xc)
+        self.DeclareVectorOutputPort(
+            "y", n, lambda c, o: o.SetFromVector(
+                c.get_continuous_state_vector().CopyToVector()[n:]),
+            prerequisites_of_calc=xc)
+        self.DeclareVectorOutputPort(
+            "state_derivative", 2 * n, self._calc_derivative_output,
+            prerequisites_of_calc={self.xc_ticket(), self.all_input_ports_ticket()})
+
+    def _inputs(self, context):
+        mu = (self.mu_port.Eval(context) if self.mu_port.HasValue(context)
+              else self._mu0)
+        enabled = False
+        if self.lm_enable_port is not None and self.lm_enable_port.HasValue(context):
+            enabled = self.lm_enable_port.Eval(context)[0] > 0.5
+        return mu, enabled
+
+    def _derivatives(self, context):
+        n = self.n
+        s = context.get_continuous_state_vector().CopyToVector()
+        x, y = s[:n], s[n:]
+        mu, enabled = self._inputs(context)
+        dx, dy = hopf_derivatives(x, y, mu, self.K, self.a, self.b, self.tau,
+                                  self.w_st, self.w_sw)
+        if n == 8 and not enabled:
+            rate = self.config.lm_rest_rate
+            dx[4:] = -rate * x[4:]
+            dy[4:] = -rate * y[4:]
+        return np.concatenate([dx, dy])
+
+    def DoCalcTimeDerivatives(self, context, derivatives):
+        derivatives.get_mutable_vector().SetFromVector(self._derivatives(context))
+
+    def _calc_derivative_output(self, context, output: BasicVector):
+        output.SetFromVector(self._derivatives(context))

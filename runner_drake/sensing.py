@@ -1,0 +1,155 @@
+"""Body sensing: a torso IMU, the Butterworth filter and the centre of mass."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.common.value import Value
+from pydrake.math import RollPitchYaw, RotationMatrix
+from pydrake.common.eigen_geometry import Quaternion
+from pydrake.multibody.math import SpatialAcceleration
+from pydrake.systems.analysis import DiscreteTimeApproximation
+from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.primitives import LinearSystem
+
+from .frames import FORWARD_AXIS, LATERAL_AXIS
+
+
+def heading_rotation(yaw: float) -> np.ndarray:
+    """R_WH: the yaw-only heading frame H (x forward, z up) in world."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+class TorsoImu(LeafSystem):
+    """What an attitude-estimating IMU on the torso reports.
+
+    ``lateral_acc`` is the torso origin's acceleration, gravity removed (the
+    IMU's specific force plus the gravity its attitude estimate predicts),
+    along the heading frame's lateral axis: horizontal, positive to the
+    robot's right (the paper's +x). Using the heading frame keeps the body's
+    roll from leaking g sin(roll) into the signal. Attitude is
+    roll/pitch/yaw of the torso (frames.py); ``roll_acc`` is the angular
+    acceleration about the heading frame's forward axis (the paper's alpha of
+    Eq. 11).
+
+    Inputs:
+        state (nq + nv): the plant's state.
+        body_spatial_accelerations (abstract list of SpatialAcceleration):
+            the plant's output of that name (one step old, see NOTES 4).
+
+    Outputs:
+        lateral_acc (1, m/s^2), rpy (3, rad), angular_velocity (3, rad/s,
+        world), roll_acc (1, rad/s^2).
+    """
+
+    def __init__(self, plant, torso_body):
+        super().__init__()
+        self.nq, self.nv = plant.num_positions(), plant.num_velocities()
+        self.iq = torso_body.floating_positions_start()
+        self.iv = torso_body.floating_velocities_start_in_v()
+        self.ibody = int(torso_body.index())
+        self.state_port = self.DeclareVectorInputPort("state", self.nq + self.nv)
+        self.acc_port = self.DeclareAbstractInputPort(
+            "body_spatial_accelerations", Value([SpatialAcceleration()]))
+        self.DeclareVectorOutputPort("lateral_acc", 1, self._calc_lateral)
+        self.DeclareVectorOutputPort(
+            "rpy", 3, self._calc_rpy,
+            prerequisites_of_calc={self.input_port_ticket(self.state_port.get_index())})
+        self.DeclareVectorOutputPort(
+            "angular_velocity", 3, self._calc_w,
+            prerequisites_of_calc={self.input_port_ticket(self.state_port.get_index())})
+        self.DeclareVectorOutputPort("roll_acc", 1, self._calc_roll_acc)
+
+    def _rpy(self, context):
+        q = self.state_port.Eval(context)[self.iq:self.iq + 4]
+        quat = Quaternion(q / np.linalg.norm(q))
+        return RollPitchYaw(RotationMatrix(quat)).vector()
+
+    def _acc(self, context):
+        accs = self.acc_port.Eval(context)
+        return accs[self.ibody]
+
+    def _calc_rpy(self, context, output):
+        output.SetFromVector(self._rpy(context))
+
+    def _calc_w(self, context, output):
+        x = self.state_port.Eval(context)
+        output.SetFromVector(x[self.nq + self.iv:self.nq + self.iv + 3])
+
+    def _calc_lateral(self, context, output):
+        yaw = self._rpy(context)[2]
+        a_W = self._acc(context).translational()
+        lateral_W = heading_rotation(yaw) @ LATERAL_AXIS
+        output.SetAtIndex(0, float(lateral_W @ a_W))
+
+    def _calc_roll_acc(self, context, output):
+        yaw = self._rpy(context)[2]
+        alpha_W = self._acc(context).rotational()
+        forward_W = heading_rotation(yaw) @ FORWARD_AXIS
+        output.SetAtIndex(0, float(forward_W @ alpha_W))
+
+
+def butterworth_state_space(cutoff_hz: float, order: int):
+    """A continuous Butterworth low-pass (unit DC gain) as (A, B, C, D).
+
+    Poles p_k = wc exp(i pi (2k + n - 1) / (2n)), k = 1..n; controllable
+    canonical form. Order 2 gives A = [[0, 1], [-wc^2, -sqrt(2) wc]],
+    B = [0, 1]^T, C = [wc^2, 0] as in ../shared/drake/NOTES.md.
+    """
+    wc = 2.0 * np.pi * cutoff_hz
+    k = np.arange(1, order + 1)
+    poles = wc * np.exp(1j * np.pi * (2 * k + order - 1) / (2 * order))
+    den = np.real(np.poly(poles))          # s^n + a_{n-1} s^{n-1} + ... + a_0
+    A = np.zeros((order, order))
+    A[:-1, 1:] = np.eye(order - 1)
+    A[-1, :] = -den[::-1][:-1]
+    B = np.zeros((order, 1))
+    B[-1, 0] = 1.0
+    C = np.zeros((1, order))
+    C[0, 0] = den[-1]                       # = wc^n: unit DC gain
+    D = np.zeros((1, 1))
+    return A, B, C, D
+
+
+def butterworth_lowpass(cutoff_hz: float, order: int, period: float):
+    """The Butterworth filter as a Drake LinearSystem, zero-order-hold
+    discretised at ``period`` (s). Input and output: 1 signal, same units."""
+    A, B, C, D = butterworth_state_space(cutoff_hz, order)
+    system = DiscreteTimeApproximation(LinearSystem(A, B, C, D), period)
+    system.set_name("lateral_acc_filter")
+    return system
+
+
+class CenterOfMass(LeafSystem):
+    """Whole-robot centre of mass from the plant state.
+
+    Input: state (nq + nv). Outputs: com (3, m, world), com_velocity (3, m/s,
+    world).
+    """
+
+    def __init__(self, plant, model):
+        super().__init__()
+        self.plant = plant
+        self.models = [model]
+        self._ctx = plant.CreateDefaultContext()
+        n = plant.num_positions() + plant.num_velocities()
+        self.state_port = self.DeclareVectorInputPort("state", n)
+        self._cache_key = None
+        self._cache = None
+        self.DeclareVectorOutputPort("com", 3, self._calc_com)
+        self.DeclareVectorOutputPort("com_velocity", 3, self._calc_vel)
+
+    def _update(self, context):
+        x = self.state_port.Eval(context)
+        self.plant.SetPositionsAndVelocities(self._ctx, x)
+
+    def _calc_com(self, context, output):
+        self._update(context)
+        output.SetFromVector(
+            self.plant.CalcCenterOfMassPositionInWorld(self._ctx, self.models))
+
+    def _calc_vel(self, context, output):
+        self._update(context)
+        output.SetFromVector(
+            self.plant.CalcCenterOfMassTranslationalVelocityInWorld(
+                self._ctx, self.models))
