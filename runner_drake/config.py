@@ -11,7 +11,7 @@ wrong types, non-finite numbers and out-of-range values raise
 e.g. ``cpg.duty_ratio = 1.2 is out of range: must be in (0, 1)``.
 """
 
-from __future__ import annotations
+
 
 import dataclasses
 import math
@@ -144,12 +144,12 @@ class CpgConfig(_Validated):
                                doc="duty ratio beta of Eq. 2 (stance fraction); paper: 0.5")
     swing_time: float = _param(0.3, lo=0.0, lo_open=True,
                                doc="swing duration t_sw (s); w_sw = pi / t_sw; paper: 0.3 s")
-    coupling_trot: list = _param(PAPER_K_T, doc="K_t of Eq. 6: hip-hip coupling (4x4)")
+    coupling_trot: list[list[float]] = _param(PAPER_K_T, doc="K_t of Eq. 6: hip-hip coupling (4x4)")
     coupling_lambda: float = _param(4.0, lo=0.0, doc=(
         "lambda of Eq. 7, K_tc = lambda I; paper: 3..5, its run uses 4"))
     lm_rest_rate: float = _param(50.0, lo=0.0, lo_open=True, doc=(
         "rate (1/s) at which a disabled LM oscillator relaxes to rest at the origin"))
-    initial_state: list = _param(
+    initial_state: list[float] = _param(
         [0.02, -0.01, 0.016, -0.02, 0.004, 0.002, -0.006, 0.0], doc=(
             "initial [x1..x4, y1..y4] of the hip oscillators: a small, perturbed "
             "start; the trot phase locking comes from K_t"))
@@ -309,17 +309,11 @@ def _convert(schema, data, path: str):
         if not isinstance(data, str):
             raise ConfigError(f"{name} must be a string, got {data!r}")
         return data
-    if schema is list:
+    if typing.get_origin(schema) is list:
         if not isinstance(data, list):
             raise ConfigError(f"{name} must be a list, got {data!r}")
-
-        def num(v):
-            if isinstance(v, list):
-                return [num(u) for u in v]
-            if isinstance(v, bool) or not isinstance(v, (int, float)):
-                raise ConfigError(f"{name} must hold numbers, got {v!r}")
-            return float(v)
-        return num(data)
+        (item,) = typing.get_args(schema)
+        return [_convert(item, v, path) for v in data]
     raise ConfigError(f"{name}: unsupported type {schema!r}")
 
 
@@ -327,11 +321,17 @@ def load_scenario(filename: str | Path | None = None, *, data: str | None = None
                   schema=Scenario):
     """Loads a scenario from a YAML file or string (parsed by pydrake.common.yaml)."""
     if filename is not None:
-        raw = yaml_load(filename=str(filename))
-    elif data is not None:
-        raw = yaml_load(data=data)
-    else:
-        raw = {}
+        if not Path(filename).is_file():
+            raise ConfigError(f"scenario file {str(filename)!r} does not exist")
+    try:
+        if filename is not None:
+            raw = yaml_load(filename=str(filename))
+        elif data is not None:
+            raw = yaml_load(data=data)
+        else:
+            raw = {}
+    except (RuntimeError, ValueError) as e:
+        raise ConfigError(f"{filename or 'scenario'}: not valid YAML: {e}") from e
     return _convert(schema, raw, "")
 
 

@@ -9,6 +9,7 @@ those facts.
 from __future__ import annotations
 
 import logging
+from xml.etree import ElementTree
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -32,6 +33,16 @@ from pydrake.multibody.plant import (
 from .config import ConfigError, PlantConfig
 from .frames import LEGS
 
+class _NoDeformableHalfSpaceWarning(logging.Filter):
+    """Drake warns that a half-space takes no part in *deformable* contact.
+    Runner has no deformable bodies, so that one message is dropped."""
+
+    def filter(self, record):
+        return "half spaces are not currently supported for deformable" not in record.getMessage()
+
+
+logging.getLogger("drake").addFilter(_NoDeformableHalfSpaceWarning())
+
 #: The joint kinds of each leg, in the URDF's actuator order.
 JOINT_KINDS = ("lm", "hip", "knee")
 
@@ -54,12 +65,47 @@ def add_runner(builder, plant_config: PlantConfig):
     if not path.is_file():
         raise ConfigError(f"plant.urdf = {str(path)!r} does not exist")
     (model,) = Parser(plant).AddModels(str(path))
+    check_model(plant, model, path)
     _add_ground(plant, plant_config.ground_friction)
     if plant_config.foot_mesh_resolution > 0:
         _set_foot_mesh_resolution(plant, scene_graph, model,
                                   plant_config.foot_mesh_resolution)
     plant.Finalize()
     return plant, scene_graph, model
+
+
+def check_model(plant, model, path) -> None:
+    """Fails fast on a model the controller cannot drive: a negative or
+    non-finite mass, or a leg joint or actuator missing (Drake itself only
+    warns about a bad mass and then replaces it with 1 kg)."""
+    root = ElementTree.parse(str(path)).getroot()
+    for link in root.iter("link"):
+        mass = link.find("inertial/mass")
+        if mass is None:
+            continue
+        try:
+            m = float(mass.get("value"))
+        except (TypeError, ValueError):
+            m = float("nan")
+        name = link.get("name")
+        if not np.isfinite(m) or m <= 0:
+            raise ConfigError(
+                f"{path}: link {name!r} has mass {mass.get('value')} kg: the mass "
+                "must be finite and > 0")
+        body_mass = plant.GetBodyByName(name, model).default_mass()
+        if not np.isclose(body_mass, m):
+            raise ConfigError(
+                f"{path}: link {name!r}: Drake read mass {body_mass:g} kg where "
+                f"the URDF says {m:g} kg (is its inertia physically valid?)")
+    for leg in LEGS:
+        for kind in JOINT_KINDS:
+            name = f"{leg}_{kind}_joint"
+            if not plant.HasJointNamed(name, model):
+                raise ConfigError(f"{path}: joint {name!r} is missing")
+            if not plant.HasJointActuatorNamed(f"{leg}_{kind}_actuator", model):
+                raise ConfigError(
+                    f"{path}: actuator {leg}_{kind}_actuator is missing (a URDF "
+                    "actuator needs a SimpleTransmission and effort > 0)")
 
 
 def _add_ground(plant, friction: float) -> None:
@@ -70,16 +116,8 @@ def _add_ground(plant, friction: float) -> None:
     props.AddProperty("material", "coulomb_friction",
                       CoulombFriction(friction, friction))
     world = plant.world_body()
-    # Drake warns that half-spaces take no part in *deformable* contact; the
-    # robot has no deformable bodies, so that warning is silenced here.
-    drake_logger = logging.getLogger("drake")
-    level = drake_logger.level
-    drake_logger.setLevel(logging.ERROR)
-    try:
-        plant.RegisterCollisionGeometry(world, RigidTransform(), HalfSpace(),
-                                        "ground_collision", props)
-    finally:
-        drake_logger.setLevel(level)
+    plant.RegisterCollisionGeometry(world, RigidTransform(), HalfSpace(),
+                                    "ground_collision", props)
     plant.RegisterVisualGeometry(
         world, RigidTransform([0.0, 0.0, -0.0101]), Box(60.0, 12.0, 0.02),
         "ground_visual", np.array([0.55, 0.6, 0.55, 1.0]))

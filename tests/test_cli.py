@@ -1,0 +1,40 @@
+"""The runner-drake command line."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from runner_drake.cli import main
+
+
+def run_cli(*args):
+    return subprocess.run([sys.executable, "-m", "runner_drake.cli", *args],
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_trot_json_summary(tmp_path):
+    path = tmp_path / "trot.json"
+    assert main(["trot", "--sim-time", "1.0", "--json", str(path), "--quiet"]) == 0
+    summary = json.loads(path.read_text())
+    for key in ("fell", "fall_time", "sim_time", "wall_time", "real_time_factor",
+                "gait_frequency_hz", "forward_speed", "max_filtered_lateral_acc",
+                "roll_deg", "pitch_deg", "yaw_drift_deg"):
+        assert key in summary
+    assert summary["sim_time"] == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("args,message", [
+    (["trot", "--sim-time", "-2"], "must be a finite number > 0"),
+    (["trot", "--sim-time", "nan"], "must be a finite number > 0"),
+    (["trot", "--bogus"], "unrecognized arguments: --bogus"),
+    (["trot", "--set", "cpg.duty_ratio=1.5"], "cpg.duty_ratio = 1.5 is out of range"),
+    (["trot", "--set", "cpg.nope=1"], "unknown key 'cpg.nope'"),
+    (["trot", "--scenario", "/nonexistent.yaml"], "nonexistent.yaml"),
+    (["fly"], "invalid choice"),
+])
+def test_bad_arguments_exit_2_with_a_message(args, message):
+    r = run_cli(*args)
+    assert r.returncode == 2, r.stderr
+    assert message in r.stderr

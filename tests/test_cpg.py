@@ -1,0 +1,186 @@
+"""HopfNetwork (Eq. 2) and the coupling matrix (Eqs. 3-8) against numbers."""
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+
+from runner_drake.config import ConfigError, CpgConfig, PAPER_K_T
+from runner_drake.cpg import HopfNetwork, coupling_matrix, hopf_derivatives
+
+
+def run_network(config, sim_time, *, mu=None, enable_at=None, dt=5e-4):
+    """Simulates the network alone; returns (t, x, y) logged every dt."""
+    builder = DiagramBuilder()
+    net = builder.AddSystem(HopfNetwork(config))
+    if mu is not None:
+        src = builder.AddSystem(ConstantVectorSource(np.full(net.n, mu)))
+        builder.Connect(src.get_output_port(), net.GetInputPort("mu"))
+    enable = None
+    if config.num_oscillators == 8:
+        enable = builder.AddSystem(ConstantVectorSource([0.0]))
+        builder.Connect(enable.get_output_port(), net.GetInputPort("lm_enable"))
+    lx = LogVectorOutput(net.GetOutputPort("x"), builder, dt)
+    ly = LogVectorOutput(net.GetOutputPort("y"), builder, dt)
+    diagram = builder.Build()
+    sim = Simulator(diagram)
+    sim.get_mutable_integrator().set_maximum_step_size(dt)
+    sim.get_mutable_integrator().set_target_accuracy(1e-8)
+    ctx = sim.get_mutable_context()
+    if enable_at is not None:
+        sim.AdvanceTo(enable_at)
+        enable.get_mutable_source_value(
+            enable.GetMyMutableContextFromRoot(ctx)).SetFromVector([1.0])
+    sim.AdvanceTo(sim_time)
+    t = lx.FindLog(ctx).sample_times()
+    return t, lx.FindLog(ctx).data(), ly.FindLog(ctx).data()
+
+
+def phase(x, y):
+    return np.arctan2(y, x)
+
+
+def phase_diff_deg(p, q):
+    return np.degrees(np.angle(np.exp(1j * (p - q))))
+
+
+def uncoupled(**kw):
+    return CpgConfig(num_oscillators=4, coupling_trot=np.zeros((4, 4)).tolist(),
+                     initial_state=[0.3, 0.2, -0.1, 0.05, 0.1, -0.2, 0.3, -0.1], **kw)
+
+
+@pytest.mark.parametrize("mu", [1.0, 0.25, 2.0])
+def test_uncoupled_limit_cycle_amplitude_is_sqrt_mu(mu):
+    t, x, y = run_network(uncoupled(), 4.0, mu=mu)
+    late = t > 2.0
+    r = np.hypot(x[:, late], y[:, late])
+    np.testing.assert_allclose(r, math.sqrt(mu), rtol=0.01)
+    np.testing.assert_allclose(x[:, late].max(axis=1), math.sqrt(mu), rtol=0.01)
+
+
+@pytest.mark.parametrize("beta,t_sw", [(0.5, 0.3), (0.6, 0.3), (0.75, 0.2)])
+def test_period_and_stance_fraction_as_configured(beta, t_sw):
+    cfg = uncoupled(duty_ratio=beta, swing_time=t_sw)
+    t, x, y = run_network(cfg, 6.0)
+    late = t > 2.0
+    tt, xx, yy = t[late], x[0, late], y[0, late]
+    # Period from upward zero crossings of x (x rises in swing).
+    i = np.where((xx[:-1] < 0) & (xx[1:] >= 0))[0]
+    tc = tt[i] - xx[i] * (tt[i + 1] - tt[i]) / (xx[i + 1] - xx[i])
+    period = np.mean(np.diff(tc))
+    assert period == pytest.approx(cfg.gait_period, rel=0.02)
+    assert cfg.gait_period == pytest.approx(t_sw / (1 - beta))
+    # Stance (y > 0) fraction over whole cycles.
+    window = (tt >= tc[0]) & (tt < tc[-1])
+    stance = np.mean(yy[window] > 0)
+    assert stance == pytest.approx(beta, rel=0.02)
+
+
+def test_paper_gait_is_1_67_hz():
+    cfg = CpgConfig()
+    assert cfg.swing_frequency == pytest.approx(math.pi / 0.3)
+    assert cfg.stance_frequency == pytest.approx(cfg.swing_frequency)
+    assert 1.0 / cfg.gait_period == pytest.approx(1.6667, rel=1e-3)
+
+
+def test_trot_phase_locking_from_perturbed_start():
+    cfg = CpgConfig(num_oscillators=4,
+                    initial_state=[0.5, -0.3, -0.4, 0.2, 0.1, 0.6, -0.2, -0.5])
+    t, x, y = run_network(cfg, 8.0)
+    late = t > 6.0
+    p = phase(x[:, late], y[:, late])
+    # Legs 1-3 and 2-4 in phase, the pairs in anti-phase: within 5 deg.
+    assert np.max(np.abs(phase_diff_deg(p[0], p[2]))) < 5
+    assert np.max(np.abs(phase_diff_deg(p[1], p[3]))) < 5
+    anti = np.abs(phase_diff_deg(p[0], p[1]))
+    assert np.min(anti) > 175
+    # The coupling raises the limit cycle (NOTES: r^2 ~ mu + 3/b), but the x
+    # amplitude that drives the hips stays sqrt(mu0) within 1%.
+    assert x[:, late].max() == pytest.approx(1.0, rel=0.01)
+    r = np.hypot(x[:, late], y[:, late])
+    assert 1.0 < r.max() < 1.0 + 3.0 / cfg.b
+
+
+def lm_sync_time(coupling_lambda, tolerance_deg=30.0):
+    """Time after enabling until every LM oscillator stays within
+    ``tolerance_deg`` of its hip's phase, with at least half its amplitude."""
+    cfg = CpgConfig(coupling_lambda=coupling_lambda)
+    t_on = 2.5
+    t, x, y = run_network(cfg, 8.0, enable_at=t_on)
+    after = t >= t_on
+    worst = 0.0
+    for leg in range(4):
+        err = np.abs(phase_diff_deg(phase(x[4 + leg], y[4 + leg]),
+                                    phase(x[leg], y[leg])))
+        amp = np.hypot(x[4 + leg], y[4 + leg])
+        ok = (err < tolerance_deg) & (amp > 0.5 * np.hypot(x[leg], y[leg]))
+        bad = np.where(~ok & after)[0]
+        worst = max(worst, t[bad[-1]] - t_on if len(bad) else 0.0)
+    # Before enabling, the LM oscillators rest.
+    assert np.abs(x[4:, ~after]).max() < 1e-9
+    return worst
+
+
+def test_lm_oscillators_lock_to_their_hip_within_a_quarter_cycle():
+    """The paper's Fig. 7, measured. "In phase" within 30 deg: lambda = 4 and
+    5 lock in about 0.065 s (< T/4 = 0.15 s), lambda = 1 needs about 0.58 s,
+    9x longer."""
+    period = CpgConfig().gait_period
+    t4, t5, t1 = lm_sync_time(4.0), lm_sync_time(5.0), lm_sync_time(1.0)
+    assert t5 <= period / 4, t5
+    assert t4 <= period / 4, t4
+    assert t1 > 5 * max(t4, t5), (t1, t4, t5)
+
+
+def test_lm_locking_with_a_tight_tolerance_reproduces_fig7():
+    """Within 20 deg the equations give the paper's picture: lambda = 5 in a
+    quarter cycle (0.14 s), lambda = 1 only after several cycles (2.4 s, 4
+    cycles). lambda = 4 needs 0.19 s, a little over a quarter cycle."""
+    period = CpgConfig().gait_period
+    t5, t1 = lm_sync_time(5.0, 20.0), lm_sync_time(1.0, 20.0)
+    assert t5 <= period / 4, t5
+    assert t1 > 3 * period, t1
+    assert lm_sync_time(4.0, 20.0) < 0.4 * period
+
+
+def test_coupling_matrix_structure():
+    K = coupling_matrix(PAPER_K_T, 4.0, 8)
+    np.testing.assert_array_equal(K[:4, :4], PAPER_K_T)
+    np.testing.assert_array_equal(K[4:, :4], 4.0 * np.eye(4))   # K_tc = lambda I
+    np.testing.assert_array_equal(K[:4, 4:], 0.0)               # K_ct = 0
+    np.testing.assert_array_equal(K[4:, 4:], 0.0)               # K_cc = 0
+    np.testing.assert_array_equal(np.diag(K), 0.0)
+    np.testing.assert_array_equal(coupling_matrix(PAPER_K_T, 4.0, 4), PAPER_K_T)
+
+
+def test_non_square_coupling_is_rejected_naming_the_field():
+    with pytest.raises(ConfigError, match="cpg.coupling_trot"):
+        coupling_matrix([[0, 1, 1], [1, 0, 1]], 4.0)
+    with pytest.raises(ConfigError, match="cpg.coupling_trot"):
+        CpgConfig(coupling_trot=[[0, 1, 1], [1, 0, 1], [1, 1, 0]])
+
+
+def test_derivatives_match_eq2_by_hand():
+    x = np.array([0.5, -0.2])
+    y = np.array([0.3, -0.4])
+    K = np.array([[0.0, -1.0], [-1.0, 0.0]])
+    a, b, tau, w_st, w_sw, mu = 2.0, 3.0, 10.0, 5.0, 7.0, 1.0
+    dx, dy = hopf_derivatives(x, y, mu, K, a, b, tau, w_st, w_sw)
+    for i in range(2):
+        r2 = x[i] ** 2 + y[i] ** 2
+        w = w_st / (math.exp(-tau * y[i]) + 1) + w_sw / (math.exp(tau * y[i]) + 1)
+        assert dx[i] == pytest.approx(a * (mu - r2) * x[i] - w * y[i])
+        assert dy[i] == pytest.approx(
+            b * (mu - r2) * y[i] + w * x[i] + K[i] @ y)
+
+
+def test_four_oscillator_network_has_no_lm_input():
+    net = HopfNetwork(CpgConfig(num_oscillators=4))
+    assert net.num_continuous_states() == 8
+    assert not net.HasInputPort("lm_enable")
+    net8 = HopfNetwork(CpgConfig())
+    assert net8.num_continuous_states() == 16
+    assert net8.HasInputPort("lm_enable")

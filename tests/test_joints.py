@@ -1,0 +1,96 @@
+"""JointMapping (Eqs. 1, 10, 14) against hand-computed values."""
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.systems.framework import DiagramBuilder
+
+from runner_drake.config import CpgConfig, GaitConfig, PlantConfig
+from runner_drake.frames import LEGS
+from runner_drake.joints import JointMapping, linkage_ratio
+from runner_drake.model import make_runner
+
+
+@pytest.fixture(scope="module")
+def parts():
+    _, _, _, geo, index = make_runner(DiagramBuilder(), PlantConfig())
+    return geo, index
+
+
+def evaluate(mapping, x, y, dxy, **optional):
+    ctx = mapping.CreateDefaultContext()
+    mapping.GetInputPort("x").FixValue(ctx, x)
+    mapping.GetInputPort("y").FixValue(ctx, y)
+    mapping.GetInputPort("state_derivative").FixValue(ctx, dxy)
+    for name, value in optional.items():
+        mapping.GetInputPort(name).FixValue(ctx, value)
+    out = mapping.GetOutputPort("desired_state").Eval(ctx)
+    na = len(out) // 2
+    return out[:na], out[na:]
+
+
+def test_hip_knee_lm_by_hand(parts):
+    geo, index = parts
+    cpg, gait = CpgConfig(), GaitConfig(forward_speed=0.3, knee_amplitude=0.4)
+    m = JointMapping(cpg, gait, geo, index)
+    d = geo.hip_to_foot
+    # Eq. 10: s = v T / 2, A_h = arctan((s / 2) / d).
+    a_h = math.atan((0.3 * 0.6 / 2 / 2) / d)
+    assert m.hip_amplitude0 == pytest.approx(a_h)
+    x = np.array([0.5, -0.5, 0.9, -1.0, 0.5, -0.2, 0.0, 1.0])
+    y = np.array([0.8, -0.8, -0.3, 0.2, 0.1, 0.1, 0.1, 0.1])
+    dxy = np.arange(16) * 0.1 - 0.8
+    q, v = evaluate(m, x, y, dxy, lm_slide_amplitude=np.array([0.01, 0.02, -0.01, 0.0]))
+    for i, leg in enumerate(LEGS):
+        assert q[index.actuator[(leg, "hip")]] == pytest.approx(a_h * x[i])
+        assert v[index.actuator[(leg, "hip")]] == pytest.approx(a_h * dxy[i])
+        # Eq. 14: sign (A_k / A_h) y in swing (y <= 0), 0 in stance.
+        sign = +1 if leg in ("lf", "rf") else -1
+        expect = sign * 0.4 * y[i] if y[i] <= 0 else 0.0
+        assert q[index.actuator[(leg, "knee")]] == pytest.approx(expect)
+    # Leg 2 (RF, elbow) in swing: knee flexes negative; leg 3 (RH, knee) positive.
+    assert q[index.actuator[("rf", "knee")]] < 0
+    assert q[index.actuator[("rh", "knee")]] > 0
+    # Eq. 1: foot = 5.5 x_L fore, 6.08 x_L hind; positive foot = robot's right
+    # = abduction towards -y, i.e. a negative LM angle.
+    amps = [0.01, 0.02, -0.01, 0.0]
+    for i, leg in enumerate(LEGS):
+        foot = linkage_ratio(leg) * amps[i] * x[4 + i]
+        assert q[index.actuator[(leg, "lm")]] == pytest.approx(
+            -math.asin(foot / geo.legs[leg].hip_to_foot))
+    assert linkage_ratio("lf") == 5.5 and linkage_ratio("rh") == 6.08
+
+
+def test_adapted_mu_scales_hip_and_keeps_knee_amplitude(parts):
+    geo, index = parts
+    m = JointMapping(CpgConfig(), GaitConfig(), geo, index)
+    mu = np.full(8, 2.25)           # sqrt(mu) = 1.5
+    x = np.full(8, 1.5)
+    y = np.array([-1.5, 0.2, -1.5, 0.2, 0, 0, 0, 0])
+    q, _ = evaluate(m, x, y, np.zeros(16), mu=mu)
+    i_hip = index.actuator[("lf", "hip")]
+    assert q[i_hip] == pytest.approx(1.5 * m.hip_amplitude0)
+    # At the bottom of the swing (y = -sqrt(mu)) the knee reaches A_k.
+    assert q[index.actuator[("lf", "knee")]] == pytest.approx(-GaitConfig().knee_amplitude)
+    assert q[index.actuator[("rh", "knee")]] == pytest.approx(GaitConfig().knee_amplitude)
+    assert q[index.actuator[("lh", "knee")]] == 0.0     # stance
+
+
+def test_lm_targets_stay_in_joint_limits(parts):
+    geo, index = parts
+    m = JointMapping(CpgConfig(), GaitConfig(), geo, index)
+    q, _ = evaluate(m, np.ones(8), np.zeros(8), np.zeros(16),
+                    lm_slide_amplitude=np.full(4, 1.0))
+    for leg in LEGS:
+        lo, hi = geo.legs[leg].lm_limits
+        assert lo <= q[index.actuator[(leg, "lm")]] <= hi
+
+
+def test_four_oscillator_mapping_holds_lm_at_zero(parts):
+    geo, index = parts
+    m = JointMapping(CpgConfig(num_oscillators=4), GaitConfig(), geo, index)
+    q, v = evaluate(m, np.ones(4), -np.ones(4), np.ones(8))
+    for leg in LEGS:
+        assert q[index.actuator[(leg, "lm")]] == 0.0
+        assert v[index.actuator[(leg, "lm")]] == 0.0
