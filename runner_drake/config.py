@@ -330,8 +330,9 @@ def load_scenario(filename: str | Path | None = None, *, data: str | None = None
             raw = yaml_load(data=data)
         else:
             raw = {}
-    except (RuntimeError, ValueError) as e:
-        raise ConfigError(f"{filename or 'scenario'}: not valid YAML: {e}") from e
+    except Exception as e:   # PyYAML's and pydrake's parse errors
+        first = str(e).splitlines()[0] if str(e) else type(e).__name__
+        raise ConfigError(f"{filename or 'scenario'}: not valid YAML: {first}") from e
     return _convert(schema, raw, "")
 
 
