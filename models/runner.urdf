@@ -23,10 +23,14 @@
     total                22.0 kg
 
   Legs 1 LF, 2 RF, 3 RH, 4 LH (paper numbering). Each leg has
-    <leg>_lm_joint    laterally movable (LM) joint. The paper's linkage (slide x_L,
+    <leg>_lm_joint    laterally movable (LM) joint. The paper's linkage (a lead screw
+                      drives a slide x_L; a five-bar linkage moves the foot by
                       foot = 5.5 x_L fore, 6.08 x_L hind, Eq. 1) cannot be written in
-                      URDF; it is modelled as an abduction revolute about the forward
-                      axis at the hip. Positive = foot moves to the robot's left (+y).
+                      URDF; it is modelled as a prismatic joint at the hip whose
+                      coordinate is the foot's lateral displacement itself (the
+                      linear relation of Eq. 1 is kept in the controller). Positive =
+                      the leg moves to the robot's left (+y). Travel +-0.19 m covers the
+                      slide travel 0.03 m of the config (0.165 m fore, 0.182 m hind).
     <leg>_hip_joint   hip pitch. Axis -y: positive = foot swings forward.
     <leg>_knee_joint  knee. Axis +y: positive = foot moves backward. Fore legs bend as
                       elbows (knee behind the hip-foot line, so flexion moves the foot
@@ -64,13 +68,13 @@
       <material name="runner_joint"><color rgba="0.2 0.2 0.2 1"/></material>
     </visual>
   </link>
-  <joint name="lf_lm_joint" type="revolute">
+  <joint name="lf_lm_joint" type="prismatic">
     <parent link="torso"/>
     <child link="lf_lm_link"/>
     <origin xyz="0.24 0.15 0" rpy="0 0 0"/>
-    <axis xyz="1 0 0"/>
-    <limit lower="-0.6" upper="0.6" effort="60" velocity="12"/>
-    <dynamics damping="0.05"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="-0.19" upper="0.19" effort="600" velocity="3"/>
+    <dynamics damping="1.0"/>
   </joint>
   <link name="lf_thigh">
     <inertial>
@@ -153,13 +157,13 @@
       <material name="runner_joint"><color rgba="0.2 0.2 0.2 1"/></material>
     </visual>
   </link>
-  <joint name="rf_lm_joint" type="revolute">
+  <joint name="rf_lm_joint" type="prismatic">
     <parent link="torso"/>
     <child link="rf_lm_link"/>
     <origin xyz="0.24 -0.15 0" rpy="0 0 0"/>
-    <axis xyz="1 0 0"/>
-    <limit lower="-0.6" upper="0.6" effort="60" velocity="12"/>
-    <dynamics damping="0.05"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="-0.19" upper="0.19" effort="600" velocity="3"/>
+    <dynamics damping="1.0"/>
   </joint>
   <link name="rf_thigh">
     <inertial>
@@ -242,13 +246,13 @@
       <material name="runner_joint"><color rgba="0.2 0.2 0.2 1"/></material>
     </visual>
   </link>
-  <joint name="rh_lm_joint" type="revolute">
+  <joint name="rh_lm_joint" type="prismatic">
     <parent link="torso"/>
     <child link="rh_lm_link"/>
     <origin xyz="-0.24 -0.15 0" rpy="0 0 0"/>
-    <axis xyz="1 0 0"/>
-    <limit lower="-0.6" upper="0.6" effort="60" velocity="12"/>
-    <dynamics damping="0.05"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="-0.19" upper="0.19" effort="600" velocity="3"/>
+    <dynamics damping="1.0"/>
   </joint>
   <link name="rh_thigh">
     <inertial>
@@ -331,13 +335,13 @@
       <material name="runner_joint"><color rgba="0.2 0.2 0.2 1"/></material>
     </visual>
   </link>
-  <joint name="lh_lm_joint" type="revolute">
+  <joint name="lh_lm_joint" type="prismatic">
     <parent link="torso"/>
     <child link="lh_lm_link"/>
     <origin xyz="-0.24 0.15 0" rpy="0 0 0"/>
-    <axis xyz="1 0 0"/>
-    <limit lower="-0.6" upper="0.6" effort="60" velocity="12"/>
-    <dynamics damping="0.05"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="-0.19" upper="0.19" effort="600" velocity="3"/>
+    <dynamics damping="1.0"/>
   </joint>
   <link name="lh_thigh">
     <inertial>
@@ -415,8 +419,8 @@
     </joint>
     <actuator name="lf_lm_actuator">
       <drake:rotor_inertia value="1.0e-5"/>
-      <drake:gear_ratio value="50"/>
-      <drake:controller_gains p="400" d="8"/>
+      <drake:gear_ratio value="300"/>
+      <drake:controller_gains p="8000" d="150"/>
     </actuator>
   </transmission>
 
@@ -451,8 +455,8 @@
     </joint>
     <actuator name="rf_lm_actuator">
       <drake:rotor_inertia value="1.0e-5"/>
-      <drake:gear_ratio value="50"/>
-      <drake:controller_gains p="400" d="8"/>
+      <drake:gear_ratio value="300"/>
+      <drake:controller_gains p="8000" d="150"/>
     </actuator>
   </transmission>
 
@@ -487,8 +491,8 @@
     </joint>
     <actuator name="rh_lm_actuator">
       <drake:rotor_inertia value="1.0e-5"/>
-      <drake:gear_ratio value="50"/>
-      <drake:controller_gains p="400" d="8"/>
+      <drake:gear_ratio value="300"/>
+      <drake:controller_gains p="8000" d="150"/>
     </actuator>
   </transmission>
 
@@ -523,8 +527,8 @@
     </joint>
     <actuator name="lh_lm_actuator">
       <drake:rotor_inertia value="1.0e-5"/>
-      <drake:gear_ratio value="50"/>
-      <drake:controller_gains p="400" d="8"/>
+      <drake:gear_ratio value="300"/>
+      <drake:controller_gains p="8000" d="150"/>
     </actuator>
   </transmission>
 

@@ -1,12 +1,15 @@
-"""Amplitude relations of the paper (Eqs. 9-13) as plain functions.
-
-The LeafSystems that apply them during lateral stepping (HipAmplitude,
-KneeAmplitude) build on these; the functions test in microseconds.
+"""Amplitude relations of the paper (Eqs. 9-13): plain functions, and the
+LeafSystems HipAmplitude and KneeAmplitude that apply them while stepping.
 """
 
 from __future__ import annotations
 
 import math
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from .frames import LEGS, SIDE
 
 
 def hip_amplitude(forward_speed: float, gait_period: float, hip_to_foot: float) -> float:
@@ -52,3 +55,146 @@ def min_knee_amplitude(hip_to_foot: float, hip_amp: float, thigh_length: float,
          - max(lift, 0.0)) / shank_length
     c = min(1.0, max(-1.0, c))
     return math.acos(c) - shank_angle
+
+
+# ----------------------------------------------------------------------------
+# LeafSystems.
+
+class HipAmplitude(LeafSystem):
+    """Eqs. 9-10: the hip amplitude while stepping laterally.
+
+    While the reflex is active every hip oscillator's mu becomes
+    mu0 (A_hmin / A_h0)^2 when the trot's hip amplitude A_h0 is below A_hmin
+    (0.174 rad), so the legs swing wide enough not to collide; otherwise, and
+    when the reflex is idle, mu0. A new mu takes effect only when that hip's
+    oscillator x (and so its joint angle) crosses zero. LM oscillators keep mu0.
+
+    Inputs: reflex_state (4), cpg_x (8).
+    State (discrete, 12): mu (8), previous hip x (4).
+    Output: mu (8, unitless) to HopfNetwork and JointMapping.
+    """
+
+    def __init__(self, mu0: float, hip_amplitude0: float, min_hip_amplitude: float,
+                 period: float):
+        super().__init__()
+        self.mu0 = mu0
+        self.mu_stepping = adapted_mu(mu0, hip_amplitude0, min_hip_amplitude)
+        self.reflex_port = self.DeclareVectorInputPort("reflex_state", 4)
+        self.x_port = self.DeclareVectorInputPort("cpg_x", 8)
+        x0 = np.concatenate([np.full(8, mu0), np.zeros(4)])
+        self.state_index = self.DeclareDiscreteState(BasicVector(x0))
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+        self.DeclareVectorOutputPort(
+            "mu", 8, lambda c, o: o.SetFromVector(
+                c.get_discrete_state(self.state_index).get_value()[:8]),
+            prerequisites_of_calc={self.xd_ticket()})
+
+    def _update(self, context, discrete_state):
+        s = context.get_discrete_state(self.state_index).get_value().copy()
+        active = self.reflex_port.Eval(context)[0] > 0.5
+        x = self.x_port.Eval(context)[:4]
+        target = self.mu_stepping if active else self.mu0
+        crossed = np.sign(x) != np.sign(s[8:])
+        s[:4] = np.where(crossed, target, s[:4])
+        s[8:] = np.where(x == 0.0, s[8:], x)
+        discrete_state.set_value(self.state_index, s)
+
+
+class KneeAmplitude(LeafSystem):
+    """Eqs. 11-13: lift the swing foot enough while the body rolls.
+
+    When a foot is about to lift (its hip oscillator's y crosses from stance,
+    > 0, to swing) during stepping, the planner recomputes for that leg
+
+        h_c = 1/2 alpha t_sw^2 l_c                                 (Eq. 11)
+        A_kmin = arccos((d cos A_h - l_h cos theta - h_c) / l_k) - gamma (Eq. 13)
+        A_k = max(A_kmin, A_k0)
+
+    with alpha the measured roll angular acceleration (the paper misprints it
+    as beta) counted positive when the roll moves this foot down (the body
+    rolls about the support diagonal: one swing foot drops, the other rises),
+    l_c the foot's horizontal distance from the support line through the two
+    stance feet, A_h the current hip amplitude, and d, l_h, l_k, theta, gamma
+    read from the plant. The knee signal is zero in stance, so the change is
+    continuous. While idle A_k = A_k0.
+
+    Inputs: reflex_state (4), cpg_y (8), roll_acc (1, rad/s^2), mu (8),
+        state (plant state, for the foot positions).
+    State (discrete, 12): A_k (4), previous hip y (4), h_c (4).
+    Output: knee_amplitude (4, rad); knee_lift (4, m): the last h_c.
+    """
+
+    def __init__(self, plant, model, geometry, knee_amplitude0: float,
+                 hip_scale: float, swing_time: float, period: float,
+                 max_lift: float = 0.0):
+        super().__init__()
+        self.max_lift = max_lift
+        self.plant = plant
+        self._ctx = plant.CreateDefaultContext()
+        self.feet = [plant.GetBodyByName(f"{leg}_foot", model) for leg in LEGS]
+        self.geometry = geometry
+        self.a_k0 = knee_amplitude0
+        self.hip_scale = hip_scale
+        self.swing_time = swing_time
+        # Roll is positive right side down: it drops the right feet.
+        self.right = np.array([-SIDE[leg] for leg in LEGS])
+        self.reflex_port = self.DeclareVectorInputPort("reflex_state", 4)
+        self.y_port = self.DeclareVectorInputPort("cpg_y", 8)
+        self.roll_acc_port = self.DeclareVectorInputPort("roll_acc", 1)
+        self.mu_port = self.DeclareVectorInputPort("mu", 8)
+        n = plant.num_positions() + plant.num_velocities()
+        self.state_port = self.DeclareVectorInputPort("state", n)
+        x0 = np.concatenate([np.full(4, knee_amplitude0), np.zeros(8)])
+        self.state_index = self.DeclareDiscreteState(BasicVector(x0))
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+        xd = {self.xd_ticket()}
+        self.DeclareVectorOutputPort(
+            "knee_amplitude", 4, lambda c, o: o.SetFromVector(
+                c.get_discrete_state(self.state_index).get_value()[:4]),
+            prerequisites_of_calc=xd)
+        self.DeclareVectorOutputPort(
+            "knee_lift", 4, lambda c, o: o.SetFromVector(
+                c.get_discrete_state(self.state_index).get_value()[8:]),
+            prerequisites_of_calc=xd)
+
+    def support_line_distances(self, state) -> np.ndarray:
+        """Horizontal distance (m) of each foot from the line through the
+        feet of the other diagonal (legs 1-3 and 2-4 pair up)."""
+        self.plant.SetPositionsAndVelocities(self._ctx, state)
+        p = np.array([f.EvalPoseInWorld(self._ctx).translation()[:2] for f in self.feet])
+        dist = np.zeros(4)
+        for i, (a, b) in enumerate(((1, 3), (0, 2), (1, 3), (0, 2))):
+            u = p[b] - p[a]
+            w = p[i] - p[a]
+            dist[i] = abs(u[0] * w[1] - u[1] * w[0]) / max(np.linalg.norm(u), 1e-9)
+        return dist
+
+    def amplitude_for(self, leg: int, roll_acc: float, l_c: float, mu: float):
+        g = self.geometry.legs[LEGS[leg]]
+        alpha = max(0.0, roll_acc * self.right[leg])
+        h_c = knee_lift_drop(alpha, self.swing_time, l_c)
+        if self.max_lift > 0.0:
+            h_c = min(h_c, self.max_lift)
+        a_h = self.hip_scale * np.sqrt(mu)
+        a_kmin = min_knee_amplitude(g.hip_to_foot, a_h, g.thigh_length, g.thigh_angle,
+                                    g.shank_length, g.shank_angle, h_c)
+        limit = min(abs(g.knee_limits[0]), abs(g.knee_limits[1]))
+        return min(max(a_kmin, self.a_k0), limit), h_c
+
+    def _update(self, context, discrete_state):
+        s = context.get_discrete_state(self.state_index).get_value().copy()
+        active = self.reflex_port.Eval(context)[0] > 0.5
+        y = self.y_port.Eval(context)[:4]
+        lift = (s[4:8] > 0.0) & (y <= 0.0)
+        if np.any(lift):
+            if active:
+                roll_acc = float(self.roll_acc_port.Eval(context)[0])
+                mu = self.mu_port.Eval(context)
+                l_c = self.support_line_distances(self.state_port.Eval(context))
+                for i in np.where(lift)[0]:
+                    s[i], s[8 + i] = self.amplitude_for(i, roll_acc, l_c[i], mu[i])
+            else:
+                s[:4] = np.where(lift, self.a_k0, s[:4])
+                s[8:] = np.where(lift, 0.0, s[8:])
+        s[4:8] = y
+        discrete_state.set_value(self.state_index, s)

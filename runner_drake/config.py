@@ -129,9 +129,6 @@ class CpgConfig(_Validated):
     and take several cycles for lambda = 1.
     """
     _prefix = "cpg."
-    num_oscillators: int = _param(8, choices=(4, 8), doc=(
-        "8: the paper's extended network (hips 1-4, LM 5-8); 4: the classic "
-        "trot network without LM oscillators"))
     a: float = _param(50.0, lo=0.0, lo_open=True,
                       doc="x convergence rate of Eq. 2 (1/s)")
     b: float = _param(50.0, lo=0.0, lo_open=True,
@@ -240,7 +237,7 @@ class SimulationConfig(_Validated):
         "period of the discrete controller events (s); 0 means the plant step"))
     cpg_max_step: float = _param(0.0, lo=0.0, hi=0.01, doc=(
         "fixed RK2 step for the continuous CPG state (s); 0 means the plant step"))
-    log_period: float = _param(0.0, lo=0.0, hi=0.1, doc=(
+    log_period: float = _param(0.005, lo=0.0, hi=0.1, doc=(
         "period of the signal logs (s); 0 means the plant step"))
     settle_time: float = _param(2.0, lo=0.0, doc=(
         "start-up transient (s) excluded from the steady-trot bands"))
@@ -252,6 +249,78 @@ class SimulationConfig(_Validated):
     stop_on_fall: bool = _param(True, doc="end the simulation at a fall")
 
 
+STRATEGIES = ("paper", "widen", "brace")
+
+
+@dataclass
+class ReflexConfig(_Validated):
+    """The lateral-impact reflex (paper Sections III-IV).
+
+    ``enabled: false`` is the foundation's 4-oscillator trot network,
+    unchanged. The default strategy and trigger are this project's
+    improvement; ``strategy: paper`` with ``speed_threshold: 0`` is the paper's
+    controller as written (README: "Strategies").
+    """
+    _prefix = "reflex."
+    enabled: bool = _param(True, doc="the lateral stepping reflex on or off")
+    strategy: str = _param("brace", choices=STRATEGIES, doc=(
+        "how the LM joints step: 'paper' (the swing legs step toward the push "
+        "in phase with the trot, by the LIPM planner's step), 'widen' (the "
+        "push-side feet spread outward at once, no stepping), 'brace' (widen, "
+        "and the push-side legs stop swinging: both push-side feet down, the "
+        "far-side legs trot on)"))
+    acc_threshold: float = _param(2.5, lo=0.0, lo_open=True, doc=(
+        "fire when |filtered lateral acceleration| exceeds this (m/s^2); "
+        "paper: 2500 mm/s^2"))
+    speed_threshold: float = _param(0.25, lo=0.0, doc=(
+        "also fire when |lateral CoM speed| exceeds this (m/s); 0 disables "
+        "(the paper's trigger is the acceleration alone)"))
+    min_active_time: float = _param(0.0, lo=0.0, doc=(
+        "stepping lasts at least this long after firing (s); the paper: 0"))
+    release_speed: float = _param(0.25, lo=0.0, doc=(
+        "with speed_threshold > 0: stepping ends only once |lateral CoM speed| "
+        "is also below this (m/s)"))
+    slide_travel: float = _param(0.03, lo=0.0, hi=0.1, lo_open=True, doc=(
+        "LM slide travel x_L limit (m); with Eq. 1 the foot reach is 5.5 x_L "
+        "(fore) and 6.08 x_L (hind); checked against the URDF joint range"))
+    brace_speed: float = _param(4.0, lo=0.0, lo_open=True, doc=(
+        "foot speed (m/s) of the bracing strategies' outward move"))
+    return_speed: float = _param(0.5, lo=0.0, lo_open=True, doc=(
+        "foot speed (m/s) at which braced feet return, during their swing only"))
+    hold_time: float = _param(0.03, lo=0.0, doc=(
+        "time (s) in which 'brace' puts a push-side swing leg down and stops it"))
+    brace_fraction: float = _param(1.0, lo=0.0, hi=1.0, doc=(
+        "fraction of the foot reach the bracing strategies spread to"))
+    adapt_hip: bool = _param(True, doc=(
+        "apply the hip amplitude minimum of Eqs. 9-10 while stepping"))
+    max_knee_lift: float = _param(0.0, lo=0.0, hi=0.3, doc=(
+        "cap on the extra lift h_c of Eq. 11 (m); 0 = no cap (the paper). With a "
+        "measured roll acceleration Eq. 11 asks for lifts of tens of cm"))
+    com_height: float = _param(0.0, lo=0.0, hi=2.0, doc=(
+        "LIPM height z_g (m); 0 means the model's standing CoM height"))
+
+
+@dataclass
+class PushConfig(_Validated):
+    """The lateral impact (paper Section V-C: 220 N at the CoG, t = 2.5 s, 0.2 s)."""
+    _prefix = "push."
+    enabled: bool = _param(False, doc="apply the push")
+    magnitude: float = _param(220.0, lo=0.0, hi=5000.0, doc="force (N)")
+    start: float = _param(2.5, lo=0.0, doc="start time (s)")
+    duration: float = _param(0.2, lo=0.0, hi=10.0, lo_open=True, doc="duration (s)")
+    direction_deg: float = _param(0.0, lo=-360.0, hi=360.0, doc=(
+        "horizontal direction (deg): 0 = the robot's right (the paper's +x), "
+        "180 = left, 90 = forward; fixed in the world (the robot starts "
+        "heading along world +x)"))
+    body: str = _param("torso", doc="body the force acts on")
+    offset: list[float] = _param([0.0, 0.0, 0.0], doc=(
+        "application point relative to the body's centre of mass, body frame (m)"))
+
+    def check(self) -> None:
+        if len(self.offset) != 3:
+            raise ConfigError(f"push.offset must have 3 entries, got {len(self.offset)}")
+
+
 @dataclass
 class Scenario(_Validated):
     """Everything one simulation needs."""
@@ -260,6 +329,8 @@ class Scenario(_Validated):
     gait: GaitConfig = field(default_factory=GaitConfig)
     plant: PlantConfig = field(default_factory=PlantConfig)
     sensing: SensingConfig = field(default_factory=SensingConfig)
+    reflex: ReflexConfig = field(default_factory=ReflexConfig)
+    push: PushConfig = field(default_factory=PushConfig)
     simulation: SimulationConfig = field(default_factory=SimulationConfig)
 
     def check(self) -> None:

@@ -25,7 +25,7 @@ def coupling_matrix(k_t, coupling_lambda: float, num_oscillators: int = 8):
         return k_t.copy()
     if num_oscillators != 8:
         raise ConfigError(
-            f"cpg.num_oscillators = {num_oscillators} is not allowed: must be 4 or 8")
+            f"num_oscillators = {num_oscillators} is not allowed: must be 4 or 8")
     K = np.zeros((8, 8))
     K[:4, :4] = k_t
     K[4:, :4] = coupling_lambda * np.eye(4)
@@ -75,10 +75,13 @@ class HopfNetwork(LeafSystem):
         state_derivative (2n, 1/s): [dx/dt; dy/dt], for joint velocity targets.
     """
 
-    def __init__(self, config: CpgConfig):
+    def __init__(self, config: CpgConfig, num_oscillators: int = 8):
         super().__init__()
         self.config = config
-        n = self.n = config.num_oscillators
+        if num_oscillators not in (4, 8):
+            raise ConfigError(
+                f"num_oscillators = {num_oscillators} is not allowed: must be 4 or 8")
+        n = self.n = num_oscillators
         self.K = coupling_matrix(config.coupling_trot, config.coupling_lambda, n)
         self.a, self.b, self.tau = config.a, config.b, config.tau
         self.w_sw = config.swing_frequency

@@ -1,4 +1,12 @@
-"""The diagram factory: one function builds plant, controller and logs from a Scenario."""
+"""The diagram factory: one function builds plant, controller and logs from a Scenario.
+
+The controller is a sub-diagram shaped like the paper's Simulink model
+(Section V-B): ``state_estimation`` (IMU, Butterworth filter, CoM, ZMP),
+``longitudinal_trot_control`` (HopfNetwork + JointMapping),
+``lateral_movement_signal_generation`` (ReflexTrigger + LateralStepPlanner)
+and ``amplitude_calculation`` (HipAmplitude + KneeAmplitude). With the reflex
+off only the first two exist, and the network has the 4 hip oscillators.
+"""
 
 from __future__ import annotations
 
@@ -7,11 +15,16 @@ from dataclasses import dataclass, field
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
+from .amplitudes import HipAmplitude, KneeAmplitude
 from .config import Scenario
 from .cpg import HopfNetwork
 from .joints import JointMapping
+from .lipm import LateralStepPlanner
 from .model import JointIndex, RunnerGeometry, make_runner
+from .push import LateralPush
+from .reflex import ReflexTrigger
 from .sensing import CenterOfMass, TorsoImu, butterworth_lowpass
+from .zmp import ZmpEstimator
 
 
 @dataclass
@@ -41,39 +54,204 @@ def controller_period(scenario: Scenario) -> float:
     return s.controller_period or scenario.plant.time_step
 
 
-def build_diagram(scenario: Scenario, *, meshcat=None) -> RunnerDiagram:
-    """Builds Runner + CPG controller + sensing + logs for ``scenario``.
+class _Module:
+    """A named sub-diagram under construction."""
 
-    Data flow: plant state -> sensing (IMU, filter, CoM) ; HopfNetwork ->
-    JointMapping -> plant desired state (in-plant PD).
-    """
+    def __init__(self, name):
+        self.name = name
+        self.builder = DiagramBuilder()
+        self.inputs = {}
+
+    def add(self, name, system):
+        return self.builder.AddNamedSystem(name, system)
+
+    def input(self, name, port):
+        """Exports ``port`` as input ``name`` (several ports may share one)."""
+        if name in self.inputs:
+            self.builder.ConnectInput(self.inputs[name], port)
+        else:
+            self.inputs[name] = self.builder.ExportInput(port, name)
+
+    def output(self, name, port):
+        self.builder.ExportOutput(port, name)
+
+    def build(self):
+        diagram = self.builder.Build()
+        diagram.set_name(self.name)
+        return diagram
+
+
+def build_diagram(scenario: Scenario, *, meshcat=None) -> RunnerDiagram:
+    """Builds Runner + controller + push + logs for ``scenario``."""
     builder = DiagramBuilder()
     plant, scene_graph, model, geometry, index = make_runner(builder, scenario.plant)
     torso = plant.GetBodyByName("torso", model)
     dt = controller_period(scenario)
     log_dt = scenario.simulation.log_period or scenario.plant.time_step
+    reflex_on = scenario.reflex.enabled
+    n_osc = 8 if reflex_on else 4
+    systems = {}
 
-    cpg = builder.AddNamedSystem("hopf_network", HopfNetwork(scenario.cpg))
-    mapping = builder.AddNamedSystem(
-        "joint_mapping", JointMapping(scenario.cpg, scenario.gait, geometry, index))
-    builder.Connect(cpg.GetOutputPort("x"), mapping.GetInputPort("x"))
-    builder.Connect(cpg.GetOutputPort("y"), mapping.GetInputPort("y"))
-    builder.Connect(cpg.GetOutputPort("state_derivative"),
-                    mapping.GetInputPort("state_derivative"))
-    builder.Connect(mapping.GetOutputPort("desired_state"),
-                    plant.get_desired_state_input_port(model))
-
-    imu = builder.AddNamedSystem("torso_imu", TorsoImu(plant, torso))
-    builder.Connect(plant.get_state_output_port(), imu.GetInputPort("state"))
-    builder.Connect(plant.get_body_spatial_accelerations_output_port(),
-                    imu.GetInputPort("body_spatial_accelerations"))
-    lat_filter = builder.AddNamedSystem(
+    # --- state estimation -------------------------------------------------
+    est = _Module("state_estimation")
+    imu = systems["torso_imu"] = est.add("torso_imu", TorsoImu(plant, torso))
+    lat_filter = systems["lateral_acc_filter"] = est.add(
         "lateral_acc_filter",
         butterworth_lowpass(scenario.sensing.lateral_filter_cutoff_hz,
                             scenario.sensing.lateral_filter_order, dt))
-    builder.Connect(imu.GetOutputPort("lateral_acc"), lat_filter.get_input_port())
-    com = builder.AddNamedSystem("center_of_mass", CenterOfMass(plant, model))
-    builder.Connect(plant.get_state_output_port(), com.GetInputPort("state"))
+    est.builder.Connect(imu.GetOutputPort("lateral_acc"), lat_filter.get_input_port())
+    com = systems["center_of_mass"] = est.add("center_of_mass", CenterOfMass(plant, model))
+    est.input("state", imu.GetInputPort("state"))
+    est.input("state", com.GetInputPort("state"))
+    est.input("body_spatial_accelerations", imu.GetInputPort("body_spatial_accelerations"))
+    for name in ("lateral_acc", "rpy", "roll_acc", "angular_velocity"):
+        est.output(name, imu.GetOutputPort(name))
+    est.output("lateral_acc_filtered", lat_filter.get_output_port())
+    for name in ("com", "com_velocity", "com_lateral", "com_lateral_velocity"):
+        est.output(name, com.GetOutputPort(name))
+    if reflex_on:
+        zmp = systems["zmp_estimator"] = est.add("zmp_estimator", ZmpEstimator(plant, model))
+        est.input("state", zmp.GetInputPort("state"))
+        est.input("body_spatial_accelerations", zmp.GetInputPort("body_spatial_accelerations"))
+        est.input("contact_results", zmp.GetInputPort("contact_results"))
+        est.output("zmp_lateral", zmp.GetOutputPort("zmp_lateral"))
+        est.output("cop_lateral", zmp.GetOutputPort("cop_lateral"))
+
+    # --- longitudinal trot control ----------------------------------------
+    trot = _Module("longitudinal_trot_control")
+    cpg = systems["hopf_network"] = trot.add("hopf_network", HopfNetwork(scenario.cpg, n_osc))
+    mapping = systems["joint_mapping"] = trot.add(
+        "joint_mapping",
+        JointMapping(scenario.cpg, scenario.gait, geometry, index, n_osc))
+    for name in ("x", "y", "state_derivative"):
+        trot.builder.Connect(cpg.GetOutputPort(name), mapping.GetInputPort(name))
+    trot.output("desired_state", mapping.GetOutputPort("desired_state"))
+    trot.output("cpg_x", cpg.GetOutputPort("x"))
+    trot.output("cpg_y", cpg.GetOutputPort("y"))
+    if reflex_on:
+        trot.input("mu", cpg.GetInputPort("mu"))
+        trot.input("mu", mapping.GetInputPort("mu"))
+        trot.input("lm_enable", cpg.GetInputPort("lm_enable"))
+        for name in ("knee_amplitude", "lm_slide_amplitude", "lm_foot_offset",
+                     "leg_hold"):
+            trot.input(name, mapping.GetInputPort(name))
+
+    ctrl = DiagramBuilder()
+    est_d = ctrl.AddSystem(est.build())
+    trot_d = ctrl.AddSystem(trot.build())
+    ctrl.ExportInput(est_d.GetInputPort("state"), "state")
+    ctrl.ExportInput(est_d.GetInputPort("body_spatial_accelerations"),
+                     "body_spatial_accelerations")
+    ctrl.ExportOutput(trot_d.GetOutputPort("desired_state"), "desired_state")
+    exported = {}
+
+    def export(name, port):
+        ctrl.ExportOutput(port, name)
+        exported[name] = True
+
+    for name in ("lateral_acc", "lateral_acc_filtered", "rpy", "roll_acc", "com",
+                 "com_velocity"):
+        export(name, est_d.GetOutputPort(name))
+    export("cpg_x", trot_d.GetOutputPort("cpg_x"))
+    export("cpg_y", trot_d.GetOutputPort("cpg_y"))
+
+    if reflex_on:
+        ctrl.ExportInput(est_d.GetInputPort("contact_results"), "contact_results")
+        # --- lateral movement signal generation ---------------------------
+        lat = _Module("lateral_movement_signal_generation")
+        trigger = systems["reflex_trigger"] = lat.add(
+            "reflex_trigger", ReflexTrigger(scenario.reflex, dt))
+        planner = systems["lateral_step_planner"] = lat.add(
+            "lateral_step_planner",
+            LateralStepPlanner(scenario.reflex, geometry, scenario.cpg.gait_period,
+                               scenario.cpg.swing_time, dt))
+        lat.builder.Connect(trigger.GetOutputPort("reflex_state"),
+                            planner.GetInputPort("reflex_state"))
+        lat.input("lateral_acc_filtered", trigger.GetInputPort("lateral_acc_filtered"))
+        lat.input("com_lateral_velocity", trigger.GetInputPort("lateral_velocity"))
+        lat.input("com_lateral_velocity", planner.GetInputPort("com_lateral_velocity"))
+        lat.input("com_lateral", planner.GetInputPort("com_lateral"))
+        lat.input("zmp_lateral", planner.GetInputPort("zmp_lateral"))
+        lat.input("hip_y", trigger.GetInputPort("hip_y"))
+        lat.input("cpg_x", planner.GetInputPort("cpg_x"))
+        lat.input("cpg_y", planner.GetInputPort("cpg_y"))
+        lat.output("lm_enable", trigger.GetOutputPort("lm_enable"))
+        lat.output("reflex_state", trigger.GetOutputPort("reflex_state"))
+        for name in ("lm_slide_amplitude", "lm_foot_offset", "leg_hold", "plan"):
+            lat.output(name, planner.GetOutputPort(name))
+
+        # --- amplitude calculation ----------------------------------------
+        amp = _Module("amplitude_calculation")
+        hip = systems["hip_amplitude"] = amp.add(
+            "hip_amplitude",
+            HipAmplitude(scenario.cpg.mu0, mapping.hip_amplitude0,
+                         scenario.gait.min_hip_amplitude if scenario.reflex.adapt_hip
+                         else 0.0, dt))
+        knee = systems["knee_amplitude"] = amp.add(
+            "knee_amplitude",
+            KneeAmplitude(plant, model, geometry, scenario.gait.knee_amplitude,
+                          mapping.hip_scale, scenario.cpg.swing_time, dt,
+                          scenario.reflex.max_knee_lift))
+        amp.builder.Connect(hip.GetOutputPort("mu"), knee.GetInputPort("mu"))
+        amp.input("reflex_state", hip.GetInputPort("reflex_state"))
+        amp.input("reflex_state", knee.GetInputPort("reflex_state"))
+        amp.input("cpg_x", hip.GetInputPort("cpg_x"))
+        amp.input("cpg_y", knee.GetInputPort("cpg_y"))
+        amp.input("roll_acc", knee.GetInputPort("roll_acc"))
+        amp.input("state", knee.GetInputPort("state"))
+        amp.output("mu", hip.GetOutputPort("mu"))
+        amp.output("knee_amplitude", knee.GetOutputPort("knee_amplitude"))
+        amp.output("knee_lift", knee.GetOutputPort("knee_lift"))
+
+        lat_d = ctrl.AddSystem(lat.build())
+        amp_d = ctrl.AddSystem(amp.build())
+        for name in ("lateral_acc_filtered", "com_lateral", "com_lateral_velocity",
+                     "zmp_lateral"):
+            ctrl.Connect(est_d.GetOutputPort(name), lat_d.GetInputPort(name))
+        ctrl.Connect(trot_d.GetOutputPort("cpg_x"), lat_d.GetInputPort("cpg_x"))
+        ctrl.Connect(trot_d.GetOutputPort("cpg_y"), lat_d.GetInputPort("cpg_y"))
+        # hip_y: the first four y; a pass-through selects them.
+        from pydrake.systems.primitives import MatrixGain
+        import numpy as np
+        select = ctrl.AddNamedSystem("hip_y_select", MatrixGain(np.eye(4, 8)))
+        ctrl.Connect(trot_d.GetOutputPort("cpg_y"), select.get_input_port())
+        ctrl.Connect(select.get_output_port(), lat_d.GetInputPort("hip_y"))
+        ctrl.Connect(lat_d.GetOutputPort("reflex_state"), amp_d.GetInputPort("reflex_state"))
+        ctrl.Connect(trot_d.GetOutputPort("cpg_x"), amp_d.GetInputPort("cpg_x"))
+        ctrl.Connect(trot_d.GetOutputPort("cpg_y"), amp_d.GetInputPort("cpg_y"))
+        ctrl.Connect(est_d.GetOutputPort("roll_acc"), amp_d.GetInputPort("roll_acc"))
+        ctrl.ConnectInput("state", amp_d.GetInputPort("state"))
+        ctrl.Connect(lat_d.GetOutputPort("lm_enable"), trot_d.GetInputPort("lm_enable"))
+        ctrl.Connect(amp_d.GetOutputPort("mu"), trot_d.GetInputPort("mu"))
+        ctrl.Connect(amp_d.GetOutputPort("knee_amplitude"),
+                     trot_d.GetInputPort("knee_amplitude"))
+        for name in ("lm_slide_amplitude", "lm_foot_offset", "leg_hold"):
+            ctrl.Connect(lat_d.GetOutputPort(name), trot_d.GetInputPort(name))
+        for name in ("zmp_lateral", "cop_lateral", "com_lateral", "com_lateral_velocity"):
+            export(name, est_d.GetOutputPort(name))
+        for name in ("reflex_state", "lm_slide_amplitude", "lm_foot_offset", "leg_hold",
+                     "plan"):
+            export(name, lat_d.GetOutputPort(name))
+        for name in ("mu", "knee_amplitude", "knee_lift"):
+            export(name, amp_d.GetOutputPort(name))
+
+    controller_diagram = ctrl.Build()
+    controller_diagram.set_name("controller")
+    controller = builder.AddSystem(controller_diagram)
+    builder.Connect(plant.get_state_output_port(), controller.GetInputPort("state"))
+    builder.Connect(plant.get_body_spatial_accelerations_output_port(),
+                    controller.GetInputPort("body_spatial_accelerations"))
+    if reflex_on:
+        builder.Connect(plant.get_contact_results_output_port(),
+                        controller.GetInputPort("contact_results"))
+    builder.Connect(controller.GetOutputPort("desired_state"),
+                    plant.get_desired_state_input_port(model))
+    systems["controller"] = controller
+
+    push = systems["lateral_push"] = builder.AddNamedSystem(
+        "lateral_push", LateralPush(plant, scenario.push))
+    builder.Connect(push.GetOutputPort("spatial_forces"),
+                    plant.get_applied_spatial_force_input_port())
 
     if meshcat is not None:
         from pydrake.geometry import MeshcatVisualizer
@@ -87,19 +265,14 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> RunnerDiagram:
         loggers[name] = logger
 
     log("plant_state", plant.get_state_output_port())
-    log("cpg_x", cpg.GetOutputPort("x"))
-    log("cpg_y", cpg.GetOutputPort("y"))
-    log("desired_state", mapping.GetOutputPort("desired_state"))
-    log("rpy", imu.GetOutputPort("rpy"))
-    log("lateral_acc", imu.GetOutputPort("lateral_acc"))
-    log("lateral_acc_filtered", lat_filter.get_output_port())
-    log("com", com.GetOutputPort("com"))
-    log("com_velocity", com.GetOutputPort("com_velocity"))
+    log("desired_state", controller.GetOutputPort("desired_state"))
+    log("push_force", push.GetOutputPort("force"))
+    for name in exported:
+        log(name, controller.GetOutputPort(name))
 
     diagram = builder.Build()
     diagram.set_name("runner")
     return RunnerDiagram(
         diagram=diagram, plant=plant, scene_graph=scene_graph, model=model,
         geometry=geometry, index=index, scenario=scenario, loggers=loggers,
-        systems=dict(hopf_network=cpg, joint_mapping=mapping, torso_imu=imu,
-                     lateral_acc_filter=lat_filter, center_of_mass=com))
+        systems=systems)

@@ -34,10 +34,12 @@ class JointMapping(LeafSystem):
       sign A_k y_i / sqrt(mu_i).
     * LM (Eq. 1): slide x_L = X_L x_{4+i} / sqrt(mu0), where X_L is the slide
       amplitude commanded for the leg; the foot moves laterally by
-      foot = ratio x_L (ratio 5.5 fore, 6.08 hind) and the abduction joint that
-      models the linkage turns to q_lm = -asin((foot + offset) / d) (positive
-      foot = the paper's +lateral, the robot's right). With X_L > 0 a swing foot
-      moves to the right, in phase with its hip (x rises in swing).
+      foot = ratio x_L (ratio 5.5 fore, 6.08 hind). The prismatic joint that
+      models the linkage moves the leg by the foot displacement itself:
+      q_lm = -(foot + offset) (positive foot = the paper's +lateral, the
+      robot's right; the joint's positive axis is the robot's left), limited
+      to the joint's travel. With X_L > 0 a swing foot moves to the right, in
+      phase with its hip (x rises in swing).
 
     Inputs:
         x (n), y (n), state_derivative (2n): from HopfNetwork (unitless, 1/s).
@@ -46,15 +48,19 @@ class JointMapping(LeafSystem):
         lm_slide_amplitude (4, m, optional): X_L per leg (signed); default 0.
         lm_foot_offset (4, m, optional): static lateral foot offset per leg
             (positive right), for strategies that widen the stance; default 0.
+        leg_hold (4, optional): 0..1 per leg; 1 stops the leg's hip and knee
+            at zero (foot down under the hip), for the 'brace' strategy;
+            default 0.
 
     Output:
         desired_state (24): [q_d; v_d] in the plant's actuator order (rad, rad/s).
     """
 
     def __init__(self, cpg: CpgConfig, gait: GaitConfig,
-                 geometry: RunnerGeometry, index: JointIndex):
+                 geometry: RunnerGeometry, index: JointIndex,
+                 num_oscillators: int = 8):
         super().__init__()
-        n = self.n = cpg.num_oscillators
+        n = self.n = num_oscillators
         self.mu0 = cpg.mu0
         self.hip_amplitude0 = hip_amplitude(
             gait.forward_speed, cpg.gait_period, geometry.hip_to_foot)
@@ -62,7 +68,6 @@ class JointMapping(LeafSystem):
         self.knee_amplitude0 = gait.knee_amplitude
         self.knee_sign = np.array([KNEE_SIGN[leg] for leg in LEGS])
         self.ratio = np.array([linkage_ratio(leg) for leg in LEGS])
-        self.d = np.array([geometry.legs[leg].hip_to_foot for leg in LEGS])
         lm_lo = np.array([geometry.legs[leg].lm_limits[0] for leg in LEGS])
         lm_hi = np.array([geometry.legs[leg].lm_limits[1] for leg in LEGS])
         self.lm_limits = (lm_lo, lm_hi)
@@ -79,6 +84,7 @@ class JointMapping(LeafSystem):
         self.knee_port = self.DeclareVectorInputPort("knee_amplitude", 4)
         self.lm_amp_port = self.DeclareVectorInputPort("lm_slide_amplitude", 4)
         self.lm_offset_port = self.DeclareVectorInputPort("lm_foot_offset", 4)
+        self.hold_port = self.DeclareVectorInputPort("leg_hold", 4)
         self.DeclareVectorOutputPort("desired_state", 2 * na, self._calc)
 
     @staticmethod
@@ -104,6 +110,11 @@ class JointMapping(LeafSystem):
         gain = self.knee_sign * a_k / np.sqrt(mu[:4])
         q[self.i_knee] = np.where(swing, gain * y[:4], 0.0)
         v[self.i_knee] = np.where(swing, gain * dy[:4], 0.0)
+        if self.hold_port.HasValue(context):
+            keep = 1.0 - np.clip(self.hold_port.Eval(context), 0.0, 1.0)
+            for idx in (self.i_hip, self.i_knee):
+                q[idx] *= keep
+                v[idx] *= keep
         # LM, Eq. 1.
         offset = self._optional(self.lm_offset_port, context, np.zeros(4))
         if n == 8:
@@ -116,8 +127,8 @@ class JointMapping(LeafSystem):
             slide_rate = np.zeros(4)
         foot = self.ratio * slide + offset
         foot_rate = self.ratio * slide_rate
-        s = np.clip(foot / self.d, -0.999, 0.999)
-        q_lm = np.clip(-np.arcsin(s), *self.lm_limits)
-        q[self.i_lm] = q_lm
-        v[self.i_lm] = -foot_rate / (self.d * np.sqrt(1.0 - s * s))
+        q_lm = -foot
+        inside = (q_lm > self.lm_limits[0]) & (q_lm < self.lm_limits[1])
+        q[self.i_lm] = np.clip(q_lm, *self.lm_limits)
+        v[self.i_lm] = np.where(inside, -foot_rate, 0.0)
         output.SetFromVector(np.concatenate([q, v]))

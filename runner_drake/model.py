@@ -145,7 +145,7 @@ class LegGeometry:
     shank_angle: float            # gamma: shank angle from vertical (rad)
     hip_to_foot: float            # d: vertical hip-to-foot-centre distance (m)
     foot_radius: float            # (m)
-    lm_limits: tuple              # LM joint range (rad)
+    lm_limits: tuple              # LM (prismatic) joint travel (m, positive = left)
     hip_limits: tuple
     knee_limits: tuple
 
@@ -226,8 +226,8 @@ class RunnerGeometry:
 
     @property
     def lm_reach(self) -> dict:
-        """Largest lateral foot displacement the LM joint range allows (m)."""
-        return {n: g.hip_to_foot * np.sin(min(abs(g.lm_limits[0]), abs(g.lm_limits[1])))
+        """Largest lateral foot displacement the LM joint travel allows (m)."""
+        return {n: min(abs(g.lm_limits[0]), abs(g.lm_limits[1]))
                 for n, g in self.legs.items()}
 
     @property

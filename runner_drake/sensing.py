@@ -123,8 +123,10 @@ def butterworth_lowpass(cutoff_hz: float, order: int, period: float):
 class CenterOfMass(LeafSystem):
     """Whole-robot centre of mass from the plant state.
 
-    Input: state (nq + nv). Outputs: com (3, m, world), com_velocity (3, m/s,
-    world).
+    Input: state (nq + nv).
+    Outputs: com (3, m, world), com_velocity (3, m/s, world), com_lateral and
+    com_lateral_velocity (1 each, m and m/s: the paper's lateral x, positive
+    to the robot's right, world-fixed).
     """
 
     def __init__(self, plant, model):
@@ -134,10 +136,14 @@ class CenterOfMass(LeafSystem):
         self._ctx = plant.CreateDefaultContext()
         n = plant.num_positions() + plant.num_velocities()
         self.state_port = self.DeclareVectorInputPort("state", n)
-        self._cache_key = None
-        self._cache = None
         self.DeclareVectorOutputPort("com", 3, self._calc_com)
         self.DeclareVectorOutputPort("com_velocity", 3, self._calc_vel)
+        self.DeclareVectorOutputPort(
+            "com_lateral", 1, lambda c, o: o.SetAtIndex(
+                0, LATERAL_AXIS @ self.GetOutputPort("com").Eval(c)))
+        self.DeclareVectorOutputPort(
+            "com_lateral_velocity", 1, lambda c, o: o.SetAtIndex(
+                0, LATERAL_AXIS @ self.GetOutputPort("com_velocity").Eval(c)))
 
     def _update(self, context):
         x = self.state_port.Eval(context)

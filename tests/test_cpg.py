@@ -12,15 +12,15 @@ from runner_drake.config import ConfigError, CpgConfig, PAPER_K_T
 from runner_drake.cpg import HopfNetwork, coupling_matrix, hopf_derivatives
 
 
-def run_network(config, sim_time, *, mu=None, enable_at=None, dt=5e-4):
+def run_network(config, sim_time, *, n=8, mu=None, enable_at=None, dt=5e-4):
     """Simulates the network alone; returns (t, x, y) logged every dt."""
     builder = DiagramBuilder()
-    net = builder.AddSystem(HopfNetwork(config))
+    net = builder.AddSystem(HopfNetwork(config, n))
     if mu is not None:
         src = builder.AddSystem(ConstantVectorSource(np.full(net.n, mu)))
         builder.Connect(src.get_output_port(), net.GetInputPort("mu"))
     enable = None
-    if config.num_oscillators == 8:
+    if n == 8:
         enable = builder.AddSystem(ConstantVectorSource([0.0]))
         builder.Connect(enable.get_output_port(), net.GetInputPort("lm_enable"))
     lx = LogVectorOutput(net.GetOutputPort("x"), builder, dt)
@@ -48,13 +48,13 @@ def phase_diff_deg(p, q):
 
 
 def uncoupled(**kw):
-    return CpgConfig(num_oscillators=4, coupling_trot=np.zeros((4, 4)).tolist(),
+    return CpgConfig(coupling_trot=np.zeros((4, 4)).tolist(),
                      initial_state=[0.3, 0.2, -0.1, 0.05, 0.1, -0.2, 0.3, -0.1], **kw)
 
 
 @pytest.mark.parametrize("mu", [1.0, 0.25, 2.0])
 def test_uncoupled_limit_cycle_amplitude_is_sqrt_mu(mu):
-    t, x, y = run_network(uncoupled(), 4.0, mu=mu)
+    t, x, y = run_network(uncoupled(), 4.0, n=4, mu=mu)
     late = t > 2.0
     r = np.hypot(x[:, late], y[:, late])
     np.testing.assert_allclose(r, math.sqrt(mu), rtol=0.01)
@@ -64,7 +64,7 @@ def test_uncoupled_limit_cycle_amplitude_is_sqrt_mu(mu):
 @pytest.mark.parametrize("beta,t_sw", [(0.5, 0.3), (0.6, 0.3), (0.75, 0.2)])
 def test_period_and_stance_fraction_as_configured(beta, t_sw):
     cfg = uncoupled(duty_ratio=beta, swing_time=t_sw)
-    t, x, y = run_network(cfg, 6.0)
+    t, x, y = run_network(cfg, 6.0, n=4)
     late = t > 2.0
     tt, xx, yy = t[late], x[0, late], y[0, late]
     # Period from upward zero crossings of x (x rises in swing).
@@ -87,9 +87,8 @@ def test_paper_gait_is_1_67_hz():
 
 
 def test_trot_phase_locking_from_perturbed_start():
-    cfg = CpgConfig(num_oscillators=4,
-                    initial_state=[0.5, -0.3, -0.4, 0.2, 0.1, 0.6, -0.2, -0.5])
-    t, x, y = run_network(cfg, 8.0)
+    cfg = CpgConfig(initial_state=[0.5, -0.3, -0.4, 0.2, 0.1, 0.6, -0.2, -0.5])
+    t, x, y = run_network(cfg, 8.0, n=4)
     late = t > 6.0
     p = phase(x[:, late], y[:, late])
     # Legs 1-3 and 2-4 in phase, the pairs in anti-phase: within 5 deg.
@@ -178,7 +177,7 @@ def test_derivatives_match_eq2_by_hand():
 
 
 def test_four_oscillator_network_has_no_lm_input():
-    net = HopfNetwork(CpgConfig(num_oscillators=4))
+    net = HopfNetwork(CpgConfig(), 4)
     assert net.num_continuous_states() == 8
     assert not net.HasInputPort("lm_enable")
     net8 = HopfNetwork(CpgConfig())

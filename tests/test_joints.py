@@ -53,12 +53,13 @@ def test_hip_knee_lm_by_hand(parts):
     assert q[index.actuator[("rf", "knee")]] < 0
     assert q[index.actuator[("rh", "knee")]] > 0
     # Eq. 1: foot = 5.5 x_L fore, 6.08 x_L hind; positive foot = robot's right
-    # = abduction towards -y, i.e. a negative LM angle.
+    # = the prismatic LM joint towards -y.
     amps = [0.01, 0.02, -0.01, 0.0]
     for i, leg in enumerate(LEGS):
         foot = linkage_ratio(leg) * amps[i] * x[4 + i]
-        assert q[index.actuator[(leg, "lm")]] == pytest.approx(
-            -math.asin(foot / geo.legs[leg].hip_to_foot))
+        assert q[index.actuator[(leg, "lm")]] == pytest.approx(-foot)
+        assert v[index.actuator[(leg, "lm")]] == pytest.approx(
+            -linkage_ratio(leg) * amps[i] * dxy[4 + i])
     assert linkage_ratio("lf") == 5.5 and linkage_ratio("rh") == 6.08
 
 
@@ -89,7 +90,7 @@ def test_lm_targets_stay_in_joint_limits(parts):
 
 def test_four_oscillator_mapping_holds_lm_at_zero(parts):
     geo, index = parts
-    m = JointMapping(CpgConfig(num_oscillators=4), GaitConfig(), geo, index)
+    m = JointMapping(CpgConfig(), GaitConfig(), geo, index, num_oscillators=4)
     q, v = evaluate(m, np.ones(4), -np.ones(4), np.ones(8))
     for leg in LEGS:
         assert q[index.actuator[(leg, "lm")]] == 0.0

@@ -27,7 +27,7 @@ def test_joints_and_actuators(runner):
     for leg in LEGS:
         for kind in JOINT_KINDS:
             joint = plant.GetJointByName(f"{leg}_{kind}_joint", model)
-            assert joint.type_name() == "revolute"
+            assert joint.type_name() == ("prismatic" if kind == "lm" else "revolute")
             assert joint.position_lower_limits()[0] < 0 < joint.position_upper_limits()[0]
             act = plant.GetJointActuatorByName(f"{leg}_{kind}_actuator", model)
             assert act.effort_limit() > 0 and np.isfinite(act.effort_limit())

@@ -64,7 +64,7 @@ def test_same_config_gives_identical_summaries():
 
 
 def test_four_oscillator_network_trots_too():
-    s = with_overrides(Scenario(), **{"cpg.num_oscillators": 4,
+    s = with_overrides(Scenario(), **{"reflex.enabled": False,
                                       "simulation.sim_time": 4.0})
     summary = simulate(s).summary
     assert not summary["fell"]

@@ -1,0 +1,249 @@
+"""The linear inverted pendulum (Eqs. 16-19), the capture point, the
+physical yardsticks, and the LateralStepPlanner."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from .config import ConfigError, ReflexConfig
+from .frames import LEGS, SIDE
+from .joints import linkage_ratio
+from .zmp import GRAVITY
+
+
+# ----------------------------------------------------------------------------
+# Plain functions.
+
+def lipm_frequency(com_height: float, g: float = GRAVITY) -> float:
+    """q = sqrt(g / z_g) (1/s), Eq. 18."""
+    return math.sqrt(g / com_height)
+
+
+def lipm_transition(t: float, q: float) -> np.ndarray:
+    """T(t) = [[cosh qt, sinh(qt)/q], [q sinh qt, cosh qt]] (Eq. 18)."""
+    c, s = math.cosh(q * t), math.sinh(q * t)
+    return np.array([[c, s / q], [q * s, c]])
+
+
+def lipm_propagate(x0: float, xd0: float, x_zmp: float, t: float, q: float):
+    """Eq. 17: D(t) = T(t) D(0) + (I - T(t)) C with C = [x_ZMP, 0]."""
+    T = lipm_transition(t, q)
+    D = T @ np.array([x0, xd0]) + (np.eye(2) - T) @ np.array([x_zmp, 0.0])
+    return float(D[0]), float(D[1])
+
+
+def capture_point(x: float, xd: float, q: float) -> float:
+    """xi = x + xd / q: a ZMP (foothold) at xi brings the LIPM CoM to rest."""
+    return x + xd / q
+
+
+def tipping_impulse(mass: float, com_height: float, edge_distance: float,
+                    roll_inertia: float, g: float = GRAVITY) -> float:
+    """Largest lateral impulse J (N s) at the CoM that does not tip the body
+    over a support edge at lateral distance r (NOTES.md yardstick):
+    J_max = sqrt(2 I_e m g (sqrt(r^2 + z^2) - z)) / z, I_e = I_roll + m (r^2 + z^2)."""
+    r, z = edge_distance, com_height
+    I_e = roll_inertia + mass * (r * r + z * z)
+    return math.sqrt(2.0 * I_e * mass * g * (math.hypot(r, z) - z)) / z
+
+
+def capturability_distance(n_steps: int, max_step: float, step_time: float,
+                           cop_reach: float, q: float) -> float:
+    """N-step capture region radius (m) of Koolen et al. (IJRR 2012), in SI:
+    d_0 = r_max, d_N = (l_max + d_(N-1) - r_max) exp(-q dt) + r_max.
+    The largest capture point offset (xd / q) from which N steps stop the LIPM."""
+    d = cop_reach
+    for _ in range(n_steps):
+        d = (max_step + d - cop_reach) * math.exp(-q * step_time) + cop_reach
+    return d
+
+
+def foot_reach(geometry, leg: str, slide_travel: float) -> float:
+    """Lateral foot reach (m) of one leg: Eq. 1 of the slide travel, checked
+    against the URDF's LM joint range (impossible geometry is an error)."""
+    reach = linkage_ratio(leg) * slide_travel
+    limit = geometry.lm_reach[leg]
+    if reach > limit + 1e-9:
+        raise ConfigError(
+            f"reflex.slide_travel = {slide_travel:g} m gives a {leg} foot reach of "
+            f"{reach:.3f} m, beyond the URDF's LM joint range ({limit:.3f} m): "
+            f"must be <= {limit / linkage_ratio(leg):.4f} m")
+    return reach
+
+
+# ----------------------------------------------------------------------------
+# The planner.
+
+# Discrete state layout.
+AMP, OFFSET, XPREV, HOLD, PLAN = 0, 4, 8, 12, 16   # PLAN: [capture offset, step, steps]
+PLANNER_STATE = PLAN + 3
+
+
+class LateralStepPlanner(LeafSystem):
+    """Chooses the lateral footholds and turns them into LM commands.
+
+    At each zero crossing of a leg's LM oscillator (its LM target is zero
+    there, so a new amplitude is continuous: paper Section IV-B), while the
+    reflex is active, the planner
+
+    1. predicts the CoM at the swing's touchdown with the LIPM, Eq. 17:
+       [x_g, xd_g](t_r) = T(t_r) [x_g0, xd_g0] + (I - T(t_r)) [x_ZMP, 0],
+       with the Eq. 15 ZMP and t_r the swing time left (from the hip
+       oscillator's phase);
+    2. takes the foothold at the capture point xi = x_g + xd_g / q, the
+       standard LIPM rule (the paper names no rule): a support line at xi
+       stops the pendulum. Relative to the predicted CoM the new support line
+       must move by A = xd_g(t_r) / q, so each stepping foot lands A beside
+       its nominal position under the hip;
+    3. keeps the step in the push direction (condition i), limits it to the
+       foot reach (Eq. 1 of the slide travel), and converts it to the slide
+       amplitude x_L = A / ratio (5.5 fore, 6.08 hind). A push larger than
+       one step can catch is caught over several steps: each step replans
+       from the measured state.
+
+    Strategies (``reflex.strategy``):
+        paper: every leg's LM oscillator runs with the amplitude above: the
+            swing pair steps toward the push in phase with the trot (both its
+            feet, the far-side one inward), the stance pair sweeps back.
+        widen: no stepping; the push-side feet (the side the push drives the
+            body towards) move outward at ``brace_speed`` to
+            ``brace_fraction`` of their reach, stance or swing, widening the
+            support on the push side; the far-side feet stay where they are
+            (moving them inward would narrow the support, FINDINGS.md). When
+            the reflex ends the feet return at ``return_speed``, each only
+            while it swings, so no loaded foot drags the body.
+        brace: widen, and the push-side legs stop swinging (``leg_hold`` to 1
+            within ``hold_time``): a push-side foot in the air comes down at
+            once and both push-side feet stay planted under their hips while
+            the far-side legs trot on; released with the reflex.
+
+    Inputs:
+        com_lateral (1, m), com_lateral_velocity (1, m/s), zmp_lateral (1, m):
+            paper lateral coordinates (positive right).
+        reflex_state (4): from ReflexTrigger.
+        cpg_x (8), cpg_y (8): oscillator outputs.
+
+    State (discrete, 19): slide amplitude (4), foot offset (4), previous LM
+        oscillator x (4), leg hold (4), plan [capture offset (m), step A (m),
+        steps].
+
+    Outputs:
+        lm_slide_amplitude (4, m): x_L amplitude per leg (JointMapping).
+        lm_foot_offset (4, m): static lateral foot offset per leg, positive right.
+        leg_hold (4): 0..1 per leg (JointMapping).
+        plan (3): [capture offset xd/q at touchdown (m), last step A (m),
+            number of steps planned].
+    """
+
+    def __init__(self, config: ReflexConfig, geometry, gait_period: float,
+                 swing_time: float, period: float):
+        super().__init__()
+        self.config = config
+        self.strategy = config.strategy
+        z = config.com_height or geometry.standing_com_height
+        self.q = lipm_frequency(z)
+        self.swing_time = swing_time
+        self.w_sw = math.pi / swing_time
+        self.period = period
+        self.ratio = np.array([linkage_ratio(leg) for leg in LEGS])
+        self.reach = np.array([foot_reach(geometry, leg, config.slide_travel)
+                               for leg in LEGS])
+        # +1 for legs on the robot's right (the paper's +x side).
+        self.right = np.array([-SIDE[leg] for leg in LEGS])
+        self.com_port = self.DeclareVectorInputPort("com_lateral", 1)
+        self.vel_port = self.DeclareVectorInputPort("com_lateral_velocity", 1)
+        self.zmp_port = self.DeclareVectorInputPort("zmp_lateral", 1)
+        self.reflex_port = self.DeclareVectorInputPort("reflex_state", 4)
+        self.x_port = self.DeclareVectorInputPort("cpg_x", 8)
+        self.y_port = self.DeclareVectorInputPort("cpg_y", 8)
+        self.state_index = self.DeclareDiscreteState(PLANNER_STATE)
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+        xd = {self.xd_ticket()}
+        self.DeclareVectorOutputPort(
+            "lm_slide_amplitude", 4,
+            lambda c, o: o.SetFromVector(self._x(c)[AMP:AMP + 4]),
+            prerequisites_of_calc=xd)
+        self.DeclareVectorOutputPort(
+            "lm_foot_offset", 4,
+            lambda c, o: o.SetFromVector(self._x(c)[OFFSET:OFFSET + 4]),
+            prerequisites_of_calc=xd)
+        self.DeclareVectorOutputPort(
+            "leg_hold", 4,
+            lambda c, o: o.SetFromVector(self._x(c)[HOLD:HOLD + 4]),
+            prerequisites_of_calc=xd)
+        self.DeclareVectorOutputPort(
+            "plan", 3, lambda c, o: o.SetFromVector(self._x(c)[PLAN:PLAN + 3]),
+            prerequisites_of_calc=xd)
+
+    def _x(self, context):
+        return context.get_discrete_state(self.state_index).get_value()
+
+    def swing_time_left(self, x_hip: float, y_hip: float) -> float:
+        """Time to touchdown (s) from the hip oscillator's phase: in swing
+        (y < 0) the phase atan2(y, x) runs from -pi to 0 at w_sw."""
+        theta = math.atan2(y_hip, x_hip)
+        if theta < 0.0:
+            return -theta / self.w_sw
+        return 0.0
+
+    def step_for(self, com: float, vel: float, zmp: float, t_left: float,
+                 direction: float, reach: float) -> tuple:
+        """The capture step (m, signed, limited) and the unlimited offset."""
+        x_td, xd_td = lipm_propagate(com, vel, zmp, t_left, self.q)
+        offset = capture_point(x_td, xd_td, self.q) - x_td
+        step = direction * min(max(direction * offset, 0.0), reach)
+        return step, offset
+
+    def _update(self, context, discrete_state):
+        s = self._x(context).copy()
+        active, direction = self.reflex_port.Eval(context)[:2]
+        active = active > 0.5
+        x = self.x_port.Eval(context)
+        y = self.y_port.Eval(context)
+        x_lm = x[4:]
+        crossed = np.sign(x_lm) != np.sign(s[XPREV:XPREV + 4])
+        if self.strategy == "paper":
+            if np.any(crossed):
+                com = float(self.com_port.Eval(context)[0])
+                vel = float(self.vel_port.Eval(context)[0])
+                zmp = float(self.zmp_port.Eval(context)[0])
+            for i in np.where(crossed)[0]:
+                if active:
+                    t_left = self.swing_time_left(x[i], y[i])
+                    if t_left <= 0.0:     # a stance leg: plan for its next swing
+                        t_left = self.swing_time / 2.0
+                    step, offset = self.step_for(com, vel, zmp, t_left,
+                                                 direction, self.reach[i])
+                    s[AMP + i] = step / self.ratio[i]
+                    s[PLAN], s[PLAN + 1] = offset, step
+                    s[PLAN + 2] += 1.0 if t_left < self.swing_time else 0.0
+                else:
+                    s[AMP + i] = 0.0
+        else:   # widen, brace
+            cfg = self.config
+            push_side = self.right == direction
+            offset = s[OFFSET:OFFSET + 4]
+            out = push_side & active
+            swinging = y[:4] < 0.0
+            target = np.where(out, direction * cfg.brace_fraction * self.reach, 0.0)
+            step = np.where(out, cfg.brace_speed * self.period,
+                            np.where(swinging, cfg.return_speed * self.period, 0.0))
+            offset += np.clip(target - offset, -step, step)
+            if self.strategy == "brace":
+                rate = self.period / cfg.hold_time if cfg.hold_time > 0 else 1.0
+                hold_target = (active & push_side).astype(float)
+                hold = s[HOLD:HOLD + 4]
+                hold += np.clip(hold_target - hold, -rate, rate)
+            if active and s[PLAN + 2] == 0.0:
+                com = float(self.com_port.Eval(context)[0])
+                vel = float(self.vel_port.Eval(context)[0])
+                s[PLAN] = capture_point(com, vel, self.q) - com
+                s[PLAN + 1] = float(direction * self.config.brace_fraction * self.reach.max())
+                s[PLAN + 2] = 1.0
+            if not active:
+                s[PLAN + 2] = 0.0
+        s[XPREV:XPREV + 4] = np.where(x_lm == 0.0, s[XPREV:XPREV + 4], x_lm)
+        discrete_state.set_value(self.state_index, s)

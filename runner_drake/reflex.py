@@ -1,0 +1,98 @@
+"""ReflexTrigger: the lateral stepping reflex as a discrete event system."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from .config import ReflexConfig
+
+# Discrete state layout.
+ACTIVE, DIRECTION, T_ON, T_OFF, FIRINGS, PREV_Y = 0, 1, 2, 3, 4, 5
+STATE_SIZE = PREV_Y + 4
+
+
+class ReflexTrigger(LeafSystem):
+    """Fires the lateral stepping when the filtered lateral acceleration
+    exceeds the threshold (paper Section V-C: 2500 mm/s^2).
+
+    Periodic discrete update at the controller period (witness functions do
+    not fire on a discrete plant's outputs, NOTES pitfall 2):
+
+    * idle -> active when |lateral_acc_filtered| > acc_threshold, or (the
+      improved trigger, ``speed_threshold > 0``) |lateral CoM speed| >
+      speed_threshold. The stepping direction is latched as the sign of the
+      signal that fired (condition i: step in the direction of the push).
+    * active -> idle when |lateral_acc_filtered| <= acc_threshold (and, with
+      the speed trigger, |lateral speed| <= release_speed), at least
+      ``min_active_time`` has passed, and the current step has finished: a
+      hip oscillator's y crossed from swing (<= 0) to stance (> 0) in this
+      update, i.e. a foot touched down.
+
+    Inputs:
+        lateral_acc_filtered (1, m/s^2, positive right).
+        lateral_velocity (1, m/s, positive right): CoM lateral speed.
+        hip_y (4): y of hip oscillators 1-4 (step boundaries).
+
+    State (discrete, 9): [active, direction, t_on, t_off, firings, y_prev(4)];
+        t_on / t_off are the last firing / release times (NaN before).
+
+    Outputs:
+        lm_enable (1): 1 while stepping (HopfNetwork's lm_enable).
+        step_direction (1): +1 right, -1 left, 0 while idle.
+        reflex_state (4): [active, direction, t_on, t_off].
+    """
+
+    def __init__(self, config: ReflexConfig, period: float):
+        super().__init__()
+        self.config = config
+        self.acc_port = self.DeclareVectorInputPort("lateral_acc_filtered", 1)
+        self.vel_port = self.DeclareVectorInputPort("lateral_velocity", 1)
+        self.hip_y_port = self.DeclareVectorInputPort("hip_y", 4)
+        x0 = np.zeros(STATE_SIZE)
+        x0[T_ON] = x0[T_OFF] = np.nan
+        self.state_index = self.DeclareDiscreteState(BasicVector(x0))
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+        xd = {self.xd_ticket()}
+        self.DeclareVectorOutputPort(
+            "lm_enable", 1, lambda c, o: o.SetAtIndex(0, self._x(c)[ACTIVE]),
+            prerequisites_of_calc=xd)
+        self.DeclareVectorOutputPort(
+            "step_direction", 1,
+            lambda c, o: o.SetAtIndex(0, self._x(c)[DIRECTION] * self._x(c)[ACTIVE]),
+            prerequisites_of_calc=xd)
+        self.DeclareVectorOutputPort(
+            "reflex_state", 4, lambda c, o: o.SetFromVector(self._x(c)[:4]),
+            prerequisites_of_calc=xd)
+
+    def _x(self, context):
+        return context.get_discrete_state(self.state_index).get_value()
+
+    def _update(self, context, discrete_state):
+        cfg = self.config
+        x = self._x(context).copy()
+        t = context.get_time()
+        acc = float(self.acc_port.Eval(context)[0])
+        vel = float(self.vel_port.Eval(context)[0]) if self.vel_port.HasValue(context) else 0.0
+        y = self.hip_y_port.Eval(context)
+        touchdown = bool(np.any((x[PREV_Y:] <= 0.0) & (y > 0.0)))
+        use_speed = cfg.speed_threshold > 0.0
+        if x[ACTIVE] < 0.5:
+            fire_acc = abs(acc) > cfg.acc_threshold
+            fire_vel = use_speed and abs(vel) > cfg.speed_threshold
+            if fire_acc or fire_vel:
+                x[ACTIVE] = 1.0
+                x[DIRECTION] = np.sign(acc) if fire_acc else np.sign(vel)
+                x[T_ON] = t
+                x[T_OFF] = np.nan
+                x[FIRINGS] += 1.0
+        else:
+            calm = abs(acc) <= cfg.acc_threshold
+            if use_speed:
+                calm = calm and abs(vel) <= cfg.release_speed
+            long_enough = t - x[T_ON] >= cfg.min_active_time
+            if calm and long_enough and touchdown:
+                x[ACTIVE] = 0.0
+                x[T_OFF] = t
+        x[PREV_Y:] = y
+        discrete_state.set_value(self.state_index, x)
