@@ -108,6 +108,179 @@ def cmd_trot(args) -> int:
     return 0
 
 
+PUSH_HEADLINE = ["fell", "fall_time", "recovered", "peak_filtered_lateral_acc",
+                 "reflex_on_time", "reflex_off_time", "lateral_steps", "roll_deg",
+                 "pitch_deg", "real_time_factor"]
+
+
+def _direction(text: str) -> float:
+    low = text.lower()
+    if low == "right":
+        return 0.0
+    if low == "left":
+        return 180.0
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not a direction: use left, right or an angle in degrees "
+            "(0 = right, 90 = forward, 180 = left)")
+    if not math.isfinite(value) or not -360.0 <= value <= 360.0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be an angle in [-360, 360]")
+    return value
+
+
+def _non_negative_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number")
+    if not math.isfinite(value) or value < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number >= 0")
+    return value
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer")
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} must be >= 1")
+    return value
+
+
+def _add_reflex(p: argparse.ArgumentParser) -> None:
+    from .config import STRATEGIES
+    p.add_argument("--no-reflex", action="store_true",
+                   help="the foundation's 4-oscillator trot, no reflex")
+    p.add_argument("--strategy", choices=STRATEGIES,
+                   help="how the LM joints step (default: the scenario's, 'brace')")
+
+
+def _push_scenario(args):
+    scenario = _scenario(args)
+    over = {"push.enabled": True}
+    if args.force is not None:
+        over["push.magnitude"] = args.force
+    if args.start is not None:
+        over["push.start"] = args.start
+    if args.duration is not None:
+        over["push.duration"] = args.duration
+    if args.direction is not None:
+        over["push.direction_deg"] = args.direction
+    if args.no_reflex:
+        over["reflex.enabled"] = False
+    if args.strategy:
+        over["reflex.strategy"] = args.strategy
+    if args.sim_time is None and not args.scenario:
+        over["simulation.sim_time"] = 8.0
+    return with_overrides(scenario, **over)
+
+
+def cmd_push(args) -> int:
+    from .simulate import simulate
+    scenario = _push_scenario(args)
+    update, close = _progress_bar(scenario.simulation.sim_time, args.quiet)
+    try:
+        result = simulate(scenario, progress=update)
+    finally:
+        close()
+    _emit(result.summary, args, PUSH_HEADLINE)
+    return 0
+
+
+def _fmt(v):
+    if v is None:
+        return "-"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        return f"{v:.3g}" if abs(v) < 100 else f"{v:.0f}"
+    if isinstance(v, list):
+        return "[" + ", ".join(_fmt(u) for u in v) + "]"
+    return str(v)
+
+
+def print_table(rows: list[dict], columns: list[tuple[str, str]]) -> None:
+    widths = [max(len(h), *(len(_fmt(r.get(k))) for r in rows)) for k, h in columns]
+    print("  ".join(h.ljust(w) for (_, h), w in zip(columns, widths)))
+    print("  ".join("-" * w for w in widths))
+    for r in rows:
+        print("  ".join(_fmt(r.get(k)).ljust(w) for (k, _), w in zip(columns, widths)))
+
+
+COMPARE_COLUMNS = [("controller", "controller"), ("fell", "fell"), ("fall_time", "fall t (s)"),
+                   ("recovered", "recovered"),
+                   ("peak_filtered_lateral_acc", "peak acc (m/s^2)"),
+                   ("reflex_on_time", "reflex on (s)"), ("reflex_off_time", "reflex off (s)"),
+                   ("lateral_steps", "steps"), ("roll_deg", "roll (deg)"),
+                   ("pitch_deg", "pitch (deg)")]
+
+
+def cmd_compare(args) -> int:
+    """The paper's comparison: the push without the reflex, with the paper's
+    strategy and with the default strategy."""
+    from .config import ReflexConfig
+    from .experiments.runs import run_many
+    base = _push_scenario(args)
+    default = ReflexConfig().strategy
+    variants = [("no reflex", {"reflex.enabled": False}),
+                ("reflex, paper", {"reflex.enabled": True, "reflex.strategy": "paper"})]
+    if default != "paper":
+        variants.append((f"reflex, {default} (default)",
+                         {"reflex.enabled": True, "reflex.strategy": default}))
+    scenarios = [with_overrides(base, **over) for _, over in variants]
+    summaries = run_many(scenarios, jobs=args.jobs)
+    rows = []
+    for (name, _), s in zip(variants, summaries):
+        rows.append(dict(controller=name, **s))
+    if args.json:
+        text = json.dumps(rows, indent=2)
+        if args.json == "-":
+            print(text)
+            return 0
+        Path(args.json).write_text(text + "\n")
+    p = base.push
+    print(f"{p.magnitude:g} N push at t = {p.start:g} s for {p.duration:g} s, "
+          f"direction {p.direction_deg:g} deg (0 = right), {base.simulation.sim_time:g} s simulated\n")
+    print_table(rows, COMPARE_COLUMNS)
+    return 0
+
+
+def cmd_limit(args) -> int:
+    from .experiments.limit import push_timings, robust_limit
+    scenario = _scenario(args)
+    over = {}
+    if args.no_reflex:
+        over["reflex.enabled"] = False
+    if args.strategy:
+        over["reflex.strategy"] = args.strategy
+    if args.duration is not None:
+        over["push.duration"] = args.duration
+    if args.direction is not None:
+        over["push.direction_deg"] = args.direction
+    if over:
+        scenario = with_overrides(scenario, **over)
+    timings = push_timings(scenario, args.timings)
+    bar = None
+    progress = None
+    if not args.quiet and sys.stderr.isatty():
+        from tqdm import tqdm
+        bar = tqdm(unit="sim", file=sys.stderr, desc="limit")
+        progress = bar.update
+    try:
+        result = robust_limit(scenario, timings=timings, jobs=args.jobs,
+                              max_force=args.max_force, progress=progress)
+    finally:
+        if bar is not None:
+            bar.close()
+    headline = ["max_force", "grid_limit", "simulations", "per_timing_limits",
+                "reflex_enabled", "strategy", "wall_time"]
+    _emit(result, args, headline)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="runner-drake",
@@ -117,6 +290,45 @@ def build_parser() -> argparse.ArgumentParser:
     trot = sub.add_parser("trot", help="simulate the steady CPG trot")
     _add_common(trot)
     trot.set_defaults(func=cmd_trot)
+
+    def push_args(p):
+        p.add_argument("--force", type=_non_negative_float, metavar="N",
+                       help="push magnitude (N); default 220 (the paper's)")
+        p.add_argument("--start", type=_non_negative_float, metavar="S",
+                       help="push start time (s); default 2.5")
+        p.add_argument("--duration", type=_positive_float, metavar="D",
+                       help="push duration (s); default 0.2")
+        p.add_argument("--direction", type=_direction, metavar="left|right|DEG",
+                       help="push direction; default right (the paper's +x)")
+
+    push = sub.add_parser("push", help="the paper's lateral push experiment")
+    _add_common(push)
+    push_args(push)
+    _add_reflex(push)
+    push.set_defaults(func=cmd_push)
+
+    compare = sub.add_parser(
+        "compare", help="the paper's comparison: the push with and without the reflex")
+    _add_common(compare)
+    push_args(compare)
+    compare.add_argument("--jobs", type=_positive_int, default=2, metavar="N",
+                         help="local processes (default 2)")
+    compare.set_defaults(func=cmd_compare, no_reflex=False, strategy=None)
+
+    limit = sub.add_parser("limit", help="the robust largest push withstood")
+    _add_common(limit)
+    _add_reflex(limit)
+    limit.add_argument("--duration", type=_positive_float, metavar="D",
+                       help="push duration (s); default 0.2")
+    limit.add_argument("--direction", type=_direction, metavar="left|right|DEG",
+                       help="push direction; default right")
+    limit.add_argument("--timings", type=_positive_int, default=6, metavar="N",
+                       help="push start times spread over one gait cycle (default 6)")
+    limit.add_argument("--max-force", type=_positive_float, default=600.0, metavar="N",
+                       help="stop the search here (N)")
+    limit.add_argument("--jobs", type=_positive_int, default=2, metavar="N",
+                       help="local processes (default 2)")
+    limit.set_defaults(func=cmd_limit)
     return parser
 
 

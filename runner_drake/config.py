@@ -247,6 +247,13 @@ class SimulationConfig(_Validated):
         "the torso touching the ground (its lowest corner below this height, m) "
         "is a fall"))
     stop_on_fall: bool = _param(True, doc="end the simulation at a fall")
+    recovery_window: float = _param(1.2, lo=0.0, lo_open=True, doc=(
+        "'recovered' looks at the last this-many seconds (s): two gait cycles"))
+    recovery_roll_deg: float = _param(3.0, lo=0.0, lo_open=True, doc=(
+        "'recovered': |roll| within this (deg) over the window; the normal trot "
+        "stays within about 2 deg"))
+    recovery_pitch_deg: float = _param(3.0, lo=0.0, lo_open=True, doc=(
+        "'recovered': |pitch| within this (deg) over the window"))
 
 
 STRATEGIES = ("paper", "widen", "brace")
@@ -287,15 +294,25 @@ class ReflexConfig(_Validated):
         "foot speed (m/s) of the bracing strategies' outward move"))
     return_speed: float = _param(0.5, lo=0.0, lo_open=True, doc=(
         "foot speed (m/s) at which braced feet return, during their swing only"))
+    yield_gain: float = _param(0.8, lo=0.0, hi=2.0, doc=(
+        "'brace': fraction of the roll-balance force limit m g r / z the LM "
+        "joints may brake with"))
+    stiff_when_wide: bool = _param(True, doc=(
+        "'brace': a planted wide push-side leg stops yielding"))
+    hold_reach: float = _param(0.8, lo=0.0, hi=1.0, doc=(
+        "'brace': a swinging push-side foot is put down once it is this "
+        "fraction of the way out"))
     hold_time: float = _param(0.03, lo=0.0, doc=(
         "time (s) in which 'brace' puts a push-side swing leg down and stops it"))
     brace_fraction: float = _param(1.0, lo=0.0, hi=1.0, doc=(
         "fraction of the foot reach the bracing strategies spread to"))
-    adapt_hip: bool = _param(True, doc=(
-        "apply the hip amplitude minimum of Eqs. 9-10 while stepping"))
-    max_knee_lift: float = _param(0.0, lo=0.0, hi=0.3, doc=(
-        "cap on the extra lift h_c of Eq. 11 (m); 0 = no cap (the paper). With a "
-        "measured roll acceleration Eq. 11 asks for lifts of tens of cm"))
+    adapt_hip: bool = _param(False, doc=(
+        "improved strategies: apply the hip amplitude minimum of Eqs. 9-10 "
+        "(the 'paper' strategy always does)"))
+    max_knee_lift: float = _param(0.05, lo=0.0, hi=0.3, doc=(
+        "improved strategies: cap on the extra lift h_c of Eq. 11 (m), 0 = no "
+        "cap; with a measured roll acceleration Eq. 11 asks for tens of cm. The "
+        "'paper' strategy never caps"))
     com_height: float = _param(0.0, lo=0.0, hi=2.0, doc=(
         "LIPM height z_g (m); 0 means the model's standing CoM height"))
 

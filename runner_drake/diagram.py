@@ -23,7 +23,7 @@ from .lipm import LateralStepPlanner
 from .model import JointIndex, RunnerGeometry, make_runner
 from .push import LateralPush
 from .reflex import ReflexTrigger
-from .sensing import CenterOfMass, TorsoImu, butterworth_lowpass
+from .sensing import CenterOfMass, FootKinematics, TorsoImu, butterworth_lowpass
 from .zmp import ZmpEstimator
 
 
@@ -116,6 +116,11 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> RunnerDiagram:
         est.input("contact_results", zmp.GetInputPort("contact_results"))
         est.output("zmp_lateral", zmp.GetOutputPort("zmp_lateral"))
         est.output("cop_lateral", zmp.GetOutputPort("cop_lateral"))
+        feet = systems["foot_kinematics"] = est.add(
+            "foot_kinematics", FootKinematics(plant, model, index))
+        est.input("state", feet.GetInputPort("state"))
+        est.output("feet_lateral", feet.GetOutputPort("feet_lateral"))
+        est.output("lm_joint_state", feet.GetOutputPort("lm_joint_state"))
 
     # --- longitudinal trot control ----------------------------------------
     trot = _Module("longitudinal_trot_control")
@@ -133,7 +138,7 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> RunnerDiagram:
         trot.input("mu", mapping.GetInputPort("mu"))
         trot.input("lm_enable", cpg.GetInputPort("lm_enable"))
         for name in ("knee_amplitude", "lm_slide_amplitude", "lm_foot_offset",
-                     "leg_hold"):
+                     "leg_hold", "lm_force_limit", "lm_joint_state"):
             trot.input(name, mapping.GetInputPort(name))
 
     ctrl = DiagramBuilder()
@@ -175,23 +180,28 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> RunnerDiagram:
         lat.input("hip_y", trigger.GetInputPort("hip_y"))
         lat.input("cpg_x", planner.GetInputPort("cpg_x"))
         lat.input("cpg_y", planner.GetInputPort("cpg_y"))
+        lat.input("feet_lateral", planner.GetInputPort("feet_lateral"))
         lat.output("lm_enable", trigger.GetOutputPort("lm_enable"))
         lat.output("reflex_state", trigger.GetOutputPort("reflex_state"))
-        for name in ("lm_slide_amplitude", "lm_foot_offset", "leg_hold", "plan"):
+        for name in ("lm_slide_amplitude", "lm_foot_offset", "leg_hold",
+                     "lm_force_limit", "plan"):
             lat.output(name, planner.GetOutputPort(name))
 
         # --- amplitude calculation ----------------------------------------
+        # The paper strategy uses Eqs. 9-13 as written; the improved ones
+        # may drop the hip minimum and cap the knee lift (ReflexConfig).
+        faithful = scenario.reflex.strategy == "paper"
         amp = _Module("amplitude_calculation")
         hip = systems["hip_amplitude"] = amp.add(
             "hip_amplitude",
             HipAmplitude(scenario.cpg.mu0, mapping.hip_amplitude0,
-                         scenario.gait.min_hip_amplitude if scenario.reflex.adapt_hip
+                         scenario.gait.min_hip_amplitude if faithful or scenario.reflex.adapt_hip
                          else 0.0, dt))
         knee = systems["knee_amplitude"] = amp.add(
             "knee_amplitude",
             KneeAmplitude(plant, model, geometry, scenario.gait.knee_amplitude,
                           mapping.hip_scale, scenario.cpg.swing_time, dt,
-                          scenario.reflex.max_knee_lift))
+                          0.0 if faithful else scenario.reflex.max_knee_lift))
         amp.builder.Connect(hip.GetOutputPort("mu"), knee.GetInputPort("mu"))
         amp.input("reflex_state", hip.GetInputPort("reflex_state"))
         amp.input("reflex_state", knee.GetInputPort("reflex_state"))
@@ -206,7 +216,7 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> RunnerDiagram:
         lat_d = ctrl.AddSystem(lat.build())
         amp_d = ctrl.AddSystem(amp.build())
         for name in ("lateral_acc_filtered", "com_lateral", "com_lateral_velocity",
-                     "zmp_lateral"):
+                     "zmp_lateral", "feet_lateral"):
             ctrl.Connect(est_d.GetOutputPort(name), lat_d.GetInputPort(name))
         ctrl.Connect(trot_d.GetOutputPort("cpg_x"), lat_d.GetInputPort("cpg_x"))
         ctrl.Connect(trot_d.GetOutputPort("cpg_y"), lat_d.GetInputPort("cpg_y"))
@@ -225,12 +235,16 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> RunnerDiagram:
         ctrl.Connect(amp_d.GetOutputPort("mu"), trot_d.GetInputPort("mu"))
         ctrl.Connect(amp_d.GetOutputPort("knee_amplitude"),
                      trot_d.GetInputPort("knee_amplitude"))
-        for name in ("lm_slide_amplitude", "lm_foot_offset", "leg_hold"):
+        for name in ("lm_slide_amplitude", "lm_foot_offset", "leg_hold",
+                     "lm_force_limit"):
             ctrl.Connect(lat_d.GetOutputPort(name), trot_d.GetInputPort(name))
-        for name in ("zmp_lateral", "cop_lateral", "com_lateral", "com_lateral_velocity"):
+        ctrl.Connect(est_d.GetOutputPort("lm_joint_state"),
+                     trot_d.GetInputPort("lm_joint_state"))
+        for name in ("zmp_lateral", "cop_lateral", "com_lateral", "com_lateral_velocity",
+                     "feet_lateral"):
             export(name, est_d.GetOutputPort(name))
         for name in ("reflex_state", "lm_slide_amplitude", "lm_foot_offset", "leg_hold",
-                     "plan"):
+                     "lm_force_limit", "plan"):
             export(name, lat_d.GetOutputPort(name))
         for name in ("mu", "knee_amplitude", "knee_lift"):
             export(name, amp_d.GetOutputPort(name))

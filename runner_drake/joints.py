@@ -20,6 +20,18 @@ def linkage_ratio(leg: str) -> float:
     return FORE_LINKAGE_RATIO if IS_FORE[leg] else HIND_LINKAGE_RATIO
 
 
+def limit_pd_force(q_d, v_d, q, v, kp, kd, limit):
+    """Targets whose PD force kp (q_d - q) + kd (v_d - v) stays within +-limit.
+
+    Where the force would exceed the limit, the target becomes
+    q_d' = q + F' / kp, v_d' = v with F' the force clipped to the limit.
+    """
+    force = kp * (q_d - q) + kd * (v_d - v)
+    over = np.abs(force) > limit
+    clipped = np.clip(force, -limit, limit)
+    return (np.where(over, q + clipped / kp, q_d), np.where(over, v, v_d))
+
+
 class JointMapping(LeafSystem):
     """Maps the CPG outputs to joint targets [q_d; v_d] for the in-plant PD.
 
@@ -51,6 +63,12 @@ class JointMapping(LeafSystem):
         leg_hold (4, optional): 0..1 per leg; 1 stops the leg's hip and knee
             at zero (foot down under the hip), for the 'brace' strategy;
             default 0.
+        lm_force_limit (4, N, optional): largest lateral force the in-plant PD
+            of each LM joint may exert; the target is moved towards the
+            measured state so that kp (q_d - q) + kd (v_d - v) stays within
+            it (compliant "yield"); default unlimited.
+        lm_joint_state (8, optional): measured LM positions (m) and
+            velocities (m/s); needed with lm_force_limit.
 
     Output:
         desired_state (24): [q_d; v_d] in the plant's actuator order (rad, rad/s).
@@ -85,6 +103,10 @@ class JointMapping(LeafSystem):
         self.lm_amp_port = self.DeclareVectorInputPort("lm_slide_amplitude", 4)
         self.lm_offset_port = self.DeclareVectorInputPort("lm_foot_offset", 4)
         self.hold_port = self.DeclareVectorInputPort("leg_hold", 4)
+        self.force_limit_port = self.DeclareVectorInputPort("lm_force_limit", 4)
+        self.lm_state_port = self.DeclareVectorInputPort("lm_joint_state", 8)
+        self.lm_kp = np.array([index.gains[(leg, "lm")][0] for leg in LEGS])
+        self.lm_kd = np.array([index.gains[(leg, "lm")][1] for leg in LEGS])
         self.DeclareVectorOutputPort("desired_state", 2 * na, self._calc)
 
     @staticmethod
@@ -129,6 +151,13 @@ class JointMapping(LeafSystem):
         foot_rate = self.ratio * slide_rate
         q_lm = -foot
         inside = (q_lm > self.lm_limits[0]) & (q_lm < self.lm_limits[1])
-        q[self.i_lm] = np.clip(q_lm, *self.lm_limits)
-        v[self.i_lm] = np.where(inside, -foot_rate, 0.0)
+        q_lm = np.clip(q_lm, *self.lm_limits)
+        v_lm = np.where(inside, -foot_rate, 0.0)
+        if self.force_limit_port.HasValue(context):
+            limit = self.force_limit_port.Eval(context)
+            meas = self.lm_state_port.Eval(context)
+            q_lm, v_lm = limit_pd_force(q_lm, v_lm, meas[:4], meas[4:],
+                                        self.lm_kp, self.lm_kd, limit)
+        q[self.i_lm] = q_lm
+        v[self.i_lm] = v_lm
         output.SetFromVector(np.concatenate([q, v]))

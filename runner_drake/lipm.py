@@ -78,8 +78,9 @@ def foot_reach(geometry, leg: str, slide_travel: float) -> float:
 # The planner.
 
 # Discrete state layout.
-AMP, OFFSET, XPREV, HOLD, PLAN = 0, 4, 8, 12, 16   # PLAN: [capture offset, step, steps]
-PLANNER_STATE = PLAN + 3
+AMP, OFFSET, XPREV, HOLD, LIMIT, PLAN = 0, 4, 8, 12, 16, 20
+PLANNER_STATE = PLAN + 3     # PLAN: [capture offset, step, steps]
+UNLIMITED = 1e9
 
 
 class LateralStepPlanner(LeafSystem):
@@ -108,32 +109,43 @@ class LateralStepPlanner(LeafSystem):
         paper: every leg's LM oscillator runs with the amplitude above: the
             swing pair steps toward the push in phase with the trot (both its
             feet, the far-side one inward), the stance pair sweeps back.
-        widen: no stepping; the push-side feet (the side the push drives the
-            body towards) move outward at ``brace_speed`` to
-            ``brace_fraction`` of their reach, stance or swing, widening the
-            support on the push side; the far-side feet stay where they are
-            (moving them inward would narrow the support, FINDINGS.md). When
-            the reflex ends the feet return at ``return_speed``, each only
-            while it swings, so no loaded foot drags the body.
-        brace: widen, and the push-side legs stop swinging (``leg_hold`` to 1
-            within ``hold_time``): a push-side foot in the air comes down at
-            once and both push-side feet stay planted under their hips while
-            the far-side legs trot on; released with the reflex.
+        widen: no LM oscillation; each push-side foot (the side the push
+            drives the body towards) moves outward at ``brace_speed`` to
+            ``brace_fraction`` of its reach while it swings, so it lands wide;
+            a loaded foot is not moved (moving it would push the body sideways
+            at ground level and roll it towards the push). The far-side feet
+            stay where they are (moving them inward would narrow the support,
+            FINDINGS.md). When the reflex ends the feet return at
+            ``return_speed``, each only while it swings.
+        brace: widen, and
+            * a push-side leg that swings is put down at once (``leg_hold``
+              to 1 within ``hold_time``: hip and knee to zero) and stays
+              planted, wide, until the reflex ends; the far-side legs trot on;
+            * every loaded LM joint yields: its lateral force is limited to
+              its share of F_max = yield_gain m g r / z, the largest lateral
+              ground force whose moment about the CoM (F z) the weight can
+              balance about the outermost loaded push-side foot at lateral
+              distance r (m g r). Braking harder than that is what rolls a
+              trotting robot over (r is ~0 on a trot diagonal), so the body
+              gives way until a wide foot is down, then brakes at the limit.
 
     Inputs:
         com_lateral (1, m), com_lateral_velocity (1, m/s), zmp_lateral (1, m):
             paper lateral coordinates (positive right).
         reflex_state (4): from ReflexTrigger.
         cpg_x (8), cpg_y (8): oscillator outputs.
+        feet_lateral (4, m): measured foot lateral positions (for 'brace').
 
-    State (discrete, 19): slide amplitude (4), foot offset (4), previous LM
-        oscillator x (4), leg hold (4), plan [capture offset (m), step A (m),
-        steps].
+    State (discrete, 23): slide amplitude (4), foot offset (4), previous LM
+        oscillator x (4), leg hold (4), LM force limit (4), plan [capture
+        offset (m), step A (m), steps].
 
     Outputs:
         lm_slide_amplitude (4, m): x_L amplitude per leg (JointMapping).
         lm_foot_offset (4, m): static lateral foot offset per leg, positive right.
         leg_hold (4): 0..1 per leg (JointMapping).
+        lm_force_limit (4, N): LM force limit per leg (JointMapping); 1e9
+            when unlimited.
         plan (3): [capture offset xd/q at touchdown (m), last step A (m),
             number of steps planned].
     """
@@ -144,6 +156,8 @@ class LateralStepPlanner(LeafSystem):
         self.config = config
         self.strategy = config.strategy
         z = config.com_height or geometry.standing_com_height
+        self.weight = geometry.total_mass * GRAVITY
+        self.com_height = z
         self.q = lipm_frequency(z)
         self.swing_time = swing_time
         self.w_sw = math.pi / swing_time
@@ -159,7 +173,10 @@ class LateralStepPlanner(LeafSystem):
         self.reflex_port = self.DeclareVectorInputPort("reflex_state", 4)
         self.x_port = self.DeclareVectorInputPort("cpg_x", 8)
         self.y_port = self.DeclareVectorInputPort("cpg_y", 8)
-        self.state_index = self.DeclareDiscreteState(PLANNER_STATE)
+        self.feet_port = self.DeclareVectorInputPort("feet_lateral", 4)
+        x0 = np.zeros(PLANNER_STATE)
+        x0[LIMIT:LIMIT + 4] = UNLIMITED
+        self.state_index = self.DeclareDiscreteState(BasicVector(x0))
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
         xd = {self.xd_ticket()}
         self.DeclareVectorOutputPort(
@@ -173,6 +190,10 @@ class LateralStepPlanner(LeafSystem):
         self.DeclareVectorOutputPort(
             "leg_hold", 4,
             lambda c, o: o.SetFromVector(self._x(c)[HOLD:HOLD + 4]),
+            prerequisites_of_calc=xd)
+        self.DeclareVectorOutputPort(
+            "lm_force_limit", 4,
+            lambda c, o: o.SetFromVector(self._x(c)[LIMIT:LIMIT + 4]),
             prerequisites_of_calc=xd)
         self.DeclareVectorOutputPort(
             "plan", 3, lambda c, o: o.SetFromVector(self._x(c)[PLAN:PLAN + 3]),
@@ -223,27 +244,45 @@ class LateralStepPlanner(LeafSystem):
                 else:
                     s[AMP + i] = 0.0
         else:   # widen, brace
-            cfg = self.config
-            push_side = self.right == direction
-            offset = s[OFFSET:OFFSET + 4]
-            out = push_side & active
-            swinging = y[:4] < 0.0
-            target = np.where(out, direction * cfg.brace_fraction * self.reach, 0.0)
-            step = np.where(out, cfg.brace_speed * self.period,
-                            np.where(swinging, cfg.return_speed * self.period, 0.0))
-            offset += np.clip(target - offset, -step, step)
-            if self.strategy == "brace":
-                rate = self.period / cfg.hold_time if cfg.hold_time > 0 else 1.0
-                hold_target = (active & push_side).astype(float)
-                hold = s[HOLD:HOLD + 4]
-                hold += np.clip(hold_target - hold, -rate, rate)
-            if active and s[PLAN + 2] == 0.0:
-                com = float(self.com_port.Eval(context)[0])
-                vel = float(self.vel_port.Eval(context)[0])
-                s[PLAN] = capture_point(com, vel, self.q) - com
-                s[PLAN + 1] = float(direction * self.config.brace_fraction * self.reach.max())
-                s[PLAN + 2] = 1.0
-            if not active:
-                s[PLAN + 2] = 0.0
+            self._update_brace(context, s, active, direction, y[:4])
         s[XPREV:XPREV + 4] = np.where(x_lm == 0.0, s[XPREV:XPREV + 4], x_lm)
         discrete_state.set_value(self.state_index, s)
+
+    def _update_brace(self, context, s, active, direction, y_hip):
+        cfg = self.config
+        push_side = self.right == direction
+        swinging = y_hip < 0.0
+        offset = s[OFFSET:OFFSET + 4]
+        hold = s[HOLD:HOLD + 4]
+        out = push_side & active & (swinging | (hold > 0.0))
+        target = np.where(out, direction * cfg.brace_fraction * self.reach, 0.0)
+        step = np.where(out, cfg.brace_speed * self.period,
+                        np.where(swinging, cfg.return_speed * self.period, 0.0))
+        offset += np.clip(target - offset, -step, step)
+        limit = np.full(4, UNLIMITED)
+        if self.strategy == "brace":
+            rate = self.period / cfg.hold_time if cfg.hold_time > 0 else 1.0
+            far_enough = np.abs(offset) >= cfg.hold_reach * cfg.brace_fraction * self.reach
+            hold_target = (push_side & active & ((swinging & far_enough) | (hold > 0.0))
+                           ).astype(float)
+            hold += np.clip(hold_target - hold, -rate, rate)
+            if active:
+                feet = self.feet_port.Eval(context)
+                com = float(self.com_port.Eval(context)[0])
+                loaded = ~swinging | (hold >= 1.0)
+                edge = direction * (feet - com)
+                r = max(0.0, float(np.max(np.where(loaded & push_side, edge, 0.0))))
+                f_max = cfg.yield_gain * self.weight * r / self.com_height
+                share = f_max / max(1, int(np.count_nonzero(loaded)))
+                limit = np.where(loaded, share, UNLIMITED)
+                if cfg.stiff_when_wide:
+                    limit = np.where(push_side & (hold >= 1.0), UNLIMITED, limit)
+        s[LIMIT:LIMIT + 4] = limit
+        if active and s[PLAN + 2] == 0.0:
+            com = float(self.com_port.Eval(context)[0])
+            vel = float(self.vel_port.Eval(context)[0])
+            s[PLAN] = capture_point(com, vel, self.q) - com
+            s[PLAN + 1] = float(direction * cfg.brace_fraction * self.reach.max())
+            s[PLAN + 2] = 1.0
+        if not active:
+            s[PLAN + 2] = 0.0

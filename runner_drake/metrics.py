@@ -107,5 +107,81 @@ def summarize(built, logs, *, wall_time, end_time, fall, diverged) -> dict:
         settle_time=sim.settle_time,
         time_step=scenario.plant.time_step,
         contact_approximation=scenario.plant.discrete_contact_approximation,
+        reflex_enabled=scenario.reflex.enabled,
+        strategy=scenario.reflex.strategy if scenario.reflex.enabled else None,
     )
+    if scenario.push.enabled:
+        p = scenario.push
+        summary.update(push_force=p.magnitude, push_start=p.start,
+                       push_duration=p.duration, push_direction_deg=p.direction_deg,
+                       push_impulse=p.magnitude * p.duration)
+        summary["steady_roll_deg"] = summary["roll_deg"]
+        summary["steady_pitch_deg"] = summary["pitch_deg"]
+        summary.update(reflex_summary(built, logs, summary))
     return summary
+
+
+def _first_finite(values):
+    finite = values[np.isfinite(values)]
+    return float(finite[0]) if finite.size else None
+
+
+def reflex_summary(built, logs, summary) -> dict:
+    """Push and reflex keys of the summary (see README): peak filtered
+    lateral acceleration, reflex on/off times, lateral steps, whole-run
+    attitude ranges and ``recovered``."""
+    scenario = built.scenario
+    sim = scenario.simulation
+    t_r, rpy = logs["rpy"]
+    t_f, acc_f = logs["lateral_acc_filtered"]
+    push = scenario.push
+    out = {}
+    after = t_f >= (push.start if push.enabled else 0.0)
+    out["peak_filtered_lateral_acc"] = (float(np.max(np.abs(acc_f[0, after])))
+                                        if after.any() else None)
+    out["roll_deg"] = _band(np.degrees(rpy[0]))
+    out["pitch_deg"] = _band(np.degrees(rpy[1]))
+    active_end = False
+    reflex_on = reflex_off = None
+    steps = 0
+    firings = 0
+    if "reflex_state" in logs:
+        t_s, rs = logs["reflex_state"]
+        active = rs[0] > 0.5
+        active_end = bool(active[-1]) if active.size else False
+        on_edges = np.where(active[1:] & ~active[:-1])[0] + 1
+        off_edges = np.where(~active[1:] & active[:-1])[0] + 1
+        firings = int(len(on_edges) + (1 if active.size and active[0] else 0))
+        reflex_on = _first_finite(rs[2, on_edges]) if len(on_edges) else None
+        if reflex_on is not None and not active_end and len(off_edges):
+            reflex_off = float(rs[3, off_edges[-1]])
+        # Lateral steps: touchdowns (hip y from swing to stance) while the
+        # reflex is active of feet displaced sideways by more than 2 cm.
+        t_y, y = logs["cpg_y"]
+        t_x, x = logs["plant_state"]
+        lm = np.array([x[built.index.position[(leg, "lm")]] for leg in ("lf", "rf", "rh", "lh")])
+        for i in range(4):
+            td = np.where((y[i, :-1] <= 0) & (y[i, 1:] > 0))[0] + 1
+            for k in td:
+                j = min(np.searchsorted(t_x, t_y[k]), len(t_x) - 1)
+                js = min(np.searchsorted(t_s, t_y[k]), len(t_s) - 1)
+                if active[js] and abs(lm[i, j]) > 0.02:
+                    steps += 1
+    out["reflex_on_time"] = reflex_on
+    out["reflex_off_time"] = reflex_off
+    out["reflex_firings"] = firings
+    out["reflex_active_at_end"] = active_end
+    out["lateral_steps"] = steps
+    # Recovered: upright, stepping over, attitude back in the trot's band.
+    window = t_r >= (t_r[-1] - sim.recovery_window) if t_r.size else t_r
+    calm = (t_f >= (t_f[-1] - sim.recovery_window)) if t_f.size else t_f
+    ran_long_enough = summary["sim_time"] >= summary["requested_sim_time"] - 1e-9
+    upright_band = bool(
+        window.any()
+        and np.max(np.abs(np.degrees(rpy[0, window]))) <= sim.recovery_roll_deg
+        and np.max(np.abs(np.degrees(rpy[1, window]))) <= sim.recovery_pitch_deg)
+    quiet = bool(calm.any() and np.max(np.abs(acc_f[0, calm])) <= scenario.reflex.acc_threshold)
+    out["recovered"] = bool(not summary["fell"] and not summary["diverged"]
+                            and ran_long_enough and not active_end
+                            and upright_band and quiet)
+    return out

@@ -259,10 +259,11 @@ class JointIndex:
     velocity: dict      # (leg, kind) -> index into the full v vector
     actuator: dict      # (leg, kind) -> index into the model's actuation / desired state
     num_actuators: int
+    gains: dict         # (leg, kind) -> (kp, kd) of the in-plant PD
 
     @staticmethod
     def from_plant(plant, model) -> "JointIndex":
-        pos, vel, act = {}, {}, {}
+        pos, vel, act, gains = {}, {}, {}, {}
         actuated = plant.GetJointActuatorIndices(model)
         order = {int(a): k for k, a in enumerate(actuated)}
         for leg in LEGS:
@@ -273,7 +274,9 @@ class JointIndex:
                 actuator = plant.GetJointActuatorByName(
                     f"{leg}_{kind}_actuator", model)
                 act[(leg, kind)] = order[int(actuator.index())]
-        return JointIndex(pos, vel, act, len(actuated))
+                g = actuator.get_controller_gains()
+                gains[(leg, kind)] = (g.p, g.d)
+        return JointIndex(pos, vel, act, len(actuated), gains)
 
 
 def make_runner(builder, plant_config: PlantConfig):

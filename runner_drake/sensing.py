@@ -159,3 +159,39 @@ class CenterOfMass(LeafSystem):
         output.SetFromVector(
             self.plant.CalcCenterOfMassTranslationalVelocityInWorld(
                 self._ctx, self.models))
+
+
+class FootKinematics(LeafSystem):
+    """Feet and LM joints from the plant state.
+
+    Input: state (nq + nv).
+    Outputs:
+        feet_lateral (4, m): each foot centre's lateral position (the paper's
+            x, positive right, world), legs 1 LF, 2 RF, 3 RH, 4 LH.
+        lm_joint_state (8): LM joint positions (m, positive left) and
+            velocities (m/s) of legs 1-4.
+    """
+
+    def __init__(self, plant, model, index):
+        super().__init__()
+        from .frames import LEGS
+        self.plant = plant
+        self._ctx = plant.CreateDefaultContext()
+        self.feet = [plant.GetBodyByName(f"{leg}_foot", model) for leg in LEGS]
+        self.nq = plant.num_positions()
+        self.iq = np.array([index.position[(leg, "lm")] for leg in LEGS])
+        self.iv = np.array([index.velocity[(leg, "lm")] for leg in LEGS]) + self.nq
+        n = plant.num_positions() + plant.num_velocities()
+        self.state_port = self.DeclareVectorInputPort("state", n)
+        self.DeclareVectorOutputPort("feet_lateral", 4, self._calc_feet)
+        self.DeclareVectorOutputPort("lm_joint_state", 8, self._calc_lm)
+
+    def _calc_feet(self, context, output):
+        x = self.state_port.Eval(context)
+        self.plant.SetPositions(self._ctx, x[:self.nq])
+        output.SetFromVector([LATERAL_AXIS @ f.EvalPoseInWorld(self._ctx).translation()
+                              for f in self.feet])
+
+    def _calc_lm(self, context, output):
+        x = self.state_port.Eval(context)
+        output.SetFromVector(np.concatenate([x[self.iq], x[self.iv]]))

@@ -1,0 +1,1 @@
+"""Experiments built on :func:`runner_drake.simulate.simulate`."""

@@ -1,0 +1,94 @@
+"""The robust largest push withstood.
+
+The largest magnitude M (5 N resolution) such that M and every smaller
+magnitude on a 10 N grid are withstood (no fall) at each of the push start
+times, spread over one gait cycle. Non-monotone outcomes (a larger push
+passing where a smaller one failed) cannot inflate the figure: every grid
+value below it is checked at every timing.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..config import Scenario
+from .runs import make_pool, push_scenario, run_many
+
+
+def push_timings(scenario: Scenario, count: int = 6, first: float = 2.5):
+    """``count`` push start times spread evenly over one gait cycle from ``first``."""
+    T = scenario.cpg.gait_period
+    return [round(first + k * T / count, 6) for k in range(count)]
+
+
+def withstood(summary: dict) -> bool:
+    return summary.get("fell") is False and not summary.get("diverged", False)
+
+
+def robust_limit(base: Scenario, *, timings=None, grid: float = 10.0,
+                 resolution: float = 5.0, max_force: float = 600.0, jobs: int = 1,
+                 after: float = 2.0, progress=None) -> dict:
+    """Measures the robust limit for ``base`` (its reflex and push settings)."""
+    timings = list(timings or push_timings(base))
+    wall0 = time.perf_counter()
+    results = {}        # (magnitude, timing) -> summary
+    pool = make_pool(jobs)
+
+    def run(pairs):
+        pairs = [p for p in pairs if p not in results]
+        scen = [push_scenario(base, magnitude=m, start=t, after=after) for m, t in pairs]
+        for p, s in zip(pairs, run_many(scen, jobs=jobs, progress=progress, pool=pool)):
+            results[p] = s
+    try:
+        return _search(base, timings, grid, resolution, max_force, run, results, wall0)
+    finally:
+        if pool is not None:
+            pool.shutdown()
+
+
+def _search(base, timings, grid, resolution, max_force, run, results, wall0):
+
+    # Ascend the grid, all timings of one magnitude at a time (in parallel).
+    per_timing = {t: None for t in timings}      # largest grid value withstood with all below
+    alive = list(timings)
+    m = grid
+    while alive and m <= max_force + 1e-9:
+        run([(m, t) for t in alive])
+        for t in list(alive):
+            if withstood(results[(m, t)]):
+                per_timing[t] = m
+            else:
+                alive.remove(t)
+        m += grid
+    grid_limit = min((v or 0.0) for v in per_timing.values())
+    # The 5 N step above the robust grid value, at every timing.
+    max_withstood = grid_limit
+    cand = grid_limit + resolution
+    run([(cand, t) for t in timings])
+    if all(withstood(results[(cand, t)]) for t in timings):
+        max_withstood = cand
+    per_timing_5 = {}
+    for t in timings:
+        g = per_timing[t] or 0.0
+        cand = g + resolution
+        if (cand, t) in results:
+            per_timing_5[t] = cand if withstood(results[(cand, t)]) else g
+        else:
+            per_timing_5[t] = g
+    return dict(
+        max_force=float(max_withstood),
+        grid_limit=float(grid_limit),
+        simulations=len(results),
+        timings=timings,
+        per_timing_limits={f"{t:.4f}": float(v) for t, v in per_timing_5.items()},
+        per_timing_grid_limits={f"{t:.4f}": float(v or 0.0) for t, v in per_timing.items()},
+        duration=base.push.duration,
+        reflex_enabled=base.reflex.enabled,
+        strategy=base.reflex.strategy if base.reflex.enabled else None,
+        wall_time=time.perf_counter() - wall0,
+        outcomes=[dict(force=m, start=t, withstood=withstood(s), fell=s.get("fell"),
+                       error=s.get("error"))
+                  for (m, t), s in sorted(results.items())],
+    )

@@ -1,0 +1,70 @@
+"""Running many scenarios: one at a time or on local processes."""
+
+from __future__ import annotations
+
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor, as_completed
+
+from ..config import Scenario, with_overrides
+
+
+def push_scenario(base: Scenario, *, magnitude: float, start: float,
+                  duration: float | None = None, direction_deg: float | None = None,
+                  reflex: bool | None = None, strategy: str | None = None,
+                  after: float = 2.5) -> Scenario:
+    """``base`` with a push, simulated until ``after`` seconds past its end."""
+    overrides = {"push.enabled": True, "push.magnitude": float(magnitude),
+                 "push.start": float(start)}
+    if duration is not None:
+        overrides["push.duration"] = float(duration)
+    if direction_deg is not None:
+        overrides["push.direction_deg"] = float(direction_deg)
+    if reflex is not None:
+        overrides["reflex.enabled"] = bool(reflex)
+    if strategy is not None:
+        overrides["reflex.strategy"] = strategy
+    s = with_overrides(base, **overrides)
+    end = s.push.start + s.push.duration + after
+    return with_overrides(s, **{"simulation.sim_time": end})
+
+
+def summary_of(scenario: Scenario) -> dict:
+    """Simulates one scenario; a failure to simulate is a result too."""
+    from ..simulate import simulate
+    try:
+        return simulate(scenario).summary
+    except Exception as e:   # recorded, never fatal for a batch
+        return {"error": f"{type(e).__name__}: {e}", "fell": None}
+
+
+def make_pool(jobs: int):
+    """A pool of ``jobs`` local worker processes (None for jobs <= 1)."""
+    if jobs <= 1:
+        return None
+    return ProcessPoolExecutor(max_workers=jobs,
+                               mp_context=multiprocessing.get_context("spawn"))
+
+
+def run_many(scenarios, jobs: int = 1, progress=None, pool=None):
+    """Summaries of ``scenarios`` in order, on ``jobs`` local processes (or
+    on ``pool``, kept open by the caller across batches)."""
+    scenarios = list(scenarios)
+    results = [None] * len(scenarios)
+    if pool is None and jobs <= 1:
+        for i, s in enumerate(scenarios):
+            results[i] = summary_of(s)
+            if progress:
+                progress(1)
+        return results
+    own = pool is None
+    pool = pool or make_pool(jobs)
+    try:
+        futures = {pool.submit(summary_of, s): i for i, s in enumerate(scenarios)}
+        for f in as_completed(futures):
+            results[futures[f]] = f.result()
+            if progress:
+                progress(1)
+    finally:
+        if own:
+            pool.shutdown()
+    return results

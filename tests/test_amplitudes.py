@@ -1,0 +1,111 @@
+"""Amplitude calculators (Eqs. 9-13) against hand-computed values."""
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.systems.framework import DiagramBuilder
+
+from helpers import step_discrete
+from runner_drake.amplitudes import (
+    HipAmplitude,
+    KneeAmplitude,
+    adapted_mu,
+    hip_amplitude,
+    knee_lift_drop,
+    min_knee_amplitude,
+    speed_from_hip_amplitude,
+)
+from runner_drake.config import PlantConfig
+from runner_drake.model import make_runner
+
+
+def test_eq10_hip_amplitude_by_hand():
+    # v = 0.25 m/s, T = 0.6 s: s = 0.075 m; d = 0.329 m: A_h = atan(0.0375 / 0.329).
+    assert hip_amplitude(0.25, 0.6, 0.329) == pytest.approx(math.atan(0.0375 / 0.329))
+    assert speed_from_hip_amplitude(hip_amplitude(0.4, 0.6, 0.3), 0.6, 0.3) == pytest.approx(0.4)
+
+
+def test_eq10_mu_adaptation():
+    assert adapted_mu(1.0, 0.1, 0.174) == pytest.approx((0.174 / 0.1) ** 2)
+    assert adapted_mu(1.0, 0.2, 0.174) == 1.0
+    assert adapted_mu(2.0, 0.174, 0.174) == 2.0
+
+
+def test_eq11_and_eq13_by_hand():
+    # h_c = 1/2 alpha t_sw^2 l_c
+    assert knee_lift_drop(4.0, 0.3, 0.25) == pytest.approx(0.5 * 4.0 * 0.09 * 0.25)
+    d, a_h, l_h, th, l_k, ga, h = 0.329, 0.174, 0.19, math.radians(30), 0.19, math.radians(30), 0.045
+    expected = math.acos((d * math.cos(a_h) - l_h * math.cos(th) - h) / l_k) - ga
+    assert min_knee_amplitude(d, a_h, l_h, th, l_k, ga, h) == pytest.approx(expected)
+    # No extra lift at the standing posture with A_h = 0: A_kmin = 0.
+    d0 = l_h * math.cos(th) + l_k * math.cos(ga)
+    assert min_knee_amplitude(d0, 0.0, l_h, th, l_k, ga, 0.0) == pytest.approx(0.0, abs=1e-9)
+
+
+def test_hip_amplitude_changes_mu_only_at_zero_crossings():
+    hip = HipAmplitude(1.0, 0.1, 0.174, 1e-3)
+    ctx = hip.CreateDefaultContext()
+    x = np.array([0.5, -0.5, 0.5, -0.5, 0, 0, 0, 0])
+    step_discrete(hip, ctx, 0.0, reflex_state=[0, 0, 0, 0], cpg_x=x)
+    step_discrete(hip, ctx, 0.001, reflex_state=[1, 1, 0, 0], cpg_x=x)
+    np.testing.assert_allclose(hip.GetOutputPort("mu").Eval(ctx), 1.0)
+    # Leg 1 crosses zero: only its mu changes, to mu0 (A_hmin / A_h0)^2.
+    x2 = x.copy()
+    x2[0] = -0.01
+    step_discrete(hip, ctx, 0.002, reflex_state=[1, 1, 0, 0], cpg_x=x2)
+    mu = hip.GetOutputPort("mu").Eval(ctx)
+    assert mu[0] == pytest.approx((0.174 / 0.1) ** 2)
+    np.testing.assert_allclose(mu[1:], 1.0)
+
+
+@pytest.fixture(scope="module")
+def runner():
+    builder = DiagramBuilder()
+    return make_runner(builder, PlantConfig())
+
+
+def test_knee_amplitude_at_lift_off_by_hand(runner):
+    plant, sg, model, geo, index = runner
+    hip_scale = 0.1134
+    knee = KneeAmplitude(plant, model, geo, 0.35, hip_scale, 0.3, 1e-3)
+    ctx = knee.CreateDefaultContext()
+    pctx = plant.CreateDefaultContext()
+    from pydrake.math import RigidTransform
+    plant.SetFreeBodyPose(pctx, plant.GetBodyByName("torso", model),
+                          RigidTransform([0, 0, geo.standing_height]))
+    state = plant.GetPositionsAndVelocities(pctx)
+    common = dict(reflex_state=[1, 1, 0, 0], roll_acc=5.0, mu=np.ones(8), state=state)
+    y_before = np.array([0.01, -0.5, 0.01, -0.5, 0, 0, 0, 0])
+    y_after = np.array([0.01, -0.5, -0.01, -0.5, 0, 0, 0, 0])     # leg 3 (RH) lifts
+    step_discrete(knee, ctx, 0.0, cpg_y=y_before, **common)
+    step_discrete(knee, ctx, 0.001, cpg_y=y_after, **common)
+    a_k = knee.GetOutputPort("knee_amplitude").Eval(ctx)
+    # RH: distance to the support line RF-LH through the body centre, at the
+    # standing posture: |cross(u, w)| / |u| with hips at (+-0.24, +-0.15).
+    u = np.array([-0.48, 0.30])
+    w = np.array([-0.48, 0.0])
+    l_c = abs(u[0] * w[1] - u[1] * w[0]) / np.linalg.norm(u)
+    h_c = 0.5 * 5.0 * 0.3 ** 2 * l_c          # positive roll: the right foot drops
+    g = geo.legs["rh"]
+    expected = min_knee_amplitude(g.hip_to_foot, hip_scale, g.thigh_length, g.thigh_angle,
+                                  g.shank_length, g.shank_angle, h_c)
+    assert expected > 0.35
+    assert a_k[2] == pytest.approx(expected, rel=1e-6)
+    assert knee.GetOutputPort("knee_lift").Eval(ctx)[2] == pytest.approx(h_c, rel=1e-6)
+    np.testing.assert_allclose(a_k[[0, 1, 3]], 0.35)      # no lift-off: unchanged
+    # A left foot lifting while the body rolls right rises: no extra lift.
+    knee2 = KneeAmplitude(plant, model, geo, 0.35, hip_scale, 0.3, 1e-3)
+    c2 = knee2.CreateDefaultContext()
+    yb = np.array([0.01, 0.5, 0.5, 0.5, 0, 0, 0, 0])
+    ya = np.array([-0.01, 0.5, 0.5, 0.5, 0, 0, 0, 0])    # leg 1 (LF) lifts
+    step_discrete(knee2, c2, 0.0, cpg_y=yb, **common)
+    step_discrete(knee2, c2, 0.001, cpg_y=ya, **common)
+    assert knee2.GetOutputPort("knee_amplitude").Eval(c2)[0] == pytest.approx(0.35)
+
+
+def test_knee_lift_cap(runner):
+    plant, sg, model, geo, index = runner
+    knee = KneeAmplitude(plant, model, geo, 0.35, 0.1134, 0.3, 1e-3, max_lift=0.05)
+    _, h_c = knee.amplitude_for(2, 200.0, 0.25, 1.0)
+    assert h_c == pytest.approx(0.05)

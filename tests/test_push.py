@@ -1,0 +1,54 @@
+"""LateralPush: an externally applied force in a time window."""
+
+import numpy as np
+import pytest
+from pydrake.systems.framework import DiagramBuilder
+
+from runner_drake.config import PlantConfig, PushConfig
+from runner_drake.model import make_runner
+from runner_drake.push import LateralPush, push_direction_world
+
+
+@pytest.fixture(scope="module")
+def plant():
+    return make_runner(DiagramBuilder(), PlantConfig())[0]
+
+
+def force(push, t):
+    ctx = push.CreateDefaultContext()
+    ctx.SetTime(t)
+    (f,) = push.GetOutputPort("spatial_forces").Eval(ctx)
+    return f, push.GetOutputPort("force").Eval(ctx)
+
+
+def test_force_in_the_window_only(plant):
+    push = LateralPush(plant, PushConfig(enabled=True, magnitude=220.0, start=2.5,
+                                         duration=0.2))
+    for t, expected in ((2.49, 0.0), (2.5, 220.0), (2.69, 220.0), (2.7, 0.0)):
+        f, vec = force(push, t)
+        assert np.linalg.norm(f.F_Bq_W.translational()) == pytest.approx(expected)
+        np.testing.assert_allclose(vec, f.F_Bq_W.translational())
+        np.testing.assert_allclose(f.F_Bq_W.rotational(), 0.0)
+
+
+def test_directions(plant):
+    np.testing.assert_allclose(push_direction_world(0.0), [0, -1, 0], atol=1e-12)    # right
+    np.testing.assert_allclose(push_direction_world(180.0), [0, 1, 0], atol=1e-12)   # left
+    np.testing.assert_allclose(push_direction_world(90.0), [1, 0, 0], atol=1e-12)    # forward
+    push = LateralPush(plant, PushConfig(enabled=True, magnitude=100.0, direction_deg=180.0))
+    _, vec = force(push, 2.6)
+    np.testing.assert_allclose(vec, [0, 100.0, 0], atol=1e-9)
+
+
+def test_applied_at_the_torso_com_plus_offset(plant):
+    torso = plant.GetBodyByName("torso")
+    push = LateralPush(plant, PushConfig(enabled=True, offset=[0.0, 0.0, 0.05]))
+    f, _ = force(push, 2.6)
+    assert f.body_index == torso.index()
+    np.testing.assert_allclose(f.p_BoBq_B, torso.default_com() + [0, 0, 0.05])
+
+
+def test_disabled_push_is_zero(plant):
+    push = LateralPush(plant, PushConfig(enabled=False))
+    _, vec = force(push, 2.6)
+    np.testing.assert_allclose(vec, 0.0)

@@ -1,0 +1,97 @@
+"""ReflexTrigger on synthetic signals: fire and release times."""
+
+import math
+
+import numpy as np
+import pytest
+
+from helpers import step_discrete
+from runner_drake.config import ReflexConfig
+from runner_drake.reflex import ReflexTrigger
+
+DT = 1e-3
+T = 0.6
+
+
+def hip_y(t):
+    """A trot: legs 1, 3 touch down at t = 0, 0.6, ...; legs 2, 4 at 0.3, 0.9, ..."""
+    s = math.sin(2 * math.pi * t / T)
+    return [s, -s, s, -s]
+
+
+def run(config, acc, vel=lambda t: 0.0, t_end=3.0):
+    trig = ReflexTrigger(config, DT)
+    ctx = trig.CreateDefaultContext()
+    log = []
+    for k in range(int(round(t_end / DT)) + 1):
+        t = k * DT
+        step_discrete(trig, ctx, t, lateral_acc_filtered=acc(t),
+                      lateral_velocity=vel(t), hip_y=hip_y(t))
+        log.append((t, *trig.GetOutputPort("reflex_state").Eval(ctx),
+                    trig.GetOutputPort("step_direction").Eval(ctx)[0]))
+    return np.array(log)
+
+
+def fire_and_release(log):
+    active = log[:, 1] > 0.5
+    on = log[np.argmax(active), 0] if active.any() else None
+    off_idx = np.where(active[:-1] & ~active[1:])[0]
+    off = log[off_idx[0] + 1, 0] if len(off_idx) else None
+    return on, off
+
+
+def pulse(t0, t1, value):
+    return lambda t: value if t0 <= t < t1 else 0.5
+
+
+def test_fires_above_threshold_and_releases_at_the_next_touchdown():
+    cfg = ReflexConfig(speed_threshold=0.0)
+    log = run(cfg, pulse(1.0, 1.3, 3.0))
+    on, off = fire_and_release(log)
+    assert on == pytest.approx(1.0)
+    # Calm from 1.3 s; touchdowns at 1.2 (legs 1, 3), 1.5 (legs 2, 4): the
+    # step in progress at 1.3 s ends at 1.5 s.
+    assert off == pytest.approx(1.5, abs=2 * DT)
+    # Direction of the push latched (+1 right); t_on / t_off recorded.
+    assert log[np.argmin(np.abs(log[:, 0] - 1.1)), 5] == 1.0
+    assert log[-1, 3] == pytest.approx(1.0)
+    assert log[-1, 4] == pytest.approx(off, abs=2 * DT)
+
+
+def test_below_threshold_never_fires():
+    log = run(ReflexConfig(speed_threshold=0.0), pulse(1.0, 1.3, 2.49))
+    assert not (log[:, 1] > 0.5).any()
+    assert math.isnan(log[-1, 3])
+
+
+def test_push_from_the_left_latches_negative_direction():
+    log = run(ReflexConfig(speed_threshold=0.0), pulse(1.0, 1.3, -4.0))
+    on, off = fire_and_release(log)
+    assert on == pytest.approx(1.0)
+    during = log[(log[:, 0] > 1.0) & (log[:, 0] < off)]
+    assert np.all(during[:, 2] == -1.0)
+    assert np.all(during[:, 5] == -1.0)
+
+
+def test_speed_trigger_fires_only_when_enabled():
+    vel = lambda t: 0.5 if 1.0 <= t < 1.1 else 0.0
+    calm = lambda t: 0.0
+    on, _ = fire_and_release(run(ReflexConfig(speed_threshold=0.25), calm, vel))
+    assert on == pytest.approx(1.0)
+    assert fire_and_release(run(ReflexConfig(speed_threshold=0.0), calm, vel))[0] is None
+
+
+def test_release_waits_for_speed_and_min_active_time():
+    cfg = ReflexConfig(speed_threshold=0.25, release_speed=0.2, min_active_time=0.8)
+    vel = lambda t: 0.5 if 1.0 <= t < 1.1 else 0.0
+    on, off = fire_and_release(run(cfg, lambda t: 0.0, vel))
+    # Calm at 1.1 s, but stepping lasts 0.8 s: the touchdown of legs 1, 3 at
+    # 1.8 s ends it (not the one at 1.5 s).
+    assert on == pytest.approx(1.0)
+    assert off == pytest.approx(1.8, abs=2 * DT)
+
+
+def test_stays_active_while_acceleration_is_high():
+    log = run(ReflexConfig(speed_threshold=0.0), pulse(1.0, 2.65, 3.0))
+    on, off = fire_and_release(log)
+    assert off == pytest.approx(2.7, abs=2 * DT)
