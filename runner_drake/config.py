@@ -282,6 +282,10 @@ class ReflexConfig(_Validated):
     speed_threshold: float = _param(0.25, lo=0.0, doc=(
         "also fire when |lateral CoM speed| exceeds this (m/s); 0 disables "
         "(the paper's trigger is the acceleration alone)"))
+    raw_acc_threshold: float = _param(6.0, lo=0.0, doc=(
+        "also fire when the unfiltered lateral acceleration exceeds this "
+        "(m/s^2); 0 disables (the paper filters first). The normal trot stays "
+        "under about 3.5 m/s^2 unfiltered"))
     min_active_time: float = _param(0.0, lo=0.0, doc=(
         "stepping lasts at least this long after firing (s); the paper: 0"))
     release_speed: float = _param(0.25, lo=0.0, doc=(
@@ -297,6 +301,9 @@ class ReflexConfig(_Validated):
     yield_gain: float = _param(0.8, lo=0.0, hi=2.0, doc=(
         "'brace': fraction of the roll-balance force limit m g r / z the LM "
         "joints may brake with"))
+    hold_all: bool = _param(False, doc=(
+        "'brace': put all four feet down (the gait stops while the reflex is "
+        "active), not only the push-side ones"))
     stiff_when_wide: bool = _param(True, doc=(
         "'brace': a planted wide push-side leg stops yielding"))
     hold_reach: float = _param(0.8, lo=0.0, hi=1.0, doc=(

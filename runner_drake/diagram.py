@@ -173,6 +173,7 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> RunnerDiagram:
         lat.builder.Connect(trigger.GetOutputPort("reflex_state"),
                             planner.GetInputPort("reflex_state"))
         lat.input("lateral_acc_filtered", trigger.GetInputPort("lateral_acc_filtered"))
+        lat.input("lateral_acc", trigger.GetInputPort("lateral_acc"))
         lat.input("com_lateral_velocity", trigger.GetInputPort("lateral_velocity"))
         lat.input("com_lateral_velocity", planner.GetInputPort("com_lateral_velocity"))
         lat.input("com_lateral", planner.GetInputPort("com_lateral"))
@@ -215,8 +216,8 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> RunnerDiagram:
 
         lat_d = ctrl.AddSystem(lat.build())
         amp_d = ctrl.AddSystem(amp.build())
-        for name in ("lateral_acc_filtered", "com_lateral", "com_lateral_velocity",
-                     "zmp_lateral", "feet_lateral"):
+        for name in ("lateral_acc_filtered", "lateral_acc", "com_lateral",
+                     "com_lateral_velocity", "zmp_lateral", "feet_lateral"):
             ctrl.Connect(est_d.GetOutputPort(name), lat_d.GetInputPort(name))
         ctrl.Connect(trot_d.GetOutputPort("cpg_x"), lat_d.GetInputPort("cpg_x"))
         ctrl.Connect(trot_d.GetOutputPort("cpg_y"), lat_d.GetInputPort("cpg_y"))

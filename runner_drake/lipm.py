@@ -265,6 +265,8 @@ class LateralStepPlanner(LeafSystem):
             far_enough = np.abs(offset) >= cfg.hold_reach * cfg.brace_fraction * self.reach
             hold_target = (push_side & active & ((swinging & far_enough) | (hold > 0.0))
                            ).astype(float)
+            if cfg.hold_all and active:
+                hold_target = np.where(push_side, hold_target, 1.0)
             hold += np.clip(hold_target - hold, -rate, rate)
             if active:
                 feet = self.feet_port.Eval(context)

@@ -20,9 +20,10 @@ class ReflexTrigger(LeafSystem):
     not fire on a discrete plant's outputs, NOTES pitfall 2):
 
     * idle -> active when |lateral_acc_filtered| > acc_threshold, or (the
-      improved trigger, ``speed_threshold > 0``) |lateral CoM speed| >
-      speed_threshold. The stepping direction is latched as the sign of the
-      signal that fired (condition i: step in the direction of the push).
+      improved trigger) |lateral CoM speed| > speed_threshold (when > 0) or
+      |unfiltered lateral acceleration| > raw_acc_threshold (when > 0). The
+      stepping direction is latched as the sign of the signal that fired
+      (condition i: step in the direction of the push).
     * active -> idle when |lateral_acc_filtered| <= acc_threshold (and, with
       the speed trigger, |lateral speed| <= release_speed), at least
       ``min_active_time`` has passed, and the current step has finished: a
@@ -32,6 +33,7 @@ class ReflexTrigger(LeafSystem):
     Inputs:
         lateral_acc_filtered (1, m/s^2, positive right).
         lateral_velocity (1, m/s, positive right): CoM lateral speed.
+        lateral_acc (1, m/s^2, optional): unfiltered, for raw_acc_threshold.
         hip_y (4): y of hip oscillators 1-4 (step boundaries).
 
     State (discrete, 9): [active, direction, t_on, t_off, firings, y_prev(4)];
@@ -49,6 +51,7 @@ class ReflexTrigger(LeafSystem):
         self.acc_port = self.DeclareVectorInputPort("lateral_acc_filtered", 1)
         self.vel_port = self.DeclareVectorInputPort("lateral_velocity", 1)
         self.hip_y_port = self.DeclareVectorInputPort("hip_y", 4)
+        self.raw_port = self.DeclareVectorInputPort("lateral_acc", 1)
         x0 = np.zeros(STATE_SIZE)
         x0[T_ON] = x0[T_OFF] = np.nan
         self.state_index = self.DeclareDiscreteState(BasicVector(x0))
@@ -80,9 +83,13 @@ class ReflexTrigger(LeafSystem):
         if x[ACTIVE] < 0.5:
             fire_acc = abs(acc) > cfg.acc_threshold
             fire_vel = use_speed and abs(vel) > cfg.speed_threshold
-            if fire_acc or fire_vel:
+            raw = (float(self.raw_port.Eval(context)[0])
+                   if cfg.raw_acc_threshold > 0 and self.raw_port.HasValue(context) else 0.0)
+            fire_raw = cfg.raw_acc_threshold > 0 and abs(raw) > cfg.raw_acc_threshold
+            if fire_acc or fire_vel or fire_raw:
                 x[ACTIVE] = 1.0
-                x[DIRECTION] = np.sign(acc) if fire_acc else np.sign(vel)
+                x[DIRECTION] = (np.sign(acc) if fire_acc else
+                                np.sign(raw) if fire_raw else np.sign(vel))
                 x[T_ON] = t
                 x[T_OFF] = np.nan
                 x[FIRINGS] += 1.0

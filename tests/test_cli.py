@@ -33,8 +33,28 @@ def test_trot_json_summary(tmp_path):
     (["trot", "--set", "cpg.nope=1"], "unknown key 'cpg.nope'"),
     (["trot", "--scenario", "/nonexistent.yaml"], "nonexistent.yaml"),
     (["fly"], "invalid choice"),
+    (["push", "--direction", "up"], "is not a direction"),
+    (["push", "--force", "-5"], "must be a finite number >= 0"),
+    (["push", "--strategy", "jump"], "invalid choice: 'jump'"),
+    (["push", "--duration", "0"], "must be a finite number > 0"),
+    (["limit", "--timings", "0"], "must be >= 1"),
+    (["compare", "--jobs", "x"], "is not an integer"),
 ])
 def test_bad_arguments_exit_2_with_a_message(args, message):
     r = run_cli(*args)
     assert r.returncode == 2, r.stderr
     assert message in r.stderr
+
+
+def test_push_without_reflex_reports_the_fall_as_a_result(tmp_path):
+    path = tmp_path / "push.json"
+    assert main(["push", "--no-reflex", "--sim-time", "3.5", "--json", str(path),
+                 "--quiet"]) == 0
+    s = json.loads(path.read_text())
+    assert s["fell"] is True and s["fall_time"] > 2.5
+    assert s["recovered"] is False
+    assert s["push_force"] == 220.0 and s["push_start"] == 2.5
+    for key in ("peak_filtered_lateral_acc", "reflex_on_time", "reflex_off_time",
+                "lateral_steps", "roll_deg", "pitch_deg"):
+        assert key in s
+    assert s["reflex_on_time"] is None

@@ -1,0 +1,54 @@
+"""The robust-limit search, on stubbed outcomes (no simulation)."""
+
+import pytest
+
+import runner_drake.experiments.limit as limit
+from runner_drake.config import Scenario
+
+
+def stub(monkeypatch, fails):
+    """Outcome: fell iff fails(magnitude, start)."""
+    calls = []
+
+    def fake_run_many(scenarios, jobs=1, progress=None, pool=None):
+        out = []
+        for s in scenarios:
+            calls.append((s.push.magnitude, s.push.start))
+            out.append({"fell": bool(fails(s.push.magnitude, s.push.start))})
+        return out
+    monkeypatch.setattr(limit, "run_many", fake_run_many)
+    monkeypatch.setattr(limit, "make_pool", lambda jobs: None)
+    return calls
+
+
+def test_timings_span_one_gait_cycle():
+    t = limit.push_timings(Scenario(), 6)
+    assert t[0] == 2.5 and len(t) == 6
+    assert t[1] - t[0] == pytest.approx(0.1)
+    assert t[-1] - t[0] + 0.1 == pytest.approx(Scenario().cpg.gait_period)
+
+
+def test_limit_is_the_weakest_timing_with_5_newton_resolution(monkeypatch):
+    thresholds = {2.5: 127, 2.6: 200, 2.7: 162, 2.8: 300, 2.9: 150, 3.0: 140}
+    calls = stub(monkeypatch, lambda m, t: m > thresholds[round(t, 3)])
+    r = limit.robust_limit(Scenario())
+    assert r["grid_limit"] == 120.0
+    assert r["max_force"] == 125.0            # 125 passes everywhere, 130 fails at 2.5 s
+    assert r["per_timing_limits"]["2.5000"] == 125.0
+    assert r["per_timing_limits"]["2.6000"] == 200.0
+    assert r["per_timing_limits"]["2.7000"] == 160.0
+    assert r["simulations"] == len(set(calls))
+
+
+def test_a_lucky_island_does_not_count(monkeypatch):
+    # Falls at 60 N only, at one timing: everything above is discarded.
+    stub(monkeypatch, lambda m, t: m == 60.0 and round(t, 3) == 2.7 or m > 200)
+    r = limit.robust_limit(Scenario())
+    assert r["grid_limit"] == 50.0
+    assert r["max_force"] == 55.0
+
+
+def test_nothing_withstood(monkeypatch):
+    stub(monkeypatch, lambda m, t: True)
+    r = limit.robust_limit(Scenario())
+    assert r["max_force"] == 0.0
