@@ -173,6 +173,8 @@ def _push_scenario(args):
         over["reflex.enabled"] = False
     if args.strategy:
         over["reflex.strategy"] = args.strategy
+        if args.strategy == "paper":     # the paper's controller, trigger included
+            over["reflex.trigger"] = "paper"
     if args.sim_time is None and not args.scenario:
         over["simulation.sim_time"] = 8.0
     return with_overrides(scenario, **over)
@@ -226,7 +228,8 @@ def cmd_compare(args) -> int:
     base = _push_scenario(args)
     default = ReflexConfig().strategy
     variants = [("no reflex", {"reflex.enabled": False}),
-                ("reflex, paper", {"reflex.enabled": True, "reflex.strategy": "paper"})]
+                ("reflex, paper", {"reflex.enabled": True, "reflex.strategy": "paper",
+                                   "reflex.trigger": "paper"})]
     if default != "paper":
         variants.append((f"reflex, {default} (default)",
                          {"reflex.enabled": True, "reflex.strategy": default}))
@@ -256,6 +259,8 @@ def cmd_limit(args) -> int:
         over["reflex.enabled"] = False
     if args.strategy:
         over["reflex.strategy"] = args.strategy
+        if args.strategy == "paper":
+            over["reflex.trigger"] = "paper"
     if args.duration is not None:
         over["push.duration"] = args.duration
     if args.direction is not None:

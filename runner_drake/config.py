@@ -276,20 +276,24 @@ class ReflexConfig(_Validated):
         "push-side feet spread outward at once, no stepping), 'brace' (widen, "
         "and the push-side legs stop swinging: both push-side feet down, the "
         "far-side legs trot on)"))
+    trigger: str = _param("fast", choices=("paper", "fast"), doc=(
+        "'paper': fire on the filtered lateral acceleration alone (Section "
+        "V-C); 'fast': also on the lateral CoM speed and the unfiltered "
+        "acceleration (speed_threshold, raw_acc_threshold, release_speed)"))
     acc_threshold: float = _param(2.5, lo=0.0, lo_open=True, doc=(
         "fire when |filtered lateral acceleration| exceeds this (m/s^2); "
         "paper: 2500 mm/s^2"))
     speed_threshold: float = _param(0.25, lo=0.0, doc=(
-        "also fire when |lateral CoM speed| exceeds this (m/s); 0 disables "
-        "(the paper's trigger is the acceleration alone)"))
+        "'fast' trigger: also fire when |lateral CoM speed| exceeds this "
+        "(m/s); 0 disables"))
     raw_acc_threshold: float = _param(6.0, lo=0.0, doc=(
-        "also fire when the unfiltered lateral acceleration exceeds this "
+        "'fast' trigger: also fire when the unfiltered lateral acceleration exceeds this "
         "(m/s^2); 0 disables (the paper filters first). The normal trot stays "
         "under about 3.5 m/s^2 unfiltered"))
     min_active_time: float = _param(0.0, lo=0.0, doc=(
         "stepping lasts at least this long after firing (s); the paper: 0"))
     release_speed: float = _param(0.25, lo=0.0, doc=(
-        "with speed_threshold > 0: stepping ends only once |lateral CoM speed| "
+        "'fast' trigger: stepping ends only once |lateral CoM speed| "
         "is also below this (m/s)"))
     slide_travel: float = _param(0.03, lo=0.0, hi=0.1, lo_open=True, doc=(
         "LM slide travel x_L limit (m); with Eq. 1 the foot reach is 5.5 x_L "
@@ -306,7 +310,7 @@ class ReflexConfig(_Validated):
         "active), not only the push-side ones"))
     stiff_when_wide: bool = _param(True, doc=(
         "'brace': a planted wide push-side leg stops yielding"))
-    hold_reach: float = _param(0.8, lo=0.0, hi=1.0, doc=(
+    hold_reach: float = _param(1.0, lo=0.0, hi=1.0, doc=(
         "'brace': a swinging push-side foot is put down once it is this "
         "fraction of the way out"))
     hold_time: float = _param(0.03, lo=0.0, doc=(

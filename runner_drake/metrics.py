@@ -118,6 +118,11 @@ def summarize(built, logs, *, wall_time, end_time, fall, diverged) -> dict:
         summary["steady_roll_deg"] = summary["roll_deg"]
         summary["steady_pitch_deg"] = summary["pitch_deg"]
         summary.update(reflex_summary(built, logs, summary))
+    elif scenario.reflex.enabled:
+        extra = reflex_summary(built, logs, summary)
+        for key in ("reflex_on_time", "reflex_off_time", "reflex_firings",
+                    "reflex_active_at_end", "lateral_steps"):
+            summary[key] = extra[key]
     return summary
 
 

@@ -19,9 +19,10 @@ class ReflexTrigger(LeafSystem):
     Periodic discrete update at the controller period (witness functions do
     not fire on a discrete plant's outputs, NOTES pitfall 2):
 
-    * idle -> active when |lateral_acc_filtered| > acc_threshold, or (the
-      improved trigger) |lateral CoM speed| > speed_threshold (when > 0) or
-      |unfiltered lateral acceleration| > raw_acc_threshold (when > 0). The
+    * idle -> active when |lateral_acc_filtered| > acc_threshold (the
+      paper), or, with ``trigger: fast`` (the improvement), |lateral CoM
+      speed| > speed_threshold (when > 0) or |unfiltered lateral
+      acceleration| > raw_acc_threshold (when > 0). The
       stepping direction is latched as the sign of the signal that fired
       (condition i: step in the direction of the push).
     * active -> idle when |lateral_acc_filtered| <= acc_threshold (and, with
@@ -79,13 +80,14 @@ class ReflexTrigger(LeafSystem):
         vel = float(self.vel_port.Eval(context)[0]) if self.vel_port.HasValue(context) else 0.0
         y = self.hip_y_port.Eval(context)
         touchdown = bool(np.any((x[PREV_Y:] <= 0.0) & (y > 0.0)))
-        use_speed = cfg.speed_threshold > 0.0
+        fast = cfg.trigger == "fast"
+        use_speed = fast and cfg.speed_threshold > 0.0
         if x[ACTIVE] < 0.5:
             fire_acc = abs(acc) > cfg.acc_threshold
             fire_vel = use_speed and abs(vel) > cfg.speed_threshold
-            raw = (float(self.raw_port.Eval(context)[0])
-                   if cfg.raw_acc_threshold > 0 and self.raw_port.HasValue(context) else 0.0)
-            fire_raw = cfg.raw_acc_threshold > 0 and abs(raw) > cfg.raw_acc_threshold
+            use_raw = fast and cfg.raw_acc_threshold > 0 and self.raw_port.HasValue(context)
+            raw = float(self.raw_port.Eval(context)[0]) if use_raw else 0.0
+            fire_raw = use_raw and abs(raw) > cfg.raw_acc_threshold
             if fire_acc or fire_vel or fire_raw:
                 x[ACTIVE] = 1.0
                 x[DIRECTION] = (np.sign(acc) if fire_acc else

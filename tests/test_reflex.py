@@ -45,7 +45,7 @@ def pulse(t0, t1, value):
 
 
 def test_fires_above_threshold_and_releases_at_the_next_touchdown():
-    cfg = ReflexConfig(speed_threshold=0.0)
+    cfg = ReflexConfig(trigger="paper")
     log = run(cfg, pulse(1.0, 1.3, 3.0))
     on, off = fire_and_release(log)
     assert on == pytest.approx(1.0)
@@ -59,13 +59,13 @@ def test_fires_above_threshold_and_releases_at_the_next_touchdown():
 
 
 def test_below_threshold_never_fires():
-    log = run(ReflexConfig(speed_threshold=0.0), pulse(1.0, 1.3, 2.49))
+    log = run(ReflexConfig(trigger="paper"), pulse(1.0, 1.3, 2.49))
     assert not (log[:, 1] > 0.5).any()
     assert math.isnan(log[-1, 3])
 
 
 def test_push_from_the_left_latches_negative_direction():
-    log = run(ReflexConfig(speed_threshold=0.0), pulse(1.0, 1.3, -4.0))
+    log = run(ReflexConfig(trigger="paper"), pulse(1.0, 1.3, -4.0))
     on, off = fire_and_release(log)
     assert on == pytest.approx(1.0)
     during = log[(log[:, 0] > 1.0) & (log[:, 0] < off)]
@@ -78,7 +78,7 @@ def test_speed_trigger_fires_only_when_enabled():
     calm = lambda t: 0.0
     on, _ = fire_and_release(run(ReflexConfig(speed_threshold=0.25), calm, vel))
     assert on == pytest.approx(1.0)
-    assert fire_and_release(run(ReflexConfig(speed_threshold=0.0), calm, vel))[0] is None
+    assert fire_and_release(run(ReflexConfig(trigger="paper"), calm, vel))[0] is None
 
 
 def test_release_waits_for_speed_and_min_active_time():
@@ -92,6 +92,20 @@ def test_release_waits_for_speed_and_min_active_time():
 
 
 def test_stays_active_while_acceleration_is_high():
-    log = run(ReflexConfig(speed_threshold=0.0), pulse(1.0, 2.65, 3.0))
+    log = run(ReflexConfig(trigger="paper"), pulse(1.0, 2.65, 3.0))
     on, off = fire_and_release(log)
     assert off == pytest.approx(2.7, abs=2 * DT)
+
+
+def test_fast_trigger_fires_on_the_unfiltered_acceleration():
+    trig = ReflexTrigger(ReflexConfig(trigger="fast", raw_acc_threshold=6.0), DT)
+    ctx = trig.CreateDefaultContext()
+    step_discrete(trig, ctx, 0.0, lateral_acc_filtered=0.5, lateral_velocity=0.0,
+                  hip_y=hip_y(0.0), lateral_acc=-7.0)
+    assert trig.GetOutputPort("lm_enable").Eval(ctx)[0] == 1.0
+    assert trig.GetOutputPort("step_direction").Eval(ctx)[0] == -1.0
+    paper = ReflexTrigger(ReflexConfig(trigger="paper"), DT)
+    ctx = paper.CreateDefaultContext()
+    step_discrete(paper, ctx, 0.0, lateral_acc_filtered=0.5, lateral_velocity=1.0,
+                  hip_y=hip_y(0.0), lateral_acc=-7.0)
+    assert paper.GetOutputPort("lm_enable").Eval(ctx)[0] == 0.0

@@ -34,6 +34,12 @@ def test_roll_and_pitch_within_3_degree_bands(trot):
     assert hi - lo < 3.0
 
 
+def test_normal_trot_never_fires_the_reflex(trot):
+    assert trot.summary["reflex_enabled"] is True
+    assert trot.summary["reflex_on_time"] is None
+    assert trot.summary["reflex_firings"] == 0
+
+
 def test_yaw_drift_under_5_degrees(trot):
     assert abs(trot.summary["yaw_drift_deg"]) < 5.0
 

@@ -1,0 +1,57 @@
+"""Diagram-level: the paper's push experiment (Section V) on this model."""
+
+import pytest
+
+from runner_drake.config import ReflexConfig, Scenario, with_overrides
+from runner_drake.experiments.limit import push_timings
+from runner_drake.experiments.runs import push_scenario
+from runner_drake.simulate import simulate
+
+PERIOD = Scenario().cpg.gait_period
+
+
+def paper_push(**over):
+    s = with_overrides(Scenario(), **{"push.enabled": True, "simulation.sim_time": 8.0})
+    return with_overrides(s, **over) if over else s
+
+
+def test_220N_without_the_reflex_overturns_the_robot():
+    s = simulate(paper_push(**{"reflex.enabled": False,
+                               "simulation.sim_time": 4.0})).summary
+    assert s["fell"] is True
+    assert 2.5 < s["fall_time"] < 3.5
+    assert s["recovered"] is False
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "measured: with the default 'brace' strategy the 220 N x 0.2 s push at "
+    "t = 2.5 s still overturns this Runner (roll past 60 deg about 0.4 s after "
+    "the push); its robust limit is about 180 N. See the README's push results."))
+def test_220N_with_the_reflex_recovers():
+    s = simulate(paper_push()).summary
+    assert not s["fell"]
+    assert s["recovered"]
+
+
+@pytest.mark.parametrize("direction", [0.0, 180.0])
+def test_reflex_recovers_from_a_120N_push_from_either_side(direction):
+    s = simulate(paper_push(**{"push.magnitude": 120.0,
+                               "push.direction_deg": direction})).summary
+    assert not s["fell"]
+    assert s["recovered"], s
+    assert 2.5 <= s["reflex_on_time"] <= 2.55
+    # Stepping ends within two gait cycles of firing (paper: 2.5 -> 3.6 s).
+    assert s["reflex_off_time"] - s["reflex_on_time"] <= 2 * PERIOD
+    lo, hi = s["roll_deg"]
+    assert -15.0 <= lo and hi <= 15.0
+    # The roll goes the push's way first: right side down for a push to the right.
+    assert (hi > -lo) == (direction == 0.0)
+
+
+def test_do_no_harm_where_the_robot_stands_without_the_reflex():
+    """80 N is withstood without the reflex at every timing (limit 85 N);
+    with the default reflex it must be too."""
+    base = Scenario()
+    for t in push_timings(base):
+        s = simulate(push_scenario(base, magnitude=80.0, start=t, after=1.5)).summary
+        assert not s["fell"], t
