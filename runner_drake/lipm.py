@@ -288,3 +288,34 @@ class LateralStepPlanner(LeafSystem):
             s[PLAN + 2] = 1.0
         if not active:
             s[PLAN + 2] = 0.0
+
+
+def yardsticks(geometry, config: ReflexConfig, push_duration: float,
+               swing_time: float = 0.3) -> dict:
+    """The NOTES.md physical yardsticks for this model: the largest push
+    (N, held for ``push_duration``) the tipping-energy bound and the LIPM
+    N-step capturability allow, without and with the LM reach.
+
+    Tipping: support edge at the hips' half width r0, or r0 plus the foot
+    reach (a fully spread push side). Capturability: CoP reach r0 (the
+    push-side feet under the hips), steps of the swing time landing up to
+    r0 + reach from the CoM. The push counts as an impulse J = F T, so
+    v = J / m at the CoM and the LIPM capture offset is v / q.
+    """
+    m = geometry.total_mass
+    z = config.com_height or geometry.standing_com_height
+    q = lipm_frequency(z)
+    r0 = geometry.half_stance_width
+    reach = min(foot_reach(geometry, leg, config.slide_travel) for leg in LEGS)
+    I = geometry.torso_roll_inertia
+    T = push_duration
+    out = dict(mass=m, com_height=z, half_stance_width=r0, foot_reach=reach,
+               lipm_q=q, push_duration=T)
+    for name, r in (("narrow", r0), ("spread", r0 + reach)):
+        J = tipping_impulse(m, z, r, I)
+        out[f"tipping_impulse_{name}"] = J
+        out[f"tipping_force_{name}"] = J / T
+    for n in (0, 1, 2, 10):
+        d = capturability_distance(n, r0 + reach, swing_time, r0, q)
+        out[f"capture_force_{n}_steps"] = m * q * d / T
+    return out

@@ -77,6 +77,9 @@ def _search(base, timings, grid, resolution, max_force, run, results, wall0):
             per_timing_5[t] = cand if withstood(results[(cand, t)]) else g
         else:
             per_timing_5[t] = g
+    from ..diagram import build_diagram
+    from ..lipm import yardsticks
+    geometry = build_diagram(base).geometry
     return dict(
         max_force=float(max_withstood),
         grid_limit=float(grid_limit),
@@ -88,6 +91,8 @@ def _search(base, timings, grid, resolution, max_force, run, results, wall0):
         reflex_enabled=base.reflex.enabled,
         strategy=base.reflex.strategy if base.reflex.enabled else None,
         wall_time=time.perf_counter() - wall0,
+        yardsticks=yardsticks(geometry, base.reflex, base.push.duration,
+                              base.cpg.swing_time),
         outcomes=[dict(force=m, start=t, withstood=withstood(s), fell=s.get("fell"),
                        error=s.get("error"))
                   for (m, t), s in sorted(results.items())],
