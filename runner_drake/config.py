@@ -290,6 +290,10 @@ class ReflexConfig(_Validated):
         "'fast' trigger: also fire when the unfiltered lateral acceleration exceeds this "
         "(m/s^2); 0 disables (the paper filters first). The normal trot stays "
         "under about 3.5 m/s^2 unfiltered"))
+    refractory_time: float = _param(0.6, lo=0.0, doc=(
+        "'fast' trigger: after a release its speed and unfiltered-acceleration "
+        "conditions rest this long (s), so the rebound of a recovery does not "
+        "re-fire it; the filtered-acceleration condition always works"))
     min_active_time: float = _param(0.0, lo=0.0, doc=(
         "stepping lasts at least this long after firing (s); the paper: 0"))
     release_speed: float = _param(0.25, lo=0.0, doc=(

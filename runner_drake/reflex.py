@@ -22,7 +22,8 @@ class ReflexTrigger(LeafSystem):
     * idle -> active when |lateral_acc_filtered| > acc_threshold (the
       paper), or, with ``trigger: fast`` (the improvement), |lateral CoM
       speed| > speed_threshold (when > 0) or |unfiltered lateral
-      acceleration| > raw_acc_threshold (when > 0). The
+      acceleration| > raw_acc_threshold (when > 0), these two not within
+      ``refractory_time`` of a release. The
       stepping direction is latched as the sign of the signal that fired
       (condition i: step in the direction of the push).
     * active -> idle when |lateral_acc_filtered| <= acc_threshold (and, with
@@ -80,7 +81,8 @@ class ReflexTrigger(LeafSystem):
         vel = float(self.vel_port.Eval(context)[0]) if self.vel_port.HasValue(context) else 0.0
         y = self.hip_y_port.Eval(context)
         touchdown = bool(np.any((x[PREV_Y:] <= 0.0) & (y > 0.0)))
-        fast = cfg.trigger == "fast"
+        rested = not (x[T_OFF] == x[T_OFF]) or t - x[T_OFF] >= cfg.refractory_time
+        fast = cfg.trigger == "fast" and rested
         use_speed = fast and cfg.speed_threshold > 0.0
         if x[ACTIVE] < 0.5:
             fire_acc = abs(acc) > cfg.acc_threshold

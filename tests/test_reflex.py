@@ -109,3 +109,17 @@ def test_fast_trigger_fires_on_the_unfiltered_acceleration():
     step_discrete(paper, ctx, 0.0, lateral_acc_filtered=0.5, lateral_velocity=1.0,
                   hip_y=hip_y(0.0), lateral_acc=-7.0)
     assert paper.GetOutputPort("lm_enable").Eval(ctx)[0] == 0.0
+
+
+def test_fast_trigger_rests_after_a_release():
+    cfg = ReflexConfig(trigger="fast", speed_threshold=0.25, refractory_time=0.6)
+    # A push, calm from 1.1 s (release at the 1.2 s touchdown), then a rebound
+    # of 0.4 m/s at 1.5 s (inside the refractory time) and again at 2.5 s.
+    vel = lambda t: 0.5 if 1.0 <= t < 1.1 else (-0.4 if 1.5 <= t < 1.6 or 2.5 <= t < 2.6 else 0.0)
+    log = run(cfg, lambda t: 0.0, vel)
+    active = log[:, 1] > 0.5
+    at = lambda t: active[int(round(t / DT))]
+    assert at(1.05) and not at(1.25)
+    assert not at(1.55)          # resting: the rebound does not re-fire it
+    assert at(2.55)              # later it does, to the left
+    assert log[int(round(2.55 / DT)), 2] == -1.0
