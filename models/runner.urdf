@@ -420,7 +420,7 @@
     <actuator name="lf_lm_actuator">
       <drake:rotor_inertia value="1.0e-5"/>
       <drake:gear_ratio value="300"/>
-      <drake:controller_gains p="8000" d="150"/>
+      <drake:controller_gains p="4000.0" d="100.0"/>
     </actuator>
   </transmission>
 
@@ -456,7 +456,7 @@
     <actuator name="rf_lm_actuator">
       <drake:rotor_inertia value="1.0e-5"/>
       <drake:gear_ratio value="300"/>
-      <drake:controller_gains p="8000" d="150"/>
+      <drake:controller_gains p="4000.0" d="100.0"/>
     </actuator>
   </transmission>
 
@@ -492,7 +492,7 @@
     <actuator name="rh_lm_actuator">
       <drake:rotor_inertia value="1.0e-5"/>
       <drake:gear_ratio value="300"/>
-      <drake:controller_gains p="8000" d="150"/>
+      <drake:controller_gains p="4000.0" d="100.0"/>
     </actuator>
   </transmission>
 
@@ -528,7 +528,7 @@
     <actuator name="lh_lm_actuator">
       <drake:rotor_inertia value="1.0e-5"/>
       <drake:gear_ratio value="300"/>
-      <drake:controller_gains p="8000" d="150"/>
+      <drake:controller_gains p="4000.0" d="100.0"/>
     </actuator>
   </transmission>
 

@@ -306,9 +306,15 @@ class ReflexConfig(_Validated):
         "foot speed (m/s) of the bracing strategies' outward move"))
     return_speed: float = _param(0.5, lo=0.0, lo_open=True, doc=(
         "foot speed (m/s) at which braced feet return, during their swing only"))
+    lm_gain_boost: float = _param(3.0, lo=1.0, hi=10.0, doc=(
+        "'widen'/'brace': while the reflex is active the LM joints track "
+        "this many times stiffer than the trot's compliant in-plant PD"))
     yield_gain: float = _param(0.8, lo=0.0, hi=2.0, doc=(
         "'brace': fraction of the roll-balance force limit m g r / z the LM "
         "joints may brake with"))
+    hold_stance: bool = _param(True, doc=(
+        "'brace': a push-side leg in stance when the reflex fires stays "
+        "planted (does not lift to step out) until the reflex ends"))
     hold_all: bool = _param(False, doc=(
         "'brace': put all four feet down (the gait stops while the reflex is "
         "active), not only the push-side ones"))

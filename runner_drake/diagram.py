@@ -138,7 +138,7 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> RunnerDiagram:
         trot.input("mu", mapping.GetInputPort("mu"))
         trot.input("lm_enable", cpg.GetInputPort("lm_enable"))
         for name in ("knee_amplitude", "lm_slide_amplitude", "lm_foot_offset",
-                     "leg_hold", "lm_force_limit", "lm_joint_state"):
+                     "leg_hold", "lm_force_limit", "lm_gain", "lm_joint_state"):
             trot.input(name, mapping.GetInputPort(name))
 
     ctrl = DiagramBuilder()
@@ -185,7 +185,7 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> RunnerDiagram:
         lat.output("lm_enable", trigger.GetOutputPort("lm_enable"))
         lat.output("reflex_state", trigger.GetOutputPort("reflex_state"))
         for name in ("lm_slide_amplitude", "lm_foot_offset", "leg_hold",
-                     "lm_force_limit", "plan"):
+                     "lm_force_limit", "lm_gain", "plan"):
             lat.output(name, planner.GetOutputPort(name))
 
         # --- amplitude calculation ----------------------------------------
@@ -237,7 +237,7 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> RunnerDiagram:
         ctrl.Connect(amp_d.GetOutputPort("knee_amplitude"),
                      trot_d.GetInputPort("knee_amplitude"))
         for name in ("lm_slide_amplitude", "lm_foot_offset", "leg_hold",
-                     "lm_force_limit"):
+                     "lm_force_limit", "lm_gain"):
             ctrl.Connect(lat_d.GetOutputPort(name), trot_d.GetInputPort(name))
         ctrl.Connect(est_d.GetOutputPort("lm_joint_state"),
                      trot_d.GetInputPort("lm_joint_state"))

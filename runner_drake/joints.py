@@ -67,8 +67,12 @@ class JointMapping(LeafSystem):
             of each LM joint may exert; the target is moved towards the
             measured state so that kp (q_d - q) + kd (v_d - v) stays within
             it (compliant "yield"); default unlimited.
+        lm_gain (4, optional): factor G per leg on the LM tracking error: the
+            target becomes q + G (q_d - q), v + G (v_d - v), i.e. the in-plant
+            PD acts G times stiffer (the trot keeps compliant lateral legs,
+            the reflex asks for stiff ones); default 1.
         lm_joint_state (8, optional): measured LM positions (m) and
-            velocities (m/s); needed with lm_force_limit.
+            velocities (m/s); needed with lm_force_limit and lm_gain.
 
     Output:
         desired_state (24): [q_d; v_d] in the plant's actuator order (rad, rad/s).
@@ -104,6 +108,7 @@ class JointMapping(LeafSystem):
         self.lm_offset_port = self.DeclareVectorInputPort("lm_foot_offset", 4)
         self.hold_port = self.DeclareVectorInputPort("leg_hold", 4)
         self.force_limit_port = self.DeclareVectorInputPort("lm_force_limit", 4)
+        self.lm_gain_port = self.DeclareVectorInputPort("lm_gain", 4)
         self.lm_state_port = self.DeclareVectorInputPort("lm_joint_state", 8)
         self.lm_kp = np.array([index.gains[(leg, "lm")][0] for leg in LEGS])
         self.lm_kd = np.array([index.gains[(leg, "lm")][1] for leg in LEGS])
@@ -153,6 +158,11 @@ class JointMapping(LeafSystem):
         inside = (q_lm > self.lm_limits[0]) & (q_lm < self.lm_limits[1])
         q_lm = np.clip(q_lm, *self.lm_limits)
         v_lm = np.where(inside, -foot_rate, 0.0)
+        if self.lm_gain_port.HasValue(context):
+            gain = self.lm_gain_port.Eval(context)
+            meas = self.lm_state_port.Eval(context)
+            q_lm = meas[:4] + gain * (q_lm - meas[:4])
+            v_lm = meas[4:] + gain * (v_lm - meas[4:])
         if self.force_limit_port.HasValue(context):
             limit = self.force_limit_port.Eval(context)
             meas = self.lm_state_port.Eval(context)

@@ -146,6 +146,8 @@ class LateralStepPlanner(LeafSystem):
         leg_hold (4): 0..1 per leg (JointMapping).
         lm_force_limit (4, N): LM force limit per leg (JointMapping); 1e9
             when unlimited.
+        lm_gain (4): LM tracking gain factor per leg (JointMapping):
+            ``lm_gain_boost`` while the reflex is active, else 1.
         plan (3): [capture offset xd/q at touchdown (m), last step A (m),
             number of steps planned].
     """
@@ -194,6 +196,12 @@ class LateralStepPlanner(LeafSystem):
         self.DeclareVectorOutputPort(
             "lm_force_limit", 4,
             lambda c, o: o.SetFromVector(self._x(c)[LIMIT:LIMIT + 4]),
+            prerequisites_of_calc=xd)
+        self.DeclareVectorOutputPort(
+            "lm_gain", 4,
+            lambda c, o: o.SetFromVector(
+                np.full(4, self.config.lm_gain_boost
+                        if self.strategy != "paper" and self._x(c)[PLAN + 2] > 0 else 1.0)),
             prerequisites_of_calc=xd)
         self.DeclareVectorOutputPort(
             "plan", 3, lambda c, o: o.SetFromVector(self._x(c)[PLAN:PLAN + 3]),
@@ -263,8 +271,10 @@ class LateralStepPlanner(LeafSystem):
         if self.strategy == "brace":
             rate = self.period / cfg.hold_time if cfg.hold_time > 0 else 1.0
             far_enough = np.abs(offset) >= cfg.hold_reach * cfg.brace_fraction * self.reach
-            hold_target = (push_side & active & ((swinging & far_enough) | (hold > 0.0))
-                           ).astype(float)
+            down = (swinging & far_enough) | (hold > 0.0)
+            if cfg.hold_stance:
+                down = down | ~swinging
+            hold_target = (push_side & active & down).astype(float)
             if cfg.hold_all and active:
                 hold_target = np.where(push_side, hold_target, 1.0)
             hold += np.clip(hold_target - hold, -rate, rate)
@@ -278,7 +288,8 @@ class LateralStepPlanner(LeafSystem):
                 share = f_max / max(1, int(np.count_nonzero(loaded)))
                 limit = np.where(loaded, share, UNLIMITED)
                 if cfg.stiff_when_wide:
-                    limit = np.where(push_side & (hold >= 1.0), UNLIMITED, limit)
+                    wide = np.abs(offset) >= 0.9 * cfg.brace_fraction * self.reach
+                    limit = np.where(push_side & (hold >= 1.0) & wide, UNLIMITED, limit)
         s[LIMIT:LIMIT + 4] = limit
         if active and s[PLAN + 2] == 0.0:
             com = float(self.com_port.Eval(context)[0])
