@@ -286,6 +286,15 @@ def cmd_limit(args) -> int:
     return 0
 
 
+def cmd_bench(args) -> int:
+    from .experiments.bench import benchmark
+    scenario = _scenario(args)
+    result = benchmark(repeats=args.repeats, sim_time=args.sim_time or 8.0, base=scenario)
+    _emit(result, args, ["trot_rtf", "push_rtf", "plant_only_rtf", "overhead_ratio",
+                         "time_step", "contact_approximation", "repeats"])
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="runner-drake",
@@ -334,6 +343,12 @@ def build_parser() -> argparse.ArgumentParser:
     limit.add_argument("--jobs", type=_positive_int, default=2, metavar="N",
                        help="local processes (default 2)")
     limit.set_defaults(func=cmd_limit)
+
+    bench = sub.add_parser("bench", help="real-time factors (benchmark, not a test)")
+    _add_common(bench)
+    bench.add_argument("--repeats", type=_positive_int, default=3, metavar="N",
+                       help="runs per figure; medians are reported (default 3)")
+    bench.set_defaults(func=cmd_bench)
     return parser
 
 

@@ -306,7 +306,7 @@ class ReflexConfig(_Validated):
         "foot speed (m/s) of the bracing strategies' outward move"))
     return_speed: float = _param(0.5, lo=0.0, lo_open=True, doc=(
         "foot speed (m/s) at which braced feet return, during their swing only"))
-    lm_gain_boost: float = _param(3.0, lo=1.0, hi=10.0, doc=(
+    lm_gain_boost: float = _param(5.0, lo=1.0, hi=10.0, doc=(
         "'widen'/'brace': while the reflex is active the LM joints track "
         "this many times stiffer than the trot's compliant in-plant PD"))
     yield_gain: float = _param(0.8, lo=0.0, hi=2.0, doc=(
@@ -323,7 +323,7 @@ class ReflexConfig(_Validated):
     hold_reach: float = _param(1.0, lo=0.0, hi=1.0, doc=(
         "'brace': a swinging push-side foot is put down once it is this "
         "fraction of the way out"))
-    hold_time: float = _param(0.03, lo=0.0, doc=(
+    hold_time: float = _param(0.02, lo=0.0, doc=(
         "time (s) in which 'brace' puts a push-side swing leg down and stops it"))
     brace_fraction: float = _param(1.0, lo=0.0, hi=1.0, doc=(
         "fraction of the foot reach the bracing strategies spread to"))

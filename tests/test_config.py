@@ -69,3 +69,12 @@ def test_constructor_validates_too():
 def test_override_of_unknown_key():
     with pytest.raises(ConfigError, match="unknown key 'cpg.nope'"):
         with_overrides(Scenario(), **{"cpg.nope": 1})
+
+
+def test_shipped_scenarios_load():
+    from pathlib import Path
+    files = sorted((Path(__file__).parent.parent / "scenarios").glob("*.yaml"))
+    assert len(files) >= 4
+    for f in files:
+        s = load_scenario(f)
+        assert s.simulation.sim_time > 0

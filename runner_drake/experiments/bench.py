@@ -1,0 +1,86 @@
+"""Speed: real-time factors of the closed loop and of the plant alone.
+
+The plant-only baseline replays the joint targets of a closed-loop run
+through a compiled Drake source (``TrajectorySource`` of a first-order-hold
+``PiecewisePolynomial``), so no Python runs per step: the difference is the
+controller's cost. Timing belongs here, never in the tests.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+
+import numpy as np
+from pydrake.math import RigidTransform
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
+
+from ..config import Scenario, with_overrides
+from ..model import make_runner
+from ..push import LateralPush
+from ..simulate import simulate
+
+
+def closed_loop(scenario: Scenario):
+    """(wall time, summary, desired-state log) of one closed-loop run."""
+    result = simulate(scenario)
+    return result.summary["wall_time"], result.summary, result.logs["desired_state"]
+
+
+def plant_only_wall_time(scenario: Scenario, desired_log) -> float:
+    """Wall time of the same plant, push and duration driven by a replay of
+    ``desired_log`` (times, [q_d; v_d])."""
+    builder = DiagramBuilder()
+    plant, sg, model, geometry, index = make_runner(builder, scenario.plant)
+    t, data = desired_log
+    traj = PiecewisePolynomial.FirstOrderHold(t, data)
+    source = builder.AddSystem(TrajectorySource(traj))
+    builder.Connect(source.get_output_port(), plant.get_desired_state_input_port(model))
+    push = builder.AddSystem(LateralPush(plant, scenario.push))
+    builder.Connect(push.GetOutputPort("spatial_forces"),
+                    plant.get_applied_spatial_force_input_port())
+    diagram = builder.Build()
+    sim = Simulator(diagram)
+    ctx = sim.get_mutable_context()
+    plant.SetFreeBodyPose(plant.GetMyMutableContextFromRoot(ctx),
+                          plant.GetBodyByName("torso", model),
+                          RigidTransform([0.0, 0.0, geometry.standing_height]))
+    sim.Initialize()
+    wall0 = time.perf_counter()
+    sim.AdvanceTo(float(t[-1]))
+    return time.perf_counter() - wall0
+
+
+def benchmark(repeats: int = 3, sim_time: float = 8.0, base: Scenario | None = None) -> dict:
+    """Medians over ``repeats`` runs of the default trot and push experiments
+    and of the plant-only replay of the push."""
+    base = base or Scenario()
+    base = with_overrides(base, **{"simulation.log_period": 0.0,
+                                   "simulation.sim_time": sim_time})
+    trot = base
+    push = with_overrides(base, **{"push.enabled": True})
+    trot_walls, push_walls, plant_walls = [], [], []
+    for _ in range(repeats):
+        w, _, _ = closed_loop(trot)
+        trot_walls.append(w)
+        w, summary, desired = closed_loop(push)
+        push_walls.append(w)
+        plant_walls.append(plant_only_wall_time(push, desired))
+    push_sim_time = float(desired[0][-1])
+    med = statistics.median
+    return dict(
+        trot_rtf=sim_time / med(trot_walls),
+        push_rtf=push_sim_time / med(push_walls),
+        plant_only_rtf=push_sim_time / med(plant_walls),
+        overhead_ratio=med(push_walls) / med(plant_walls),
+        time_step=base.plant.time_step,
+        contact_approximation=base.plant.discrete_contact_approximation,
+        sim_time=sim_time,
+        push_sim_time=push_sim_time,
+        push_fell=summary["fell"],
+        repeats=repeats,
+        wall_times=dict(trot=trot_walls, push=push_walls, plant_only=plant_walls),
+    )
