@@ -96,16 +96,19 @@ TROT_HEADLINE = ["fell", "fall_time", "sim_time", "wall_time", "real_time_factor
                  "max_filtered_lateral_acc", "roll_deg", "pitch_deg", "yaw_drift_deg"]
 
 
-def cmd_trot(args) -> int:
+def _simulate_and_emit(scenario, args, headline) -> int:
     from .simulate import simulate
-    scenario = _scenario(args)
     update, close = _progress_bar(scenario.simulation.sim_time, args.quiet)
     try:
         result = simulate(scenario, progress=update)
     finally:
         close()
-    _emit(result.summary, args, TROT_HEADLINE)
+    _emit(result.summary, args, headline)
     return 0
+
+
+def cmd_trot(args) -> int:
+    return _simulate_and_emit(_scenario(args), args, TROT_HEADLINE)
 
 
 PUSH_HEADLINE = ["fell", "fall_time", "recovered", "peak_filtered_lateral_acc",
@@ -181,15 +184,7 @@ def _push_scenario(args):
 
 
 def cmd_push(args) -> int:
-    from .simulate import simulate
-    scenario = _push_scenario(args)
-    update, close = _progress_bar(scenario.simulation.sim_time, args.quiet)
-    try:
-        result = simulate(scenario, progress=update)
-    finally:
-        close()
-    _emit(result.summary, args, PUSH_HEADLINE)
-    return 0
+    return _simulate_and_emit(_push_scenario(args), args, PUSH_HEADLINE)
 
 
 def _fmt(v):

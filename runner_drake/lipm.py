@@ -181,30 +181,18 @@ class LateralStepPlanner(LeafSystem):
         self.state_index = self.DeclareDiscreteState(BasicVector(x0))
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
         xd = {self.xd_ticket()}
-        self.DeclareVectorOutputPort(
-            "lm_slide_amplitude", 4,
-            lambda c, o: o.SetFromVector(self._x(c)[AMP:AMP + 4]),
-            prerequisites_of_calc=xd)
-        self.DeclareVectorOutputPort(
-            "lm_foot_offset", 4,
-            lambda c, o: o.SetFromVector(self._x(c)[OFFSET:OFFSET + 4]),
-            prerequisites_of_calc=xd)
-        self.DeclareVectorOutputPort(
-            "leg_hold", 4,
-            lambda c, o: o.SetFromVector(self._x(c)[HOLD:HOLD + 4]),
-            prerequisites_of_calc=xd)
-        self.DeclareVectorOutputPort(
-            "lm_force_limit", 4,
-            lambda c, o: o.SetFromVector(self._x(c)[LIMIT:LIMIT + 4]),
-            prerequisites_of_calc=xd)
+        for name, start, size in (("lm_slide_amplitude", AMP, 4), ("lm_foot_offset", OFFSET, 4),
+                                  ("leg_hold", HOLD, 4), ("lm_force_limit", LIMIT, 4),
+                                  ("plan", PLAN, 3)):
+            self.DeclareVectorOutputPort(
+                name, size,
+                lambda c, o, a=start, n=size: o.SetFromVector(self._x(c)[a:a + n]),
+                prerequisites_of_calc=xd)
         self.DeclareVectorOutputPort(
             "lm_gain", 4,
             lambda c, o: o.SetFromVector(
                 np.full(4, self.config.lm_gain_boost
                         if self.strategy != "paper" and self._x(c)[PLAN + 2] > 0 else 1.0)),
-            prerequisites_of_calc=xd)
-        self.DeclareVectorOutputPort(
-            "plan", 3, lambda c, o: o.SetFromVector(self._x(c)[PLAN:PLAN + 3]),
             prerequisites_of_calc=xd)
 
     def _x(self, context):

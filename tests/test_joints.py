@@ -95,3 +95,26 @@ def test_four_oscillator_mapping_holds_lm_at_zero(parts):
     for leg in LEGS:
         assert q[index.actuator[(leg, "lm")]] == 0.0
         assert v[index.actuator[(leg, "lm")]] == 0.0
+
+
+def test_lm_gain_and_force_limit(parts):
+    from runner_drake.joints import limit_pd_force
+    geo, index = parts
+    m = JointMapping(CpgConfig(), GaitConfig(), geo, index)
+    kp, kd = index.gains[("lf", "lm")]
+    meas = np.array([0.01, 0.0, 0.0, 0.0, 0.1, 0.0, 0.0, 0.0])
+    offset = np.array([0.05, 0.0, 0.0, 0.0])      # foot 5 cm right: q_lm = -0.05
+    q, v = evaluate(m, np.zeros(8), np.zeros(8), np.zeros(16), lm_foot_offset=offset,
+                    lm_joint_state=meas, lm_gain=np.full(4, 3.0))
+    i = index.actuator[("lf", "lm")]
+    # q + G (q_d - q), v + G (v_d - v)
+    assert q[i] == pytest.approx(0.01 + 3.0 * (-0.05 - 0.01))
+    assert v[i] == pytest.approx(0.1 + 3.0 * (0.0 - 0.1))
+    # With a 20 N limit the PD force kp (q_d - q) + kd (v_d - v) is 20 N at most.
+    q, v = evaluate(m, np.zeros(8), np.zeros(8), np.zeros(16), lm_foot_offset=offset,
+                    lm_joint_state=meas, lm_force_limit=np.full(4, 20.0))
+    force = kp * (q[i] - 0.01) + kd * (v[i] - 0.1)
+    assert abs(force) == pytest.approx(20.0)
+    qd, vd = limit_pd_force(np.array([0.0]), np.array([0.0]), np.array([0.0]),
+                            np.array([0.0]), np.array([kp]), np.array([kd]), np.array([5.0]))
+    assert qd[0] == 0.0 and vd[0] == 0.0           # inside the limit: unchanged

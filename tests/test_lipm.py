@@ -170,7 +170,8 @@ def test_widen_moves_only_swinging_push_side_feet_out(geometry):
 
 def test_brace_puts_the_foot_down_and_limits_lateral_force(geometry):
     p, ctx = planner(geometry, strategy="brace", brace_speed=4.0, hold_time=0.03,
-                     yield_gain=1.0, stiff_when_wide=False)
+                     yield_gain=1.0, stiff_when_wide=False, hold_stance=False,
+                     lm_gain_boost=5.0)
     y = [1.0, -1.0, 1.0, -1.0, 0, 0, 0, 0]
     feet = (0.15, -0.15, -0.15, 0.15)    # paper lateral: right is positive
     feet = (-0.15, 0.15, 0.15, -0.15)
@@ -189,3 +190,18 @@ def test_brace_puts_the_foot_down_and_limits_lateral_force(geometry):
         step_discrete(p, ctx, k * 1e-3, **inputs(0.0, 1.0, [0.0] * 8, y, feet=feet))
     assert np.all(p.GetOutputPort("lm_force_limit").Eval(ctx) > 1e8)
     assert np.all(p.GetOutputPort("leg_hold").Eval(ctx) == 0.0)
+
+
+def test_brace_keeps_the_push_side_stance_foot_planted_and_stiffens_lm(geometry):
+    p, ctx = planner(geometry, strategy="brace", hold_stance=True, lm_gain_boost=5.0)
+    y = [1.0, -1.0, 1.0, -1.0, 0, 0, 0, 0]
+    feet = (-0.15, 0.15, 0.15, -0.15)
+    step_discrete(p, ctx, 0.0, **inputs(0.0, 1.0, [0.0] * 8, y, feet=feet))
+    np.testing.assert_allclose(p.GetOutputPort("lm_gain").Eval(ctx), 1.0)
+    for k in range(1, 100):
+        step_discrete(p, ctx, k * 1e-3, **inputs(1.0, 1.0, [0.0] * 8, y, feet=feet))
+    hold = p.GetOutputPort("leg_hold").Eval(ctx)
+    assert hold[2] == pytest.approx(1.0)            # RH, in stance: stays down
+    assert hold[1] == pytest.approx(1.0)            # RF: out, then down
+    assert hold[0] == 0.0 and hold[3] == 0.0        # far side trots on
+    np.testing.assert_allclose(p.GetOutputPort("lm_gain").Eval(ctx), 5.0)
