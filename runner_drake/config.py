@@ -290,7 +290,11 @@ class ReflexConfig(_Validated):
         "'fast' trigger: also fire when the unfiltered lateral acceleration exceeds this "
         "(m/s^2); 0 disables (the paper filters first). The normal trot stays "
         "under about 3.5 m/s^2 unfiltered"))
-    refractory_time: float = _param(0.6, lo=0.0, doc=(
+    raw_acc_time: float = _param(0.005, lo=0.0, hi=0.1, doc=(
+        "'fast' trigger: the unfiltered acceleration must stay over "
+        "raw_acc_threshold, with one sign, this long (s): a push lasts, a "
+        "foot impact is a spike of a few ms"))
+    refractory_time: float = _param(1.2, lo=0.0, doc=(
         "'fast' trigger: after a release its speed and unfiltered-acceleration "
         "conditions rest this long (s), so the rebound of a recovery does not "
         "re-fire it; the filtered-acceleration condition always works"))

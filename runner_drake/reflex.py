@@ -8,7 +8,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from .config import ReflexConfig
 
 # Discrete state layout.
-ACTIVE, DIRECTION, T_ON, T_OFF, FIRINGS, PREV_Y = 0, 1, 2, 3, 4, 5
+ACTIVE, DIRECTION, T_ON, T_OFF, FIRINGS, RAW_TIME, PREV_Y = 0, 1, 2, 3, 4, 5, 6
 STATE_SIZE = PREV_Y + 4
 
 
@@ -22,8 +22,9 @@ class ReflexTrigger(LeafSystem):
     * idle -> active when |lateral_acc_filtered| > acc_threshold (the
       paper), or, with ``trigger: fast`` (the improvement), |lateral CoM
       speed| > speed_threshold (when > 0) or |unfiltered lateral
-      acceleration| > raw_acc_threshold (when > 0), these two not within
-      ``refractory_time`` of a release. The
+      acceleration| > raw_acc_threshold (when > 0) for raw_acc_time with
+      one sign (a foot impact's spike does not fire it), these two not
+      within ``refractory_time`` of a release. The
       stepping direction is latched as the sign of the signal that fired
       (condition i: step in the direction of the push).
     * active -> idle when |lateral_acc_filtered| <= acc_threshold (and, with
@@ -38,7 +39,9 @@ class ReflexTrigger(LeafSystem):
         lateral_acc (1, m/s^2, optional): unfiltered, for raw_acc_threshold.
         hip_y (4): y of hip oscillators 1-4 (step boundaries).
 
-    State (discrete, 9): [active, direction, t_on, t_off, firings, y_prev(4)];
+    State (discrete, 10): [active, direction, t_on, t_off, firings,
+        raw_time (signed time the unfiltered acceleration has been over its
+        threshold), y_prev(4)];
         t_on / t_off are the last firing / release times (NaN before).
 
     Outputs:
@@ -50,6 +53,7 @@ class ReflexTrigger(LeafSystem):
     def __init__(self, config: ReflexConfig, period: float):
         super().__init__()
         self.config = config
+        self.period = period
         self.acc_port = self.DeclareVectorInputPort("lateral_acc_filtered", 1)
         self.vel_port = self.DeclareVectorInputPort("lateral_velocity", 1)
         self.hip_y_port = self.DeclareVectorInputPort("hip_y", 4)
@@ -89,14 +93,20 @@ class ReflexTrigger(LeafSystem):
             fire_vel = use_speed and abs(vel) > cfg.speed_threshold
             use_raw = fast and cfg.raw_acc_threshold > 0 and self.raw_port.HasValue(context)
             raw = float(self.raw_port.Eval(context)[0]) if use_raw else 0.0
-            fire_raw = use_raw and abs(raw) > cfg.raw_acc_threshold
+            if use_raw and abs(raw) > cfg.raw_acc_threshold:
+                same = np.sign(raw) == np.sign(x[RAW_TIME]) or x[RAW_TIME] == 0.0
+                x[RAW_TIME] = (x[RAW_TIME] if same else 0.0) + np.sign(raw) * self.period
+            else:
+                x[RAW_TIME] = 0.0
+            fire_raw = use_raw and abs(x[RAW_TIME]) >= cfg.raw_acc_time - 1e-12
             if fire_acc or fire_vel or fire_raw:
                 x[ACTIVE] = 1.0
                 x[DIRECTION] = (np.sign(acc) if fire_acc else
-                                np.sign(raw) if fire_raw else np.sign(vel))
+                                np.sign(x[RAW_TIME]) if fire_raw else np.sign(vel))
                 x[T_ON] = t
                 x[T_OFF] = np.nan
                 x[FIRINGS] += 1.0
+                x[RAW_TIME] = 0.0
         else:
             calm = abs(acc) <= cfg.acc_threshold
             if use_speed:

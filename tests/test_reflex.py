@@ -97,13 +97,24 @@ def test_stays_active_while_acceleration_is_high():
     assert off == pytest.approx(2.7, abs=2 * DT)
 
 
-def test_fast_trigger_fires_on_the_unfiltered_acceleration():
-    trig = ReflexTrigger(ReflexConfig(trigger="fast", raw_acc_threshold=6.0), DT)
+def test_fast_trigger_fires_on_a_lasting_unfiltered_acceleration():
+    trig = ReflexTrigger(ReflexConfig(trigger="fast", raw_acc_threshold=6.0,
+                                      raw_acc_time=0.005), DT)
     ctx = trig.CreateDefaultContext()
-    step_discrete(trig, ctx, 0.0, lateral_acc_filtered=0.5, lateral_velocity=0.0,
-                  hip_y=hip_y(0.0), lateral_acc=-7.0)
-    assert trig.GetOutputPort("lm_enable").Eval(ctx)[0] == 1.0
+    fired = []
+    for k in range(8):
+        step_discrete(trig, ctx, k * DT, lateral_acc_filtered=0.5, lateral_velocity=0.0,
+                      hip_y=hip_y(0.0), lateral_acc=-7.0)
+        fired.append(trig.GetOutputPort("lm_enable").Eval(ctx)[0])
+    assert fired == [0, 0, 0, 0, 1, 1, 1, 1]       # after 5 samples of 1 ms
     assert trig.GetOutputPort("step_direction").Eval(ctx)[0] == -1.0
+    # A 3 ms impact spike, or one that changes sign, does not fire it.
+    spike = ReflexTrigger(ReflexConfig(trigger="fast"), DT)
+    ctx = spike.CreateDefaultContext()
+    for k, a in enumerate([20, -25, 18, 1, 30, 30, 30, 0, 0]):
+        step_discrete(spike, ctx, k * DT, lateral_acc_filtered=0.5, lateral_velocity=0.0,
+                      hip_y=hip_y(0.0), lateral_acc=a)
+        assert spike.GetOutputPort("lm_enable").Eval(ctx)[0] == 0.0
     paper = ReflexTrigger(ReflexConfig(trigger="paper"), DT)
     ctx = paper.CreateDefaultContext()
     step_discrete(paper, ctx, 0.0, lateral_acc_filtered=0.5, lateral_velocity=1.0,
