@@ -294,6 +294,8 @@ class ReflexConfig(_Validated):
         "'fast' trigger: the unfiltered acceleration must stay over "
         "raw_acc_threshold, with one sign, this long (s): a push lasts, a "
         "foot impact is a spike of a few ms"))
+    release_roll_deg: float = _param(4.0, lo=0.0, hi=90.0, lo_open=True, doc=(
+        "'fast' trigger: stepping ends only once |roll| is also below this (deg)"))
     refractory_time: float = _param(1.2, lo=0.0, doc=(
         "'fast' trigger: after a release its speed and unfiltered-acceleration "
         "conditions rest this long (s), so the rebound of a recovery does not "

@@ -174,6 +174,7 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> RunnerDiagram:
                             planner.GetInputPort("reflex_state"))
         lat.input("lateral_acc_filtered", trigger.GetInputPort("lateral_acc_filtered"))
         lat.input("lateral_acc", trigger.GetInputPort("lateral_acc"))
+        lat.input("roll", trigger.GetInputPort("roll"))
         lat.input("com_lateral_velocity", trigger.GetInputPort("lateral_velocity"))
         lat.input("com_lateral_velocity", planner.GetInputPort("com_lateral_velocity"))
         lat.input("com_lateral", planner.GetInputPort("com_lateral"))
@@ -225,6 +226,9 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> RunnerDiagram:
         from pydrake.systems.primitives import MatrixGain
         import numpy as np
         select = ctrl.AddNamedSystem("hip_y_select", MatrixGain(np.eye(4, 8)))
+        roll = ctrl.AddNamedSystem("roll_select", MatrixGain(np.eye(1, 3)))
+        ctrl.Connect(est_d.GetOutputPort("rpy"), roll.get_input_port())
+        ctrl.Connect(roll.get_output_port(), lat_d.GetInputPort("roll"))
         ctrl.Connect(trot_d.GetOutputPort("cpg_y"), select.get_input_port())
         ctrl.Connect(select.get_output_port(), lat_d.GetInputPort("hip_y"))
         ctrl.Connect(lat_d.GetOutputPort("reflex_state"), amp_d.GetInputPort("reflex_state"))

@@ -28,7 +28,8 @@ class ReflexTrigger(LeafSystem):
       stepping direction is latched as the sign of the signal that fired
       (condition i: step in the direction of the push).
     * active -> idle when |lateral_acc_filtered| <= acc_threshold (and, with
-      the speed trigger, |lateral speed| <= release_speed), at least
+      the fast trigger, |lateral speed| <= release_speed and |roll| <=
+      release_roll_deg), at least
       ``min_active_time`` has passed, and the current step has finished: a
       hip oscillator's y crossed from swing (<= 0) to stance (> 0) in this
       update, i.e. a foot touched down.
@@ -37,6 +38,7 @@ class ReflexTrigger(LeafSystem):
         lateral_acc_filtered (1, m/s^2, positive right).
         lateral_velocity (1, m/s, positive right): CoM lateral speed.
         lateral_acc (1, m/s^2, optional): unfiltered, for raw_acc_threshold.
+        roll (1, rad, optional): torso roll, for release_roll_deg.
         hip_y (4): y of hip oscillators 1-4 (step boundaries).
 
     State (discrete, 10): [active, direction, t_on, t_off, firings,
@@ -58,6 +60,7 @@ class ReflexTrigger(LeafSystem):
         self.vel_port = self.DeclareVectorInputPort("lateral_velocity", 1)
         self.hip_y_port = self.DeclareVectorInputPort("hip_y", 4)
         self.raw_port = self.DeclareVectorInputPort("lateral_acc", 1)
+        self.roll_port = self.DeclareVectorInputPort("roll", 1)
         x0 = np.zeros(STATE_SIZE)
         x0[T_ON] = x0[T_OFF] = np.nan
         self.state_index = self.DeclareDiscreteState(BasicVector(x0))
@@ -109,8 +112,11 @@ class ReflexTrigger(LeafSystem):
                 x[RAW_TIME] = 0.0
         else:
             calm = abs(acc) <= cfg.acc_threshold
-            if use_speed:
+            if cfg.trigger == "fast":
                 calm = calm and abs(vel) <= cfg.release_speed
+                if self.roll_port.HasValue(context):
+                    roll = float(self.roll_port.Eval(context)[0])
+                    calm = calm and abs(np.degrees(roll)) <= cfg.release_roll_deg
             long_enough = t - x[T_ON] >= cfg.min_active_time
             if calm and long_enough and touchdown:
                 x[ACTIVE] = 0.0
