@@ -1,5 +1,6 @@
 """Diagram-level: the paper's push experiment (Section V) on this model."""
 
+import numpy as np
 import pytest
 
 from runner_drake.config import ReflexConfig, Scenario, with_overrides
@@ -36,8 +37,9 @@ def test_220N_with_the_reflex_recovers():
 
 @pytest.mark.parametrize("direction", [0.0, 180.0])
 def test_reflex_recovers_from_a_120N_push_from_either_side(direction):
-    s = simulate(paper_push(**{"push.magnitude": 120.0,
-                               "push.direction_deg": direction})).summary
+    result = simulate(paper_push(**{"push.magnitude": 120.0,
+                                    "push.direction_deg": direction}))
+    s = result.summary
     assert not s["fell"]
     assert s["recovered"], s
     assert 2.5 <= s["reflex_on_time"] <= 2.55
@@ -46,7 +48,9 @@ def test_reflex_recovers_from_a_120N_push_from_either_side(direction):
     lo, hi = s["roll_deg"]
     assert -15.0 <= lo and hi <= 15.0
     # The roll goes the push's way first: right side down for a push to the right.
-    assert (hi > -lo) == (direction == 0.0)
+    t, rpy = result.logs["rpy"]
+    first = np.argmax((t > 2.5) & (np.abs(np.degrees(rpy[0])) > 4.0))
+    assert (rpy[0, first] > 0) == (direction == 0.0)
 
 
 def test_do_no_harm_where_the_robot_stands_without_the_reflex():
