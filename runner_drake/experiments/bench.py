@@ -57,17 +57,16 @@ def plant_only_wall_time(scenario: Scenario, desired_log) -> float:
 def benchmark(repeats: int = 3, sim_time: float = 8.0, base: Scenario | None = None) -> dict:
     """Medians over ``repeats`` runs of the default trot and push experiments
     and of the plant-only replay of the push."""
-    base = base or Scenario()
-    base = with_overrides(base, **{"simulation.log_period": 0.0,
-                                   "simulation.sim_time": sim_time})
+    base = with_overrides(base or Scenario(), **{"simulation.sim_time": sim_time})
     trot = base
     push = with_overrides(base, **{"push.enabled": True})
+    # The replay needs the targets at every plant step: one untimed run.
+    _, summary, desired = closed_loop(
+        with_overrides(push, **{"simulation.log_period": 0.0}))
     trot_walls, push_walls, plant_walls = [], [], []
     for _ in range(repeats):
-        w, _, _ = closed_loop(trot)
-        trot_walls.append(w)
-        w, summary, desired = closed_loop(push)
-        push_walls.append(w)
+        trot_walls.append(closed_loop(trot)[0])
+        push_walls.append(closed_loop(push)[0])
         plant_walls.append(plant_only_wall_time(push, desired))
     push_sim_time = float(desired[0][-1])
     med = statistics.median
