@@ -15,14 +15,28 @@ from pathlib import Path
 from .config import ConfigError, Scenario, load_scenario, with_overrides
 
 
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number")
-    if not math.isfinite(value) or value <= 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number > 0")
-    return value
+def _number(cast, minimum, inclusive: bool):
+    """An argparse type: a finite number of type ``cast`` above ``minimum``
+    (or equal to it when ``inclusive``)."""
+    kind = "an integer" if cast is int else "a number"
+    bound = f"{'>=' if inclusive else '>'} {minimum:g}"
+
+    def parse(text: str):
+        try:
+            value = cast(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not {kind}")
+        ok = value >= minimum if inclusive else value > minimum
+        if not math.isfinite(value) or not ok:
+            raise argparse.ArgumentTypeError(
+                f"{text!r} must be {'a finite number' if cast is float else 'an integer'} {bound}")
+        return value
+    return parse
+
+
+_positive_float = _number(float, 0.0, inclusive=False)
+_non_negative_float = _number(float, 0.0, inclusive=True)
+_positive_int = _number(int, 1, inclusive=True)
 
 
 def _parse_value(text: str):
@@ -130,26 +144,6 @@ def _direction(text: str) -> float:
             "(0 = right, 90 = forward, 180 = left)")
     if not math.isfinite(value) or not -360.0 <= value <= 360.0:
         raise argparse.ArgumentTypeError(f"{text!r} must be an angle in [-360, 360]")
-    return value
-
-
-def _non_negative_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number")
-    if not math.isfinite(value) or value < 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number >= 0")
-    return value
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer")
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{text!r} must be >= 1")
     return value
 
 

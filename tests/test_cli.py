@@ -37,7 +37,7 @@ def test_trot_json_summary(tmp_path):
     (["push", "--force", "-5"], "must be a finite number >= 0"),
     (["push", "--strategy", "jump"], "invalid choice: 'jump'"),
     (["push", "--duration", "0"], "must be a finite number > 0"),
-    (["limit", "--timings", "0"], "must be >= 1"),
+    (["limit", "--timings", "0"], "must be an integer >= 1"),
     (["compare", "--jobs", "x"], "is not an integer"),
 ])
 def test_bad_arguments_exit_2_with_a_message(args, message):
