@@ -18,7 +18,6 @@ from pydrake.geometry import (
     Box,
     HalfSpace,
     ProximityProperties,
-    Role,
     RoleAssign,
     Sphere,
 )

@@ -8,7 +8,7 @@ from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.common.eigen_geometry import Quaternion
 from pydrake.multibody.math import SpatialAcceleration
 from pydrake.systems.analysis import DiscreteTimeApproximation
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import LeafSystem
 from pydrake.systems.primitives import LinearSystem
 
 from .frames import FORWARD_AXIS, LATERAL_AXIS

@@ -4,7 +4,6 @@ import re
 
 import numpy as np
 import pytest
-from pydrake.multibody.plant import ContactResults
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 

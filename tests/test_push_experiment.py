@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from runner_drake.config import ReflexConfig, Scenario, with_overrides
+from runner_drake.config import Scenario, with_overrides
 from runner_drake.experiments.limit import push_timings
 from runner_drake.experiments.runs import push_scenario
 from runner_drake.simulate import simulate

@@ -1,6 +1,5 @@
 """Diagram-level: Runner trots for 10 s under the CPG (issue: the foundation)."""
 
-import math
 
 import pytest
 

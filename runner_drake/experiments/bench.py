@@ -11,7 +11,6 @@ from __future__ import annotations
 import statistics
 import time
 
-import numpy as np
 from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import time
 
-import numpy as np
 
 from ..config import Scenario
 from .runs import make_pool, push_scenario, run_many
