@@ -377,11 +377,6 @@ class Scenario(_Validated):
     push: PushConfig = field(default_factory=PushConfig)
     simulation: SimulationConfig = field(default_factory=SimulationConfig)
 
-    def check(self) -> None:
-        if self.simulation.settle_time >= self.simulation.sim_time:
-            # Allowed (short runs), but the steady bands are then empty.
-            pass
-
 
 # --------------------------------------------------------------------------
 # Loading with field-named errors.

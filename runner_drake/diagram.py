@@ -13,7 +13,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput
+import numpy as np
+from pydrake.systems.primitives import LogVectorOutput, MatrixGain
 
 from .amplitudes import HipAmplitude, KneeAmplitude
 from .config import Scenario
@@ -168,8 +169,7 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> RunnerDiagram:
             "reflex_trigger", ReflexTrigger(scenario.reflex, dt))
         planner = systems["lateral_step_planner"] = lat.add(
             "lateral_step_planner",
-            LateralStepPlanner(scenario.reflex, geometry, scenario.cpg.gait_period,
-                               scenario.cpg.swing_time, dt))
+            LateralStepPlanner(scenario.reflex, geometry, scenario.cpg.swing_time, dt))
         lat.builder.Connect(trigger.GetOutputPort("reflex_state"),
                             planner.GetInputPort("reflex_state"))
         lat.input("lateral_acc_filtered", trigger.GetInputPort("lateral_acc_filtered"))
@@ -222,9 +222,7 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> RunnerDiagram:
             ctrl.Connect(est_d.GetOutputPort(name), lat_d.GetInputPort(name))
         ctrl.Connect(trot_d.GetOutputPort("cpg_x"), lat_d.GetInputPort("cpg_x"))
         ctrl.Connect(trot_d.GetOutputPort("cpg_y"), lat_d.GetInputPort("cpg_y"))
-        # hip_y: the first four y; a pass-through selects them.
-        from pydrake.systems.primitives import MatrixGain
-        import numpy as np
+        # hip_y: the first four y; a gain selects them (and roll from rpy).
         select = ctrl.AddNamedSystem("hip_y_select", MatrixGain(np.eye(4, 8)))
         roll = ctrl.AddNamedSystem("roll_select", MatrixGain(np.eye(1, 3)))
         ctrl.Connect(est_d.GetOutputPort("rpy"), roll.get_input_port())

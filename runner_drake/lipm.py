@@ -152,8 +152,8 @@ class LateralStepPlanner(LeafSystem):
             number of steps planned].
     """
 
-    def __init__(self, config: ReflexConfig, geometry, gait_period: float,
-                 swing_time: float, period: float):
+    def __init__(self, config: ReflexConfig, geometry, swing_time: float,
+                 period: float):
         super().__init__()
         self.config = config
         self.strategy = config.strategy
@@ -306,7 +306,7 @@ def yardsticks(geometry, config: ReflexConfig, push_duration: float,
     q = lipm_frequency(z)
     r0 = geometry.half_stance_width
     reach = min(foot_reach(geometry, leg, config.slide_travel) for leg in LEGS)
-    I = geometry.torso_roll_inertia
+    I = geometry.roll_inertia
     T = push_duration
     out = dict(mass=m, com_height=z, half_stance_width=r0, foot_reach=reach,
                lipm_q=q, push_duration=T)

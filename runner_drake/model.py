@@ -159,7 +159,7 @@ class RunnerGeometry:
     standing_height: float = 0.0                  # torso origin height standing (m)
     standing_com_height: float = 0.0              # CoM height standing (m)
     hip_to_foot: float = 0.0                      # d, mean over legs (m)
-    torso_roll_inertia: float = 0.0               # whole-body roll inertia about CoM (kg m^2)
+    roll_inertia: float = 0.0               # whole-body roll inertia about CoM (kg m^2)
 
     @staticmethod
     def from_plant(plant, scene_graph, model) -> "RunnerGeometry":
@@ -220,7 +220,7 @@ class RunnerGeometry:
         M = plant.CalcSpatialInertia(
             ctx, plant.world_frame(), plant.GetBodyIndices(model))
         I_com = M.Shift(com).CalcRotationalInertia().CopyToFullMatrix3()
-        geo.torso_roll_inertia = float(I_com[0, 0])
+        geo.roll_inertia = float(I_com[0, 0])
         return geo
 
     @property

@@ -95,7 +95,7 @@ def test_slide_travel_beyond_the_joint_range_is_an_error(geometry):
 def planner(geometry, **kw):
     cfg = ReflexConfig(**kw)
     cpg = CpgConfig()
-    p = LateralStepPlanner(cfg, geometry, cpg.gait_period, cpg.swing_time, 1e-3)
+    p = LateralStepPlanner(cfg, geometry, cpg.swing_time, 1e-3)
     return p, p.CreateDefaultContext()
 
 
@@ -173,8 +173,7 @@ def test_brace_puts_the_foot_down_and_limits_lateral_force(geometry):
                      yield_gain=1.0, stiff_when_wide=False, hold_stance=False,
                      lm_gain_boost=5.0)
     y = [1.0, -1.0, 1.0, -1.0, 0, 0, 0, 0]
-    feet = (0.15, -0.15, -0.15, 0.15)    # paper lateral: right is positive
-    feet = (-0.15, 0.15, 0.15, -0.15)
+    feet = (-0.15, 0.15, 0.15, -0.15)    # paper lateral: right is positive
     for k in range(100):
         step_discrete(p, ctx, k * 1e-3, **inputs(1.0, 1.0, [0.0] * 8, y, feet=feet))
     hold = p.GetOutputPort("leg_hold").Eval(ctx)
