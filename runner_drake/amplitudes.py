@@ -10,6 +10,7 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from .frames import LEGS, SIDE
+from .state_ports import StateOutputs
 
 
 def hip_amplitude(forward_speed: float, gait_period: float, hip_to_foot: float) -> float:
@@ -84,20 +85,22 @@ class HipAmplitude(LeafSystem):
         x0 = np.concatenate([np.full(8, mu0), np.zeros(4)])
         self.state_index = self.DeclareDiscreteState(BasicVector(x0))
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
-        self.DeclareVectorOutputPort(
-            "mu", 8, lambda c, o: o.SetFromVector(
-                c.get_discrete_state(self.state_index).get_value()[:8]),
-            prerequisites_of_calc={self.xd_ticket()})
+        self.outputs = StateOutputs(self, self.state_index, {
+            "mu": (8, lambda m: m[:8])}, x0)
 
     def _update(self, context, discrete_state):
         s = context.get_discrete_state(self.state_index).get_value().copy()
         active = self.reflex_port.Eval(context)[0] > 0.5
         x = self.x_port.Eval(context)[:4]
+        if not active and bool((s[:4] == self.mu0).all()):
+            s[8:] = np.where(x == 0.0, s[8:], x)     # idle: track x only
+            self.outputs.write_memory(discrete_state, s)
+            return
         target = self.mu_stepping if active else self.mu0
         crossed = np.sign(x) != np.sign(s[8:])
         s[:4] = np.where(crossed, target, s[:4])
         s[8:] = np.where(x == 0.0, s[8:], x)
-        discrete_state.set_value(self.state_index, s)
+        self.outputs.write(discrete_state, s)
 
 
 class KneeAmplitude(LeafSystem):
@@ -147,15 +150,10 @@ class KneeAmplitude(LeafSystem):
         x0 = np.concatenate([np.full(4, knee_amplitude0), np.zeros(8)])
         self.state_index = self.DeclareDiscreteState(BasicVector(x0))
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
-        xd = {self.xd_ticket()}
-        self.DeclareVectorOutputPort(
-            "knee_amplitude", 4, lambda c, o: o.SetFromVector(
-                c.get_discrete_state(self.state_index).get_value()[:4]),
-            prerequisites_of_calc=xd)
-        self.DeclareVectorOutputPort(
-            "knee_lift", 4, lambda c, o: o.SetFromVector(
-                c.get_discrete_state(self.state_index).get_value()[8:]),
-            prerequisites_of_calc=xd)
+        self.outputs = StateOutputs(self, self.state_index, {
+            "knee_amplitude": (4, lambda m: m[:4]),
+            "knee_lift": (4, lambda m: m[8:]),
+        }, x0)
 
     def support_line_distances(self, state) -> np.ndarray:
         """Horizontal distance (m) of each foot from the line through the
@@ -185,6 +183,10 @@ class KneeAmplitude(LeafSystem):
         s = context.get_discrete_state(self.state_index).get_value().copy()
         active = self.reflex_port.Eval(context)[0] > 0.5
         y = self.y_port.Eval(context)[:4]
+        if not active and bool((s[:4] == self.a_k0).all()) and not s[8:].any():
+            s[4:8] = y                                # idle: track y only
+            self.outputs.write_memory(discrete_state, s)
+            return
         lift = (s[4:8] > 0.0) & (y <= 0.0)
         if np.any(lift):
             if active:
@@ -197,4 +199,4 @@ class KneeAmplitude(LeafSystem):
                 s[:4] = np.where(lift, self.a_k0, s[:4])
                 s[8:] = np.where(lift, 0.0, s[8:])
         s[4:8] = y
-        discrete_state.set_value(self.state_index, s)
+        self.outputs.write(discrete_state, s)

@@ -235,8 +235,19 @@ class SimulationConfig(_Validated):
                              doc="simulated time (s)")
     controller_period: float = _param(0.0, lo=0.0, hi=0.02, doc=(
         "period of the discrete controller events (s); 0 means the plant step"))
+    implementation: str = _param("compiled", choices=("compiled", "python"), doc=(
+        "the per-step blocks (Hopf network, joint mapping): 'compiled' traces "
+        "their equations (cpg.network_derivatives, joints.joint_targets) into "
+        "C++ SymbolicVectorSystems, so no Python runs at every plant step; "
+        "'python' uses the readable LeafSystems. Same equations, same results"))
     cpg_max_step: float = _param(0.0, lo=0.0, hi=0.01, doc=(
         "fixed RK2 step for the continuous CPG state (s); 0 means the plant step"))
+    log_signals: str = _param("cheap", choices=("cheap", "all"), doc=(
+        "which signals are logged: 'cheap' the ones served from C++ (plant "
+        "state, targets, filter, CPG, reflex and planner state; roll, pitch and "
+        "yaw are derived from the logged plant state), enough for every "
+        "summary; 'all' adds those computed in Python (IMU, CoM, ZMP, CoP, "
+        "feet), for figures"))
     log_period: float = _param(0.005, lo=0.0, hi=0.1, doc=(
         "period of the signal logs (s); 0 means the plant step"))
     settle_time: float = _param(2.0, lo=0.0, doc=(
@@ -247,6 +258,10 @@ class SimulationConfig(_Validated):
         "the torso touching the ground (its lowest corner below this height, m) "
         "is a fall"))
     stop_on_fall: bool = _param(True, doc="end the simulation at a fall")
+    fall_check_period: float = _param(0.01, lo=0.0, hi=0.1, lo_open=True, doc=(
+        "how often the fall check runs (s of simulated time); a fall takes "
+        "hundreds of ms, so 10 ms loses nothing and keeps Python off the "
+        "plant's every step"))
     recovery_window: float = _param(1.2, lo=0.0, lo_open=True, doc=(
         "'recovered' looks at the last this-many seconds (s): two gait cycles"))
     recovery_roll_deg: float = _param(3.0, lo=0.0, lo_open=True, doc=(

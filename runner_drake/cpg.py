@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import (BasicVector, ContinuousStateIndex, Diagram,
+                                       DiagramBuilder, LeafSystem)
 
 from .config import ConfigError, CpgConfig
 
@@ -40,7 +41,8 @@ def hopf_derivatives(x, y, mu, K, a, b, tau, w_st, w_sw):
     w_i  = w_st / (exp(-tau y_i) + 1) + w_sw / (exp(tau y_i) + 1)
 
     The logistic functions are evaluated as 0.5 (1 +- tanh(tau y / 2)), which
-    is the same function without overflow.
+    is the same function without overflow. Works on float arrays and on
+    arrays of pydrake.symbolic expressions (``CompiledHopfNetwork``).
     """
     r2 = x * x + y * y
     s = 0.5 * (1.0 + np.tanh(0.5 * tau * y))   # 1 / (exp(-tau y) + 1)
@@ -70,6 +72,8 @@ class HopfNetwork(LeafSystem):
     State (continuous, 2n): [x_1..x_n, y_1..y_n], unitless.
 
     Outputs:
+        oscillator_state (2n): [x; y], served from C++ (the diagram splits it
+            with gains; no Python per read).
         x (n): oscillator x (drives the hips, LM joints).
         y (n): oscillator y (> 0 stance, < 0 swing; drives the knees).
         state_derivative (2n, 1/s): [dx/dt; dy/dt], for joint velocity targets.
@@ -87,11 +91,9 @@ class HopfNetwork(LeafSystem):
         self.w_sw = config.swing_frequency
         self.w_st = config.stance_frequency
         self._mu0 = np.full(n, config.mu0)
-        x0 = np.zeros(2 * n)
-        x0[0:4] = config.initial_state[0:4]
-        x0[n:n + 4] = config.initial_state[4:8]
-        self._x0 = x0
+        x0 = self._x0 = initial_oscillator_state(config, n)
         self.DeclareContinuousState(BasicVector(x0))
+        self.DeclareStateOutputPort("oscillator_state", ContinuousStateIndex(0))
         self.mu_port = self.DeclareVectorInputPort("mu", n)
         self.lm_enable_port = (
             self.DeclareVectorInputPort("lm_enable", 1) if n == 8 else None)
@@ -119,18 +121,114 @@ class HopfNetwork(LeafSystem):
     def _derivatives(self, context):
         n = self.n
         s = context.get_continuous_state_vector().CopyToVector()
-        x, y = s[:n], s[n:]
         mu, enabled = self._inputs(context)
-        dx, dy = hopf_derivatives(x, y, mu, self.K, self.a, self.b, self.tau,
-                                  self.w_st, self.w_sw)
-        if n == 8 and not enabled:
-            rate = self.config.lm_rest_rate
-            dx[4:] = -rate * x[4:]
-            dy[4:] = -rate * y[4:]
-        return np.concatenate([dx, dy])
+        return network_derivatives(s[:n], s[n:], mu, enabled, self.config, self.K)
 
     def DoCalcTimeDerivatives(self, context, derivatives):
         derivatives.get_mutable_vector().SetFromVector(self._derivatives(context))
 
     def _calc_derivative_output(self, context, output: BasicVector):
         output.SetFromVector(self._derivatives(context))
+
+
+def network_derivatives(x, y, mu, enabled, config: CpgConfig, K):
+    """[dx; dy] of the whole network: Eq. 2 with coupling K, and, for n = 8
+    with the LM oscillators disabled, their relaxation to rest.
+
+    ``enabled`` is a bool (float arrays) or a symbolic Formula
+    (``CompiledHopfNetwork``); with n = 4 it is ignored.
+    """
+    n = len(x)
+    dx, dy = hopf_derivatives(x, y, mu, K, config.a, config.b, config.tau,
+                              config.stance_frequency, config.swing_frequency)
+    if n == 8:
+        rate = config.lm_rest_rate
+        if isinstance(enabled, (bool, np.bool_)):
+            if not enabled:
+                dx[4:] = -rate * x[4:]
+                dy[4:] = -rate * y[4:]
+        else:
+            from pydrake.symbolic import if_then_else
+            for i in range(4, 8):
+                dx[i] = if_then_else(enabled, dx[i], -rate * x[i])
+                dy[i] = if_then_else(enabled, dy[i], -rate * y[i])
+    return np.concatenate([dx, dy])
+
+
+def initial_oscillator_state(config: CpgConfig, n: int) -> np.ndarray:
+    """[x; y] at t = 0: the configured hip start, LM oscillators at rest."""
+    x0 = np.zeros(2 * n)
+    x0[0:4] = config.initial_state[0:4]
+    x0[n:n + 4] = config.initial_state[4:8]
+    return x0
+
+
+class CompiledHopfNetwork(Diagram):
+    """The same network as :class:`HopfNetwork`, evaluated in C++.
+
+    The right-hand side is :func:`network_derivatives` itself, traced once
+    with pydrake.symbolic variables into a ``SymbolicVectorSystem``, so there
+    is one home for the equations and no Python runs while it is simulated
+    (the Python system costs three callbacks per plant step: the two RK2
+    stages and the velocity targets). ``tests/test_cpg.py`` checks the two
+    against each other.
+
+    The continuous state is the deviation from the initial state,
+    xi = s - s0 (so a default context starts at s0); the ports carry s itself.
+
+    Inputs (as HopfNetwork): mu (n; exported only when ``mu_input``, else
+        mu0), lm_enable (1, n = 8 only).
+    State (continuous, 2n): xi = [x; y] - s0.
+    Outputs: oscillator_state (2n), x (n), y (n), state_derivative (2n, 1/s).
+    """
+
+    def __init__(self, config: CpgConfig, num_oscillators: int = 8, *,
+                 mu_input: bool = True):
+        super().__init__()
+        from pydrake.symbolic import MakeVectorVariable
+        from pydrake.systems.primitives import (ConstantVectorSource, MatrixGain,
+                                                Multiplexer, SymbolicVectorSystem)
+        if num_oscillators not in (4, 8):
+            raise ConfigError(
+                f"num_oscillators = {num_oscillators} is not allowed: must be 4 or 8")
+        n = self.n = num_oscillators
+        self.config = config
+        self.K = coupling_matrix(config.coupling_trot, config.coupling_lambda, n)
+        s0 = self.initial_state = initial_oscillator_state(config, n)
+        xi = MakeVectorVariable(2 * n, "xi")
+        n_in = n + (1 if n == 8 else 0)
+        u = MakeVectorVariable(n_in, "u")
+        with np.errstate(all="ignore"):
+            state = xi + s0
+        enabled = (u[n] > 0.5) if n == 8 else True
+        # numpy raises floating-point "invalid" flags while it applies ufuncs
+        # to object arrays of expressions; nothing is evaluated here.
+        with np.errstate(all="ignore"):
+            f = network_derivatives(state[:n], state[n:], u[:n], enabled, config,
+                                    self.K)
+        builder = DiagramBuilder()
+        dynamics = builder.AddNamedSystem("hopf_dynamics", SymbolicVectorSystem(
+            state=xi, input=u, dynamics=f, output=np.concatenate([state, f])))
+        if n == 8:
+            mux = builder.AddNamedSystem("inputs", Multiplexer([n, 1]))
+            builder.Connect(mux.get_output_port(), dynamics.get_input_port())
+            mu_sink, enable_sink = mux.get_input_port(0), mux.get_input_port(1)
+        else:
+            mu_sink, enable_sink = dynamics.get_input_port(), None
+        if mu_input:
+            builder.ExportInput(mu_sink, "mu")
+        else:
+            mu0 = builder.AddNamedSystem(
+                "mu0", ConstantVectorSource(np.full(n, config.mu0)))
+            builder.Connect(mu0.get_output_port(), mu_sink)
+        if enable_sink is not None:
+            builder.ExportInput(enable_sink, "lm_enable")
+        eye = np.eye(4 * n)
+        for name, rows in (("oscillator_state", slice(0, 2 * n)), ("x", slice(0, n)),
+                           ("y", slice(n, 2 * n)),
+                           ("state_derivative", slice(2 * n, 4 * n))):
+            gain = builder.AddNamedSystem(f"select_{name}", MatrixGain(eye[rows]))
+            builder.Connect(dynamics.get_output_port(), gain.get_input_port())
+            builder.ExportOutput(gain.get_output_port(), name)
+        builder.BuildInto(self)
+        self.set_name("hopf_network")

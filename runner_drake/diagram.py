@@ -18,14 +18,22 @@ from pydrake.systems.primitives import LogVectorOutput, MatrixGain
 
 from .amplitudes import HipAmplitude, KneeAmplitude
 from .config import Scenario
-from .cpg import HopfNetwork
-from .joints import JointMapping
+from .cpg import CompiledHopfNetwork, HopfNetwork
+from .joints import CompiledJointMapping, JointMapping
 from .lipm import LateralStepPlanner
 from .model import JointIndex, RunnerGeometry, make_runner
 from .push import LateralPush
 from .reflex import ReflexTrigger
-from .sensing import CenterOfMass, FootKinematics, TorsoImu, butterworth_lowpass
+from .sensing import (CenterOfMass, FootKinematics, TorsoImu, butterworth_lowpass,
+                      lm_joint_state_selector, rpy_from_quaternion)
 from .zmp import ZmpEstimator
+
+
+#: Controller outputs computed by Python callbacks; logging them costs a
+#: callback per sample, so they are logged only with log_signals: all.
+PYTHON_SIGNALS = frozenset({
+    "lateral_acc", "rpy", "roll_acc", "com", "com_velocity", "zmp_lateral",
+    "cop_lateral", "com_lateral", "com_lateral_velocity", "feet_lateral"})
 
 
 @dataclass
@@ -47,6 +55,12 @@ class RunnerDiagram:
         for name, logger in self.loggers.items():
             log = logger.FindLog(root_context)
             out[name] = (log.sample_times().copy(), log.data().copy())
+        if "rpy" not in out:
+            # The IMU's attitude, from the logged plant state (same formula).
+            t, x = out["plant_state"]
+            iq = self.plant.GetBodyByName("torso", self.model).floating_positions_start()
+            rpy = np.array([rpy_from_quaternion(*q) for q in x[iq:iq + 4].T]).reshape(-1, 3).T
+            out["rpy"] = (t.copy(), rpy)
         return out
 
 
@@ -118,22 +132,39 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> RunnerDiagram:
         est.output("zmp_lateral", zmp.GetOutputPort("zmp_lateral"))
         est.output("cop_lateral", zmp.GetOutputPort("cop_lateral"))
         feet = systems["foot_kinematics"] = est.add(
-            "foot_kinematics", FootKinematics(plant, model, index))
+            "foot_kinematics", FootKinematics(plant, model))
         est.input("state", feet.GetInputPort("state"))
         est.output("feet_lateral", feet.GetOutputPort("feet_lateral"))
-        est.output("lm_joint_state", feet.GetOutputPort("lm_joint_state"))
+        lm = est.add("lm_joint_state_select", lm_joint_state_selector(plant, index))
+        est.input("state", lm.get_input_port())
+        est.output("lm_joint_state", lm.get_output_port())
 
     # --- longitudinal trot control ----------------------------------------
     trot = _Module("longitudinal_trot_control")
-    cpg = systems["hopf_network"] = trot.add("hopf_network", HopfNetwork(scenario.cpg, n_osc))
-    mapping = systems["joint_mapping"] = trot.add(
-        "joint_mapping",
-        JointMapping(scenario.cpg, scenario.gait, geometry, index, n_osc))
-    for name in ("x", "y", "state_derivative"):
-        trot.builder.Connect(cpg.GetOutputPort(name), mapping.GetInputPort(name))
+    compiled = scenario.simulation.implementation == "compiled"
+    if compiled:
+        network = CompiledHopfNetwork(scenario.cpg, n_osc, mu_input=reflex_on)
+        mapping_system = CompiledJointMapping(
+            scenario.cpg, scenario.gait, geometry, index, n_osc,
+            optional_inputs=CompiledJointMapping.OPTIONAL if reflex_on else ())
+    else:
+        network = HopfNetwork(scenario.cpg, n_osc)
+        mapping_system = JointMapping(scenario.cpg, scenario.gait, geometry, index, n_osc)
+    cpg = systems["hopf_network"] = trot.add("hopf_network", network)
+    mapping = systems["joint_mapping"] = trot.add("joint_mapping", mapping_system)
+    # x and y split off the oscillator state by compiled gains (no Python).
+    split = {}
+    for name, rows in (("x", slice(0, n_osc)), ("y", slice(n_osc, 2 * n_osc))):
+        split[name] = trot.add(f"cpg_{name}_select",
+                               MatrixGain(np.eye(2 * n_osc)[rows]))
+        trot.builder.Connect(cpg.GetOutputPort("oscillator_state"),
+                             split[name].get_input_port())
+        trot.builder.Connect(split[name].get_output_port(), mapping.GetInputPort(name))
+    trot.builder.Connect(cpg.GetOutputPort("state_derivative"),
+                         mapping.GetInputPort("state_derivative"))
     trot.output("desired_state", mapping.GetOutputPort("desired_state"))
-    trot.output("cpg_x", cpg.GetOutputPort("x"))
-    trot.output("cpg_y", cpg.GetOutputPort("y"))
+    trot.output("cpg_x", split["x"].get_output_port())
+    trot.output("cpg_y", split["y"].get_output_port())
     if reflex_on:
         trot.input("mu", cpg.GetInputPort("mu"))
         trot.input("mu", mapping.GetInputPort("mu"))
@@ -284,8 +315,10 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> RunnerDiagram:
     log("plant_state", plant.get_state_output_port())
     log("desired_state", controller.GetOutputPort("desired_state"))
     log("push_force", push.GetOutputPort("force"))
+    everything = scenario.simulation.log_signals == "all"
     for name in exported:
-        log(name, controller.GetOutputPort(name))
+        if everything or name not in PYTHON_SIGNALS:
+            log(name, controller.GetOutputPort(name))
 
     diagram = builder.Build()
     diagram.set_name("runner")

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, LeafSystem
 
 from .amplitudes import hip_amplitude
 from .config import CpgConfig, GaitConfig
@@ -30,6 +32,108 @@ def limit_pd_force(q_d, v_d, q, v, kp, kd, limit):
     over = np.abs(force) > limit
     clipped = np.clip(force, -limit, limit)
     return (np.where(over, q + clipped / kp, q_d), np.where(over, v, v_d))
+
+
+class _FloatOps:
+    """Scalar operations on floats (the Python JointMapping)."""
+    sqrt = staticmethod(math.sqrt)
+    abs = staticmethod(abs)
+
+    @staticmethod
+    def select(cond, a, b):
+        return a if cond else b
+
+    @staticmethod
+    def clip(v, lo, hi):
+        return min(max(v, lo), hi)
+
+    @staticmethod
+    def between(v, lo, hi):
+        return lo < v < hi
+
+
+class _SymbolicOps:
+    """The same operations on pydrake.symbolic expressions
+    (CompiledJointMapping traces joint_targets with them)."""
+
+    @staticmethod
+    def sqrt(v):
+        from pydrake.symbolic import sqrt
+        return sqrt(v)
+
+    @staticmethod
+    def abs(v):
+        from pydrake.symbolic import abs as sym_abs
+        return sym_abs(v)
+
+    @staticmethod
+    def select(cond, a, b):
+        from pydrake.symbolic import if_then_else
+        if isinstance(cond, bool):
+            return a if cond else b
+        return if_then_else(cond, a, b)
+
+    @staticmethod
+    def clip(v, lo, hi):
+        from pydrake.symbolic import max as sym_max, min as sym_min
+        return sym_min(sym_max(v, lo), hi)
+
+    @staticmethod
+    def between(v, lo, hi):
+        from pydrake.symbolic import logical_and
+        return logical_and(v > lo, v < hi)
+
+
+def joint_targets(m, x, y, dx, dy, mu, knee_amplitude, lm_slide_amplitude,
+                  lm_foot_offset, leg_hold, lm_gain, lm_force_limit,
+                  lm_joint_state, ops=_FloatOps):
+    """[q_d; v_d] (a list of 2 na values) for mapping constants ``m`` (a
+    JointMapping): the equations of the JointMapping docstring, leg by leg.
+
+    Inputs are sequences (floats or symbolic expressions); ``leg_hold``,
+    ``lm_gain`` and ``lm_force_limit`` may be None (not used), the others
+    carry their defaults. One function for both the Python system and the
+    compiled one, so the equations have one home.
+    """
+    n = len(x)
+    q = [0.0] * m.na
+    v = [0.0] * m.na
+    unit = 1.0 / math.sqrt(m.mu0)
+    for i in range(4):
+        keep = 1.0 if leg_hold is None else 1.0 - ops.clip(leg_hold[i], 0.0, 1.0)
+        # Hip, Eq. 10 scaling.
+        q[m.i_hip[i]] = m.hip_scale * x[i] * keep
+        v[m.i_hip[i]] = m.hip_scale * dx[i] * keep
+        # Knee, Eq. 14 (second case fixed: 0 for y > 0, stance).
+        gain = m.knee_sign[i] * knee_amplitude[i] / ops.sqrt(mu[i]) * keep
+        swing = y[i] <= 0.0
+        q[m.i_knee[i]] = ops.select(swing, gain * y[i], 0.0)
+        v[m.i_knee[i]] = ops.select(swing, gain * dy[i], 0.0)
+        # LM, Eq. 1: foot = ratio x_L, x_L = X_L x_{4+i} / sqrt(mu0).
+        foot = lm_foot_offset[i]
+        foot_rate = 0.0
+        if n == 8:
+            amp = lm_slide_amplitude[i] * m.ratio[i] * unit
+            foot = foot + amp * x[4 + i]
+            foot_rate = amp * dx[4 + i]
+        lo, hi = m.lm_limits[0][i], m.lm_limits[1][i]
+        q_lm = ops.clip(-foot, lo, hi)
+        v_lm = ops.select(ops.between(-foot, lo, hi), -foot_rate, 0.0)
+        q_meas, v_meas = lm_joint_state[i], lm_joint_state[4 + i]
+        if lm_gain is not None:
+            q_lm = q_meas + lm_gain[i] * (q_lm - q_meas)
+            v_lm = v_meas + lm_gain[i] * (v_lm - v_meas)
+        if lm_force_limit is not None:
+            # limit_pd_force, one joint.
+            limit = lm_force_limit[i]
+            force = m.lm_kp[i] * (q_lm - q_meas) + m.lm_kd[i] * (v_lm - v_meas)
+            over = ops.abs(force) > limit
+            q_lm = ops.select(over, q_meas + ops.clip(force, -limit, limit) / m.lm_kp[i],
+                              q_lm)
+            v_lm = ops.select(over, v_meas, v_lm)
+        q[m.i_lm[i]] = q_lm
+        v[m.i_lm[i]] = v_lm
+    return q + v
 
 
 class JointMapping(LeafSystem):
@@ -113,61 +217,115 @@ class JointMapping(LeafSystem):
         self.lm_kp = np.array([index.gains[(leg, "lm")][0] for leg in LEGS])
         self.lm_kd = np.array([index.gains[(leg, "lm")][1] for leg in LEGS])
         self.DeclareVectorOutputPort("desired_state", 2 * na, self._calc)
+        self._mu0 = np.full(n, self.mu0)
+        self._a_k0 = np.full(4, self.knee_amplitude0)
+        self._zero4 = np.zeros(4)
+        self._qv = np.zeros(2 * na)        # [q_d; v_d], reused every call
+        self._q, self._v = self._qv[:na], self._qv[na:]
 
-    @staticmethod
-    def _optional(port, context, default):
-        return port.Eval(context) if port.HasValue(context) else default
+    def _connected(self, context) -> dict:
+        """Which optional inputs have values (connected or fixed)."""
+        return {name: port.HasValue(context) for name, port in (
+            ("mu", self.mu_port), ("knee", self.knee_port),
+            ("lm_amp", self.lm_amp_port), ("offset", self.lm_offset_port),
+            ("hold", self.hold_port), ("limit", self.force_limit_port),
+            ("gain", self.lm_gain_port))}
 
     def _calc(self, context, output: BasicVector):
         n = self.n
-        x = self.x_port.Eval(context)
-        y = self.y_port.Eval(context)
+        wired = self._connected(context)
         dxy = self.xdot_port.Eval(context)
-        dx, dy = dxy[:n], dxy[n:]
-        mu = self._optional(self.mu_port, context, np.full(n, self.mu0))
-        a_k = self._optional(self.knee_port, context,
-                             np.full(4, self.knee_amplitude0))
-        q = np.zeros(self.na)
-        v = np.zeros(self.na)
-        # Hip, Eq. 10 scaling.
-        q[self.i_hip] = self.hip_scale * x[:4]
-        v[self.i_hip] = self.hip_scale * dx[:4]
-        # Knee, Eq. 14 (second case fixed: 0 for y > 0, stance).
-        swing = y[:4] <= 0.0
-        gain = self.knee_sign * a_k / np.sqrt(mu[:4])
-        q[self.i_knee] = np.where(swing, gain * y[:4], 0.0)
-        v[self.i_knee] = np.where(swing, gain * dy[:4], 0.0)
-        if self.hold_port.HasValue(context):
-            keep = 1.0 - np.clip(self.hold_port.Eval(context), 0.0, 1.0)
-            for idx in (self.i_hip, self.i_knee):
-                q[idx] *= keep
-                v[idx] *= keep
-        # LM, Eq. 1.
-        offset = self._optional(self.lm_offset_port, context, np.zeros(4))
-        if n == 8:
-            amp = self._optional(self.lm_amp_port, context, np.zeros(4))
-            unit = 1.0 / np.sqrt(self.mu0)
-            slide = amp * x[4:] * unit
-            slide_rate = amp * dx[4:] * unit
-        else:
-            slide = np.zeros(4)
-            slide_rate = np.zeros(4)
-        foot = self.ratio * slide + offset
-        foot_rate = self.ratio * slide_rate
-        q_lm = -foot
-        inside = (q_lm > self.lm_limits[0]) & (q_lm < self.lm_limits[1])
-        q_lm = np.clip(q_lm, *self.lm_limits)
-        v_lm = np.where(inside, -foot_rate, 0.0)
-        if self.lm_gain_port.HasValue(context):
-            gain = self.lm_gain_port.Eval(context)
-            meas = self.lm_state_port.Eval(context)
-            q_lm = meas[:4] + gain * (q_lm - meas[:4])
-            v_lm = meas[4:] + gain * (v_lm - meas[4:])
-        if self.force_limit_port.HasValue(context):
-            limit = self.force_limit_port.Eval(context)
-            meas = self.lm_state_port.Eval(context)
-            q_lm, v_lm = limit_pd_force(q_lm, v_lm, meas[:4], meas[4:],
-                                        self.lm_kp, self.lm_kd, limit)
-        q[self.i_lm] = q_lm
-        v[self.i_lm] = v_lm
-        output.SetFromVector(np.concatenate([q, v]))
+
+        def value(key, port, default):
+            return port.Eval(context) if wired[key] else default
+
+        needs_meas = wired["gain"] or wired["limit"]
+        out = joint_targets(
+            self, self.x_port.Eval(context), self.y_port.Eval(context),
+            dxy[:n], dxy[n:],
+            value("mu", self.mu_port, self._mu0),
+            value("knee", self.knee_port, self._a_k0),
+            value("lm_amp", self.lm_amp_port, self._zero4),
+            value("offset", self.lm_offset_port, self._zero4),
+            value("hold", self.hold_port, None),
+            value("gain", self.lm_gain_port, None),
+            value("limit", self.force_limit_port, None),
+            self.lm_state_port.Eval(context) if needs_meas else np.zeros(8))
+        output.SetFromVector(out)
+
+
+class CompiledJointMapping(Diagram):
+    """The same map as :class:`JointMapping`, evaluated in C++.
+
+    :func:`joint_targets` traced once with pydrake.symbolic variables into a
+    stateless ``SymbolicVectorSystem`` behind a Multiplexer: no Python runs
+    when the plant reads its targets every step. Inputs named in
+    ``optional_inputs`` become ports; the others take JointMapping's
+    defaults, folded in at trace time. ``tests/test_joints.py`` checks it
+    against the Python system.
+
+    Ports: as JointMapping (x, y, state_derivative, then the optional ones
+    that are enabled; lm_joint_state when lm_gain or lm_force_limit is),
+    output desired_state (2 na).
+    """
+
+    OPTIONAL = ("mu", "knee_amplitude", "lm_slide_amplitude", "lm_foot_offset",
+                "leg_hold", "lm_gain", "lm_force_limit")
+
+    def __init__(self, cpg: CpgConfig, gait: GaitConfig, geometry: RunnerGeometry,
+                 index: JointIndex, num_oscillators: int = 8, *,
+                 optional_inputs=()):
+        super().__init__()
+        from pydrake.symbolic import MakeVectorVariable
+        from pydrake.systems.primitives import Multiplexer, SymbolicVectorSystem
+        unknown = set(optional_inputs) - set(self.OPTIONAL)
+        if unknown:
+            raise ValueError(f"unknown JointMapping inputs {sorted(unknown)}: "
+                             f"must be among {self.OPTIONAL}")
+        # The Python system holds the constants (and documents them).
+        m = self.constants = JointMapping(cpg, gait, geometry, index, num_oscillators)
+        n = num_oscillators
+        sizes = {"x": n, "y": n, "state_derivative": 2 * n, "mu": n,
+                 "knee_amplitude": 4, "lm_slide_amplitude": 4, "lm_foot_offset": 4,
+                 "leg_hold": 4, "lm_gain": 4, "lm_force_limit": 4, "lm_joint_state": 8}
+        ports = ["x", "y", "state_derivative"] + [
+            k for k in self.OPTIONAL if k in optional_inputs]
+        if "lm_gain" in optional_inputs or "lm_force_limit" in optional_inputs:
+            ports.append("lm_joint_state")
+        var = {k: MakeVectorVariable(sizes[k], k) for k in ports}
+        defaults = {"mu": m._mu0, "knee_amplitude": m._a_k0,
+                    "lm_slide_amplitude": m._zero4, "lm_foot_offset": m._zero4,
+                    "leg_hold": None, "lm_gain": None, "lm_force_limit": None,
+                    "lm_joint_state": np.zeros(8)}
+        arg = {k: var.get(k, defaults.get(k)) for k in sizes}
+        dxy = arg["state_derivative"]
+        with np.errstate(all="ignore"):
+            out = joint_targets(
+                m, arg["x"], arg["y"], dxy[:n], dxy[n:], arg["mu"],
+                arg["knee_amplitude"], arg["lm_slide_amplitude"],
+                arg["lm_foot_offset"], arg["leg_hold"], arg["lm_gain"],
+                arg["lm_force_limit"], arg["lm_joint_state"], ops=_SymbolicOps)
+        u = np.concatenate([var[k] for k in ports])
+        builder = DiagramBuilder()
+        # A stateless (or discrete) SymbolicVectorSystem fails in a diagram
+        # with continuous state (Drake asks every leaf for derivatives): one
+        # constant continuous state (dz/dt = 0) that nothing reads.
+        z = MakeVectorVariable(1, "unused")
+        system = builder.AddNamedSystem("joint_targets", SymbolicVectorSystem(
+            state=z, input=u, dynamics=[0.0 * z[0]],
+            output=np.array(out, dtype=object)))
+        mux = builder.AddNamedSystem("inputs", Multiplexer([sizes[k] for k in ports]))
+        builder.Connect(mux.get_output_port(), system.get_input_port())
+        for i, k in enumerate(ports):
+            builder.ExportInput(mux.get_input_port(i), k)
+        builder.ExportOutput(system.get_output_port(), "desired_state")
+        builder.BuildInto(self)
+        self.set_name("joint_mapping")
+
+    @property
+    def hip_amplitude0(self) -> float:
+        return self.constants.hip_amplitude0
+
+    @property
+    def hip_scale(self) -> float:
+        return self.constants.hip_scale

@@ -11,6 +11,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from .config import ConfigError, ReflexConfig
 from .frames import LEGS, SIDE
 from .joints import linkage_ratio
+from .state_ports import StateOutputs
 from .zmp import GRAVITY
 
 
@@ -180,20 +181,15 @@ class LateralStepPlanner(LeafSystem):
         x0[LIMIT:LIMIT + 4] = UNLIMITED
         self.state_index = self.DeclareDiscreteState(BasicVector(x0))
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
-        xd = {self.xd_ticket()}
-        for name, start, size in (("lm_slide_amplitude", AMP, 4), ("lm_foot_offset", OFFSET, 4),
-                                  ("leg_hold", HOLD, 4), ("lm_force_limit", LIMIT, 4),
-                                  ("plan", PLAN, 3)):
-            self.DeclareVectorOutputPort(
-                name, size,
-                lambda c, o, a=start, n=size: o.SetFromVector(self._x(c)[a:a + n]),
-                prerequisites_of_calc=xd)
-        self.DeclareVectorOutputPort(
-            "lm_gain", 4,
-            lambda c, o: o.SetFromVector(
-                np.full(4, self.config.lm_gain_boost
-                        if self.strategy != "paper" and self._x(c)[PLAN + 2] > 0 else 1.0)),
-            prerequisites_of_calc=xd)
+        boost = config.lm_gain_boost if self.strategy != "paper" else 1.0
+        self.outputs = StateOutputs(self, self.state_index, {
+            "lm_slide_amplitude": (4, lambda m: m[AMP:AMP + 4]),
+            "lm_foot_offset": (4, lambda m: m[OFFSET:OFFSET + 4]),
+            "leg_hold": (4, lambda m: m[HOLD:HOLD + 4]),
+            "lm_force_limit": (4, lambda m: m[LIMIT:LIMIT + 4]),
+            "plan": (3, lambda m: m[PLAN:PLAN + 3]),
+            "lm_gain": (4, lambda m: np.full(4, boost if m[PLAN + 2] > 0 else 1.0)),
+        }, x0)
 
     def _x(self, context):
         return context.get_discrete_state(self.state_index).get_value()
@@ -214,6 +210,13 @@ class LateralStepPlanner(LeafSystem):
         step = direction * min(max(direction * offset, 0.0), reach)
         return step, offset
 
+    @staticmethod
+    def _at_rest(s) -> bool:
+        """No step, offset, hold, force limit or plan left from stepping."""
+        return (not s[AMP:AMP + 4].any() and not s[OFFSET:OFFSET + 4].any()
+                and not s[HOLD:HOLD + 4].any() and s[PLAN + 2] == 0.0
+                and bool((s[LIMIT:LIMIT + 4] == UNLIMITED).all()))
+
     def _update(self, context, discrete_state):
         s = self._x(context).copy()
         active, direction = self.reflex_port.Eval(context)[:2]
@@ -221,6 +224,11 @@ class LateralStepPlanner(LeafSystem):
         x = self.x_port.Eval(context)
         y = self.y_port.Eval(context)
         x_lm = x[4:]
+        if not active and self._at_rest(s):
+            # Idle and nothing to undo: only the zero-crossing memory moves.
+            s[XPREV:XPREV + 4] = np.where(x_lm == 0.0, s[XPREV:XPREV + 4], x_lm)
+            self.outputs.write_memory(discrete_state, s)
+            return
         crossed = np.sign(x_lm) != np.sign(s[XPREV:XPREV + 4])
         if self.strategy == "paper":
             if np.any(crossed):
@@ -242,7 +250,7 @@ class LateralStepPlanner(LeafSystem):
         else:   # widen, brace
             self._update_brace(context, s, active, direction, y[:4])
         s[XPREV:XPREV + 4] = np.where(x_lm == 0.0, s[XPREV:XPREV + 4], x_lm)
-        discrete_state.set_value(self.state_index, s)
+        self.outputs.write(discrete_state, s)
 
     def _update_brace(self, context, s, active, direction, y_hip):
         cfg = self.config

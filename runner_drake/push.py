@@ -29,6 +29,13 @@ class LateralPush(LeafSystem):
     of the application point from the body's CoM (m, body frame; default 0,
     i.e. at the torso CoM).
 
+    State: the applied force, switched by timed events only (an unrestricted
+    update every ``duration`` seconds from ``start``: on at ``start``, off
+    from ``start + duration``), so the outputs are state ports that cost no
+    Python per plant step. Unrestricted updates run before the plant's
+    discrete update at the same time, so the plant's step from ``start`` is
+    the first to feel the force.
+
     Outputs:
         spatial_forces (abstract list of ExternallyAppliedSpatialForce): to
             the plant's applied_spatial_force input.
@@ -46,21 +53,28 @@ class LateralPush(LeafSystem):
             self.force_W = np.zeros(3)
         self.t0 = config.start
         self.t1 = config.start + config.duration
-        self.DeclareAbstractOutputPort(
-            "spatial_forces", lambda: Value([ExternallyAppliedSpatialForce()]),
-            self._calc_spatial, prerequisites_of_calc={self.time_ticket()})
-        self.DeclareVectorOutputPort(
-            "force", 3, self._calc_force, prerequisites_of_calc={self.time_ticket()})
+        self._spatial_index = self.DeclareAbstractState(Value(self._spatial(np.zeros(3))))
+        self._force_index = self.DeclareDiscreteState(3)
+        self.DeclareStateOutputPort("spatial_forces", self._spatial_index)
+        self.DeclareStateOutputPort("force", self._force_index)
+        if config.enabled:
+            self.DeclarePeriodicUnrestrictedUpdateEvent(
+                config.duration, config.start, self._switch)
 
     def force_at(self, t: float) -> np.ndarray:
         return self.force_W if self.t0 <= t < self.t1 else np.zeros(3)
 
-    def _calc_spatial(self, context, output):
+    def _spatial(self, f_W) -> list:
         f = ExternallyAppliedSpatialForce()
         f.body_index = self.body_index
         f.p_BoBq_B = self.p_BoBq_B
-        f.F_Bq_W = SpatialForce(np.zeros(3), self.force_at(context.get_time()))
-        output.set_value([f])
+        f.F_Bq_W = SpatialForce(np.zeros(3), np.asarray(f_W, float))
+        return [f]
 
-    def _calc_force(self, context, output):
-        output.SetFromVector(self.force_at(context.get_time()))
+    def _switch(self, context, state):
+        # The window test uses the event time; the small tolerance keeps the
+        # switch-off at start + duration from reading as still inside.
+        t = context.get_time()
+        f_W = self.force_W if self.t0 - 1e-9 <= t < self.t1 - 1e-9 else np.zeros(3)
+        state.get_mutable_abstract_state(self._spatial_index).set_value(self._spatial(f_W))
+        state.get_mutable_discrete_state(self._force_index).SetFromVector(f_W)

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from .config import ReflexConfig
+from .state_ports import StateOutputs
 
 # Discrete state layout.
 ACTIVE, DIRECTION, T_ON, T_OFF, FIRINGS, RAW_TIME, PREV_Y = 0, 1, 2, 3, 4, 5, 6
@@ -65,47 +68,46 @@ class ReflexTrigger(LeafSystem):
         x0[T_ON] = x0[T_OFF] = np.nan
         self.state_index = self.DeclareDiscreteState(BasicVector(x0))
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
-        xd = {self.xd_ticket()}
-        self.DeclareVectorOutputPort(
-            "lm_enable", 1, lambda c, o: o.SetAtIndex(0, self._x(c)[ACTIVE]),
-            prerequisites_of_calc=xd)
-        self.DeclareVectorOutputPort(
-            "step_direction", 1,
-            lambda c, o: o.SetAtIndex(0, self._x(c)[DIRECTION] * self._x(c)[ACTIVE]),
-            prerequisites_of_calc=xd)
-        self.DeclareVectorOutputPort(
-            "reflex_state", 4, lambda c, o: o.SetFromVector(self._x(c)[:4]),
-            prerequisites_of_calc=xd)
+        self.outputs = StateOutputs(self, self.state_index, {
+            "lm_enable": (1, lambda x: x[ACTIVE]),
+            "step_direction": (1, lambda x: x[DIRECTION] * x[ACTIVE]),
+            "reflex_state": (4, lambda x: x[:4]),
+        }, x0)
 
     def _x(self, context):
         return context.get_discrete_state(self.state_index).get_value()
 
     def _update(self, context, discrete_state):
+        # Scalar Python on purpose: this runs at every controller tick.
         cfg = self.config
         x = self._x(context).copy()
         t = context.get_time()
         acc = float(self.acc_port.Eval(context)[0])
         vel = float(self.vel_port.Eval(context)[0]) if self.vel_port.HasValue(context) else 0.0
         y = self.hip_y_port.Eval(context)
-        touchdown = bool(np.any((x[PREV_Y:] <= 0.0) & (y > 0.0)))
-        rested = not (x[T_OFF] == x[T_OFF]) or t - x[T_OFF] >= cfg.refractory_time
+        prev = x[PREV_Y:]
+        touchdown = any(p <= 0.0 < yi for p, yi in zip(prev, y))
+        t_off = x[T_OFF]
+        rested = t_off != t_off or t - t_off >= cfg.refractory_time    # NaN: never released
         fast = cfg.trigger == "fast" and rested
-        use_speed = fast and cfg.speed_threshold > 0.0
         if x[ACTIVE] < 0.5:
             fire_acc = abs(acc) > cfg.acc_threshold
-            fire_vel = use_speed and abs(vel) > cfg.speed_threshold
+            fire_vel = fast and cfg.speed_threshold > 0.0 and abs(vel) > cfg.speed_threshold
             use_raw = fast and cfg.raw_acc_threshold > 0 and self.raw_port.HasValue(context)
             raw = float(self.raw_port.Eval(context)[0]) if use_raw else 0.0
+            raw_time = x[RAW_TIME]
             if use_raw and abs(raw) > cfg.raw_acc_threshold:
-                same = np.sign(raw) == np.sign(x[RAW_TIME]) or x[RAW_TIME] == 0.0
-                x[RAW_TIME] = (x[RAW_TIME] if same else 0.0) + np.sign(raw) * self.period
+                sign = 1.0 if raw > 0.0 else -1.0
+                same = raw_time == 0.0 or (raw_time > 0.0) == (sign > 0.0)
+                raw_time = (raw_time if same else 0.0) + sign * self.period
             else:
-                x[RAW_TIME] = 0.0
-            fire_raw = use_raw and abs(x[RAW_TIME]) >= cfg.raw_acc_time - 1e-12
+                raw_time = 0.0
+            x[RAW_TIME] = raw_time
+            fire_raw = use_raw and abs(raw_time) >= cfg.raw_acc_time - 1e-12
             if fire_acc or fire_vel or fire_raw:
+                signal = acc if fire_acc else raw_time if fire_raw else vel
                 x[ACTIVE] = 1.0
-                x[DIRECTION] = (np.sign(acc) if fire_acc else
-                                np.sign(x[RAW_TIME]) if fire_raw else np.sign(vel))
+                x[DIRECTION] = math.copysign(1.0, signal) if signal != 0.0 else 0.0
                 x[T_ON] = t
                 x[T_OFF] = np.nan
                 x[FIRINGS] += 1.0
@@ -114,12 +116,12 @@ class ReflexTrigger(LeafSystem):
             calm = abs(acc) <= cfg.acc_threshold
             if cfg.trigger == "fast":
                 calm = calm and abs(vel) <= cfg.release_speed
-                if self.roll_port.HasValue(context):
+                if calm and self.roll_port.HasValue(context):
                     roll = float(self.roll_port.Eval(context)[0])
-                    calm = calm and abs(np.degrees(roll)) <= cfg.release_roll_deg
+                    calm = abs(math.degrees(roll)) <= cfg.release_roll_deg
             long_enough = t - x[T_ON] >= cfg.min_active_time
             if calm and long_enough and touchdown:
                 x[ACTIVE] = 0.0
                 x[T_OFF] = t
         x[PREV_Y:] = y
-        discrete_state.set_value(self.state_index, x)
+        self.outputs.write(discrete_state, x)

@@ -2,16 +2,16 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from pydrake.common.value import Value
-from pydrake.math import RollPitchYaw, RotationMatrix
-from pydrake.common.eigen_geometry import Quaternion
 from pydrake.multibody.math import SpatialAcceleration
 from pydrake.systems.analysis import DiscreteTimeApproximation
 from pydrake.systems.framework import LeafSystem
 from pydrake.systems.primitives import LinearSystem
 
-from .frames import FORWARD_AXIS, LATERAL_AXIS
+from .frames import LATERAL_AXIS
 
 
 def heading_rotation(yaw: float) -> np.ndarray:
@@ -61,9 +61,8 @@ class TorsoImu(LeafSystem):
         self.DeclareVectorOutputPort("roll_acc", 1, self._calc_roll_acc)
 
     def _rpy(self, context):
-        q = self.state_port.Eval(context)[self.iq:self.iq + 4]
-        quat = Quaternion(q / np.linalg.norm(q))
-        return RollPitchYaw(RotationMatrix(quat)).vector()
+        x = self.state_port.Eval(context)
+        return rpy_from_quaternion(*x[self.iq:self.iq + 4])
 
     def _acc(self, context):
         accs = self.acc_port.Eval(context)
@@ -76,17 +75,32 @@ class TorsoImu(LeafSystem):
         x = self.state_port.Eval(context)
         output.SetFromVector(x[self.nq + self.iv:self.nq + self.iv + 3])
 
-    def _calc_lateral(self, context, output):
+    def _heading_axes(self, context):
+        """(lateral, forward) unit vectors of the heading frame in world."""
         yaw = self._rpy(context)[2]
-        a_W = self._acc(context).translational()
-        lateral_W = heading_rotation(yaw) @ LATERAL_AXIS
-        output.SetAtIndex(0, float(lateral_W @ a_W))
+        c, s = math.cos(yaw), math.sin(yaw)
+        # R_WH @ LATERAL_AXIS and R_WH @ FORWARD_AXIS (frames.py: -y and +x).
+        return np.array([s, -c, 0.0]), np.array([c, s, 0.0])
+
+    def _calc_lateral(self, context, output):
+        lateral_W, _ = self._heading_axes(context)
+        output.SetAtIndex(0, float(lateral_W @ self._acc(context).translational()))
 
     def _calc_roll_acc(self, context, output):
-        yaw = self._rpy(context)[2]
-        alpha_W = self._acc(context).rotational()
-        forward_W = heading_rotation(yaw) @ FORWARD_AXIS
-        output.SetAtIndex(0, float(forward_W @ alpha_W))
+        _, forward_W = self._heading_axes(context)
+        output.SetAtIndex(0, float(forward_W @ self._acc(context).rotational()))
+
+
+def rpy_from_quaternion(w, x, y, z) -> np.ndarray:
+    """Drake's RollPitchYaw (R = Rz(yaw) Ry(pitch) Rx(roll)) of a unit
+    quaternion, by the closed form (cheaper than building a RotationMatrix;
+    tests/test_sensing.py checks it against Drake away from pitch = +-90 deg)."""
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    w, x, y, z = w / n, x / n, y / n, z / n
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
+    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return np.array([roll, pitch, yaw])
 
 
 def butterworth_state_space(cutoff_hz: float, order: int):
@@ -162,29 +176,24 @@ class CenterOfMass(LeafSystem):
 
 
 class FootKinematics(LeafSystem):
-    """Feet and LM joints from the plant state.
+    """Foot positions from the plant state.
 
     Input: state (nq + nv).
-    Outputs:
+    Output:
         feet_lateral (4, m): each foot centre's lateral position (the paper's
             x, positive right, world), legs 1 LF, 2 RF, 3 RH, 4 LH.
-        lm_joint_state (8): LM joint positions (m, positive left) and
-            velocities (m/s) of legs 1-4.
     """
 
-    def __init__(self, plant, model, index):
+    def __init__(self, plant, model):
         super().__init__()
         from .frames import LEGS
         self.plant = plant
         self._ctx = plant.CreateDefaultContext()
         self.feet = [plant.GetBodyByName(f"{leg}_foot", model) for leg in LEGS]
         self.nq = plant.num_positions()
-        self.iq = np.array([index.position[(leg, "lm")] for leg in LEGS])
-        self.iv = np.array([index.velocity[(leg, "lm")] for leg in LEGS]) + self.nq
         n = plant.num_positions() + plant.num_velocities()
         self.state_port = self.DeclareVectorInputPort("state", n)
         self.DeclareVectorOutputPort("feet_lateral", 4, self._calc_feet)
-        self.DeclareVectorOutputPort("lm_joint_state", 8, self._calc_lm)
 
     def _calc_feet(self, context, output):
         x = self.state_port.Eval(context)
@@ -192,6 +201,13 @@ class FootKinematics(LeafSystem):
         output.SetFromVector([LATERAL_AXIS @ f.EvalPoseInWorld(self._ctx).translation()
                               for f in self.feet])
 
-    def _calc_lm(self, context, output):
-        x = self.state_port.Eval(context)
-        output.SetFromVector(np.concatenate([x[self.iq], x[self.iv]]))
+
+def lm_joint_state_selector(plant, index):
+    """A compiled MatrixGain picking [q_lm (4, m, positive left); v_lm (4,
+    m/s)] of legs 1-4 out of the plant state (no Python per read)."""
+    from pydrake.systems.primitives import MatrixGain
+    from .frames import LEGS
+    nq, n = plant.num_positions(), plant.num_positions() + plant.num_velocities()
+    rows = ([index.position[(leg, "lm")] for leg in LEGS]
+            + [nq + index.velocity[(leg, "lm")] for leg in LEGS])
+    return MatrixGain(np.eye(n)[rows])

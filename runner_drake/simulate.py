@@ -65,18 +65,28 @@ def simulate(scenario: Scenario, *, meshcat=None, progress=None) -> RunResult:
     fall = {"time": None, "reason": None}
     half = built.geometry.torso_size / 2.0
 
+    ok = EventStatus.Succeeded()
+    period = sim_cfg.fall_check_period
+    next_check = [0.0]
+
     def monitor(root_context):
+        # Called after every step; the fall check and the progress callback
+        # run once per ``fall_check_period`` of simulated time.
+        t = root_context.get_time()
+        if t < next_check[0]:
+            return ok
+        next_check[0] = t + period - 1e-12
         q = plant.GetPositions(plant_context)
         reason = fall_check(q[iq:iq + 4], q[iq + 4:iq + 7], half,
                             sim_cfg.fall_angle_deg, sim_cfg.fall_torso_clearance)
         if reason and fall["time"] is None:
-            fall["time"] = root_context.get_time()
+            fall["time"] = t
             fall["reason"] = reason
             if sim_cfg.stop_on_fall:
                 return EventStatus.ReachedTermination(built.diagram, reason)
         if progress is not None:
-            progress(root_context.get_time())
-        return EventStatus.Succeeded()
+            progress(t)
+        return ok
 
     simulator.set_monitor(monitor)
     simulator.Initialize()

@@ -183,3 +183,36 @@ def test_four_oscillator_network_has_no_lm_input():
     net8 = HopfNetwork(CpgConfig())
     assert net8.num_continuous_states() == 16
     assert net8.HasInputPort("lm_enable")
+
+
+@pytest.mark.parametrize("n", [4, 8])
+@pytest.mark.parametrize("enabled", [0.0, 1.0])
+def test_compiled_network_equals_the_python_system(n, enabled):
+    """The C++ network traced from network_derivatives gives the Python
+    system's derivatives and outputs (to rounding) at random states."""
+    from runner_drake.cpg import CompiledHopfNetwork
+    cfg = CpgConfig()
+    py, cc = HopfNetwork(cfg, n), CompiledHopfNetwork(cfg, n)
+    rng = np.random.default_rng(3)
+    cp, cc_ctx = py.CreateDefaultContext(), cc.CreateDefaultContext()
+    cc.GetInputPort("mu").FixValue(cc_ctx, np.ones(n))
+    if n == 8:
+        cc.GetInputPort("lm_enable").FixValue(cc_ctx, [enabled])
+    np.testing.assert_allclose(cc.GetOutputPort("oscillator_state").Eval(cc_ctx),
+                               cp.get_continuous_state_vector().CopyToVector())
+    for _ in range(5):
+        s = rng.normal(scale=0.8, size=2 * n)
+        mu = rng.uniform(0.5, 2.0, size=n)
+        cp.SetContinuousState(s)
+        cc_ctx.SetContinuousState(s - cc.initial_state)
+        for system, ctx in ((py, cp), (cc, cc_ctx)):
+            system.GetInputPort("mu").FixValue(ctx, mu)
+            if n == 8:
+                system.GetInputPort("lm_enable").FixValue(ctx, [enabled])
+        want = py.EvalTimeDerivatives(cp).CopyToVector()
+        np.testing.assert_allclose(cc.EvalTimeDerivatives(cc_ctx).CopyToVector(), want,
+                                   rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(cc.GetOutputPort("state_derivative").Eval(cc_ctx), want,
+                                   rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(cc.GetOutputPort("x").Eval(cc_ctx), s[:n])
+        np.testing.assert_allclose(cc.GetOutputPort("y").Eval(cc_ctx), s[n:])

@@ -118,3 +118,34 @@ def test_lm_gain_and_force_limit(parts):
     qd, vd = limit_pd_force(np.array([0.0]), np.array([0.0]), np.array([0.0]),
                             np.array([0.0]), np.array([kp]), np.array([kd]), np.array([5.0]))
     assert qd[0] == 0.0 and vd[0] == 0.0           # inside the limit: unchanged
+
+
+@pytest.mark.parametrize("n", [4, 8])
+@pytest.mark.parametrize("optional", [(), "all"])
+def test_compiled_mapping_equals_the_python_system(parts, n, optional):
+    """CompiledJointMapping (joint_targets traced to C++) gives the Python
+    system's targets at random inputs, with and without the reflex inputs,
+    including clipped LM travel and force-limited legs."""
+    from runner_drake.joints import CompiledJointMapping
+    geo, index = parts
+    cpg, gait = CpgConfig(), GaitConfig()
+    names = CompiledJointMapping.OPTIONAL if optional == "all" else ()
+    cc = CompiledJointMapping(cpg, gait, geo, index, n, optional_inputs=names)
+    py = JointMapping(cpg, gait, geo, index, n)
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        x, y = rng.normal(size=n), rng.normal(size=n)
+        dxy = rng.normal(scale=10, size=2 * n)
+        inputs = {}
+        if names:
+            inputs.update(
+                mu=rng.uniform(0.5, 2, n), knee_amplitude=rng.uniform(0.2, 0.6, 4),
+                lm_slide_amplitude=rng.normal(scale=0.05, size=4),
+                lm_foot_offset=rng.normal(scale=0.1, size=4),
+                leg_hold=rng.uniform(-0.2, 1.2, 4), lm_gain=rng.uniform(1, 5, 4),
+                lm_force_limit=rng.uniform(10, 400, 4),
+                lm_joint_state=rng.normal(scale=0.1, size=8))
+        want = evaluate(py, x, y, dxy, **inputs)
+        got = evaluate(cc, x, y, dxy, **inputs)
+        np.testing.assert_allclose(got[0], want[0], rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(got[1], want[1], rtol=1e-12, atol=1e-12)

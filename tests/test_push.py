@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from runner_drake.config import PlantConfig, PushConfig
@@ -15,8 +16,10 @@ def plant():
 
 
 def force(push, t):
-    ctx = push.CreateDefaultContext()
-    ctx.SetTime(t)
+    """The outputs after simulating the push system alone up to time t."""
+    sim = Simulator(push)
+    sim.AdvanceTo(t)
+    ctx = sim.get_context()
     (f,) = push.GetOutputPort("spatial_forces").Eval(ctx)
     return f, push.GetOutputPort("force").Eval(ctx)
 
@@ -24,7 +27,9 @@ def force(push, t):
 def test_force_in_the_window_only(plant):
     push = LateralPush(plant, PushConfig(enabled=True, magnitude=220.0, start=2.5,
                                          duration=0.2))
-    for t, expected in ((2.49, 0.0), (2.5, 220.0), (2.69, 220.0), (2.7, 0.0)):
+    # An event at exactly the end of AdvanceTo runs at the start of the next
+    # step: look just after each edge.
+    for t, expected in ((2.49, 0.0), (2.5001, 220.0), (2.69, 220.0), (2.7001, 0.0)):
         f, vec = force(push, t)
         assert np.linalg.norm(f.F_Bq_W.translational()) == pytest.approx(expected)
         np.testing.assert_allclose(vec, f.F_Bq_W.translational())
@@ -46,6 +51,27 @@ def test_applied_at_the_torso_com_plus_offset(plant):
     f, _ = force(push, 2.6)
     assert f.body_index == torso.index()
     np.testing.assert_allclose(f.p_BoBq_B, torso.default_com() + [0, 0, 0.05])
+
+
+def test_switches_only_at_the_window_edges(plant):
+    """The force is state switched by timed events: over a 1 ms plant's
+    800 steps the push runs Python only at 0.2, 0.4 and 0.6 s."""
+    calls = []
+
+    class Counted(LateralPush):
+        def _switch(self, context, state):
+            calls.append(context.get_time())
+            super()._switch(context, state)
+
+    builder = DiagramBuilder()
+    plant2, _, _, _, _ = make_runner(builder, PlantConfig())
+    push = builder.AddSystem(Counted(plant2, PushConfig(enabled=True, start=0.2,
+                                                       duration=0.2)))
+    builder.Connect(push.GetOutputPort("spatial_forces"),
+                    plant2.get_applied_spatial_force_input_port())
+    sim = Simulator(builder.Build())
+    sim.AdvanceTo(0.65)
+    np.testing.assert_allclose(calls, [0.2, 0.4, 0.6])
 
 
 def test_disabled_push_is_zero(plant):
