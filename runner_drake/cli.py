@@ -284,6 +284,109 @@ def cmd_bench(args) -> int:
     return 0
 
 
+def _directions(text: str) -> list[float]:
+    return [_direction(v.strip()) for v in text.split(",") if v.strip()]
+
+
+def _reflex_settings(text: str) -> list[bool]:
+    values = []
+    for v in text.split(","):
+        v = v.strip().lower()
+        if v not in ("on", "off"):
+            raise argparse.ArgumentTypeError(f"{v!r}: --reflex takes on, off or on,off")
+        values.append(v == "on")
+    return values
+
+
+def _values(text: str) -> list[float]:
+    from .experiments.sweep import parse_values
+    try:
+        return parse_values(text)
+    except ConfigError as e:
+        raise argparse.ArgumentTypeError(str(e))
+
+
+def _phases(text: str) -> list[float]:
+    from .experiments.sweep import parse_phases
+    try:
+        return parse_phases(text)
+    except ConfigError as e:
+        raise argparse.ArgumentTypeError(str(e))
+
+
+def _sweep_scenario(args) -> Scenario:
+    """The scenario with the grid flags written into its ``sweep`` section."""
+    scenario = _scenario(args)
+    over = {}
+    for flag, key in (("forces", "forces"), ("directions", "directions_deg"),
+                      ("phases", "phases"), ("durations", "durations"),
+                      ("reflex", "reflex"), ("strategies", "strategies"),
+                      ("replicas", "replicas")):
+        value = getattr(args, flag, None)
+        if value is not None:
+            over[f"sweep.{key}"] = value
+    return with_overrides(scenario, **over) if over else scenario
+
+
+def _add_grid(p: argparse.ArgumentParser, forces_default: str) -> None:
+    from .config import STRATEGIES
+    p.add_argument("--out", metavar="DIR", default=None,
+                   help="output directory (results.csv, scenario.yaml, figures)")
+    p.add_argument("--forces", type=_values, metavar="SPEC",
+                   help=f"magnitudes (N): start:stop:count or a comma list; "
+                        f"default {forces_default}")
+    p.add_argument("--directions", type=_directions, metavar="LIST",
+                   help="left, right or degrees, comma separated (default right)")
+    p.add_argument("--phases", type=_phases, metavar="SPEC",
+                   help="push start phases in the gait cycle: a count N (k/N) or "
+                        "values in [0, 1)")
+    p.add_argument("--durations", type=_values, metavar="SPEC",
+                   help="push durations (s), default 0.2")
+    p.add_argument("--reflex", type=_reflex_settings, metavar="on,off",
+                   help="reflex settings to run (default on,off)")
+    p.add_argument("--strategies", type=lambda t: [v for v in t.split(",") if v],
+                   metavar="LIST", help=f"reflex strategies ({', '.join(STRATEGIES)})")
+    p.add_argument("--replicas", type=_positive_int, metavar="N",
+                   help="runs per grid point (perturbed initial state, seeded)")
+    p.add_argument("--jobs", type=_positive_int, default=2, metavar="N",
+                   help="local processes (default 2)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run on a Dask distributed cluster (e.g. tcp://host:8786)")
+    p.add_argument("--resume", action="store_true",
+                   help="complete an interrupted table: run only the missing rows")
+
+
+def _sweep_progress(args, desc):
+    if args.quiet or not sys.stderr.isatty():
+        return None, lambda: None
+    from tqdm import tqdm
+    bar = tqdm(desc=desc, unit="run", file=sys.stderr)
+
+    def update(done, total):
+        bar.total = total
+        bar.n = done
+        bar.refresh()
+    return update, bar.close
+
+
+def cmd_sweep(args) -> int:
+    from .experiments.sweep import run_sweep
+    scenario = _sweep_scenario(args)
+    if scenario.sweep.strategies:
+        from .config import STRATEGIES
+        bad = [v for v in scenario.sweep.strategies if v not in STRATEGIES]
+        if bad:
+            raise ConfigError(f"--strategies: {bad} not allowed: must be among {STRATEGIES}")
+    update, close = _sweep_progress(args, "sweep")
+    try:
+        result = run_sweep(scenario, args.out or "sweep", resume=args.resume,
+                           jobs=args.jobs, scheduler=args.scheduler, progress=update)
+    finally:
+        close()
+    _emit(result, args, ["results", "total", "done", "new_runs", "skipped"])
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="runner-drake",
@@ -332,6 +435,12 @@ def build_parser() -> argparse.ArgumentParser:
     limit.add_argument("--jobs", type=_positive_int, default=2, metavar="N",
                        help="local processes (default 2)")
     limit.set_defaults(func=cmd_limit)
+
+    sweep = sub.add_parser(
+        "sweep", help="a grid of push experiments into a results table (CSV)")
+    _add_common(sweep)
+    _add_grid(sweep, "50:340:11 (the paper's Fig. 24)")
+    sweep.set_defaults(func=cmd_sweep)
 
     bench = sub.add_parser("bench", help="real-time factors (benchmark, not a test)")
     _add_common(bench)

@@ -381,6 +381,45 @@ class PushConfig(_Validated):
 
 
 @dataclass
+class SweepConfig(_Validated):
+    """A grid of push experiments (``runner-drake sweep``, ``map``): the
+    product of every list, ``replicas`` times. The base scenario is the rest
+    of the file; each run overrides its push (and reflex) fields."""
+    _prefix = "sweep."
+    forces: list[float] = _param(
+        [50.0 + 29.0 * k for k in range(11)], lo=0.0, hi=5000.0, doc=(
+            "push magnitudes (N); default the paper's Fig. 24 grid, 50..340 N "
+            "in 11 steps"))
+    directions_deg: list[float] = _param([0.0], lo=-360.0, hi=360.0, doc=(
+        "push directions (deg, 0 = the robot's right, 180 = left)"))
+    phases: list[float] = _param([0.0], lo=0.0, hi=1.0, hi_open=True, doc=(
+        "push start within the gait cycle, as a fraction of the period T: "
+        "start = push.start + phase T"))
+    durations: list[float] = _param([0.2], lo=0.0, hi=10.0, lo_open=True,
+                                    doc="push durations (s)")
+    reflex: list[bool] = _param([True, False], doc="reflex on / off settings to run")
+    strategies: list[str] = _param([], choices=None, doc=(
+        "reflex strategies for the reflex-on runs; empty means the scenario's"))
+    replicas: int = _param(1, lo=1, hi=1000, doc=(
+        "runs per grid point; replica k > 0 perturbs the CPG's initial state "
+        "with seeded noise (std replica_noise), so outcomes near a boundary "
+        "show their spread"))
+    replica_noise: float = _param(0.01, lo=0.0, hi=0.5, doc=(
+        "std of the initial-state perturbation of replicas k > 0 (oscillator units)"))
+    after: float = _param(2.5, lo=0.0, lo_open=True, doc=(
+        "simulated time after the push ends (s)"))
+
+    def check(self) -> None:
+        for name in ("forces", "directions_deg", "phases", "durations", "reflex"):
+            if not getattr(self, name):
+                raise ConfigError(f"sweep.{name} must not be empty")
+        for s in self.strategies:
+            if s not in STRATEGIES:
+                raise ConfigError(f"sweep.strategies: {s!r} is not allowed: must be "
+                                  f"one of {', '.join(map(repr, STRATEGIES))}")
+
+
+@dataclass
 class Scenario(_Validated):
     """Everything one simulation needs."""
     _prefix = ""
@@ -391,6 +430,7 @@ class Scenario(_Validated):
     reflex: ReflexConfig = field(default_factory=ReflexConfig)
     push: PushConfig = field(default_factory=PushConfig)
     simulation: SimulationConfig = field(default_factory=SimulationConfig)
+    sweep: SweepConfig = field(default_factory=SweepConfig)
 
 
 # --------------------------------------------------------------------------

@@ -1,0 +1,142 @@
+"""Sweeps: the grid, the results table, resume after a kill, and the Dask
+engine against the local one."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from runner_drake.config import ConfigError, Scenario, with_overrides
+from runner_drake.experiments.sweep import (COLUMNS, TIMING_COLUMNS, ResultsTable,
+                                            grid, load_rows, parse_phases,
+                                            parse_values, run_sweep)
+
+# Short runs: the push comes at 0.5 s and the run ends 0.3 s after it.
+SHORT = ["--set", "push.start=0.5", "--set", "sweep.after=0.3"]
+
+
+def short_base(**over):
+    return with_overrides(Scenario(), **{"push.start": 0.5, "sweep.after": 0.3, **over})
+
+
+def test_value_parsing():
+    assert parse_values("50:340:11") == [50.0 + 29.0 * k for k in range(11)]
+    assert parse_values("100, 150") == [100.0, 150.0]
+    assert parse_phases("4") == [0.0, 0.25, 0.5, 0.75]
+    for bad in ("50:340", "a,b", "1:2:0", "nan"):
+        with pytest.raises(ConfigError):
+            parse_values(bad)
+
+
+def test_grid_is_the_product_with_stable_ids():
+    s = with_overrides(Scenario(), **{
+        "sweep.forces": [100.0, 200.0], "sweep.phases": [0.0, 0.5],
+        "sweep.reflex": [True, False], "sweep.strategies": ["paper", "brace"]})
+    specs = grid(s)
+    # 2 forces x 2 phases x (2 strategies with the reflex + 1 without).
+    assert len(specs) == 2 * 2 * 3
+    ids = [r.run_id for r in specs]
+    assert len(set(ids)) == len(ids)
+    assert ids == [r.run_id for r in grid(s)]
+    half = [r for r in specs if r.phase == 0.5][0]
+    scen = half.scenario(s, after=1.0)
+    assert scen.push.start == pytest.approx(2.5 + 0.5 * s.cpg.gait_period)
+    assert scen.simulation.sim_time == pytest.approx(scen.push.start + 0.2 + 1.0)
+
+
+def test_existing_table_needs_resume(tmp_path):
+    base = short_base(**{"sweep.forces": [60.0], "sweep.reflex": [False]})
+    run_sweep(base, tmp_path)
+    with pytest.raises(ConfigError, match="--resume"):
+        run_sweep(base, tmp_path)
+    out = run_sweep(base, tmp_path, resume=True)
+    assert out["new_runs"] == 0 and out["done"] == 1
+
+
+def test_a_failing_run_is_a_row_and_the_sweep_goes_on(tmp_path, monkeypatch):
+    import runner_drake.experiments.sweep as sweep
+
+    real = sweep.summary_of
+
+    def flaky(scenario):
+        if scenario.push.magnitude == 70.0:
+            return {"error": "RuntimeError: injected", "fell": None}
+        return real(scenario)
+
+    monkeypatch.setattr(sweep, "summary_of", flaky)
+    base = short_base(**{"sweep.forces": [60.0, 70.0], "sweep.reflex": [False]})
+    run_sweep(base, tmp_path)
+    rows = {r["force"]: r for r in load_rows(tmp_path / "results.csv")}
+    assert rows[70.0]["status"] == "error" and "injected" in rows[70.0]["error"]
+    assert rows[60.0]["status"] in ("upright", "recovered", "fell")
+
+
+def test_torn_last_line_is_dropped_on_resume(tmp_path):
+    base = short_base(**{"sweep.forces": [60.0, 65.0], "sweep.reflex": [False]})
+    run_sweep(base, tmp_path, limit=1)
+    path = tmp_path / "results.csv"
+    with open(path, "a") as f:
+        f.write("F65_dir0_ph0_d0.2_none_r0,65.0,0.0")     # a killed writer's half row
+    run_sweep(base, tmp_path, resume=True)
+    rows = load_rows(path)
+    assert sorted(r["force"] for r in rows) == [60.0, 65.0]
+    assert all(r["status"] for r in rows)
+
+
+def _cli(*args):
+    return [sys.executable, "-m", "runner_drake.cli", "sweep", *args]
+
+
+def test_fig24_grid_killed_midway_then_resumed(tmp_path):
+    """runner-drake sweep --forces 50:340:11: 11 rows per reflex setting;
+    SIGKILL after some rows, --resume completes it, nothing lost or doubled."""
+    out = tmp_path / "fig24"
+    args = ["--forces", "50:340:11", "--out", str(out), "--jobs", "2", "--quiet", *SHORT]
+    proc = subprocess.Popen(_cli(*args), stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, start_new_session=True)
+    path = out / "results.csv"
+    deadline = time.time() + 240
+    while time.time() < deadline and proc.poll() is None:
+        if path.is_file() and len(ResultsTable(path).read()) >= 3:
+            break
+        time.sleep(0.2)
+    assert proc.poll() is None, proc.stderr.read().decode()
+    os.killpg(proc.pid, signal.SIGKILL)            # the sweep and its workers
+    proc.wait()
+    before = {r["run_id"]: r for r in ResultsTable(path).read()}
+    assert 3 <= len(before) < 22
+    done = subprocess.run(_cli(*args, "--resume"), capture_output=True, text=True,
+                          timeout=600)
+    assert done.returncode == 0, done.stderr
+    rows = ResultsTable(path).read()
+    ids = [r["run_id"] for r in rows]
+    assert len(ids) == len(set(ids)) == 22
+    for reflex in ("True", "False"):
+        forces = sorted(float(r["force"]) for r in rows if r["reflex"] == reflex)
+        assert forces == [50.0 + 29.0 * k for k in range(11)]
+    for run_id, row in before.items():           # rows written before the kill kept
+        assert next(r for r in rows if r["run_id"] == run_id) == row
+    with open(path) as f:
+        assert f.readline().strip().split(",") == COLUMNS
+
+
+def test_dask_cluster_gives_the_local_rows(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    base = short_base(**{"sweep.forces": [60.0, 160.0], "sweep.reflex": [True, False]})
+    run_sweep(base, tmp_path / "local", jobs=1)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        run_sweep(base, tmp_path / "dask", scheduler=cluster.scheduler_address)
+
+    def rows(d):
+        out = {}
+        for r in load_rows(tmp_path / d / "results.csv"):
+            out[r["run_id"]] = {k: v for k, v in r.items() if k not in TIMING_COLUMNS}
+        return out
+
+    local, dask = rows("local"), rows("dask")
+    assert len(local) == 4
+    assert dask == local
