@@ -114,7 +114,12 @@ def _simulate_and_emit(scenario, args, headline) -> int:
     from .simulate import simulate
     update, close = _progress_bar(scenario.simulation.sim_time, args.quiet)
     try:
-        result = simulate(scenario, progress=update)
+        if getattr(args, "replay", None):
+            from .visual import simulate_with_replay
+            result = simulate_with_replay(scenario, args.replay, progress=update)
+            headline = [*headline, "replay"]
+        else:
+            result = simulate(scenario, progress=update)
     finally:
         close()
     _emit(result.summary, args, headline)
@@ -387,6 +392,61 @@ def cmd_sweep(args) -> int:
     return 0
 
 
+def cmd_figures(args) -> int:
+    from .figures import make_figures
+    scenario = _scenario(args)
+    bar = None
+    progress = None
+    if not args.quiet and sys.stderr.isatty():
+        from tqdm import tqdm
+        bar = tqdm(desc="figure simulations", unit="sim", file=sys.stderr)
+        progress = bar.update
+    try:
+        result = make_figures(scenario, args.out, force=args.force, quick=args.quick,
+                              jobs=args.jobs, progress=progress)
+    finally:
+        if bar is not None:
+            bar.close()
+    if args.json:
+        _emit(result, args, [])
+    for name, path in result["figures"].items():
+        print(f"{name}  {path}")
+    return 0
+
+
+def cmd_map(args) -> int:
+    from .recovery_map import make_map
+    from .experiments.sweep import parse_phases, parse_values
+    if args.forces is None:
+        args.forces = parse_values(MAP_FORCES)
+    if args.phases is None:
+        args.phases = parse_phases(MAP_PHASES)
+    scenario = _sweep_scenario(args)
+    update, close = _sweep_progress(args, "map")
+    try:
+        result = make_map(scenario, args.out or "recovery_map", resume=args.resume,
+                          jobs=args.jobs, scheduler=args.scheduler, progress=update)
+    finally:
+        close()
+    _emit(result, args, ["figure", "results", "robust_limits", "tipping_force_narrow",
+                         "tipping_force_spread", "done"])
+    return 0
+
+
+MAP_FORCES = "20:300:15"
+MAP_PHASES = "6"
+
+
+def cmd_diagram(args) -> int:
+    from .visual import render_diagram
+    scenario = _scenario(args)
+    if args.no_reflex:
+        scenario = with_overrides(scenario, **{"reflex.enabled": False})
+    path = render_diagram(scenario, args.out, max_depth=args.max_depth)
+    print(path)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="runner-drake",
@@ -395,6 +455,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     trot = sub.add_parser("trot", help="simulate the steady CPG trot")
     _add_common(trot)
+    trot.add_argument("--replay", metavar="FILE.html",
+                      help="write a Meshcat replay that opens offline in a browser")
     trot.set_defaults(func=cmd_trot)
 
     def push_args(p):
@@ -411,6 +473,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_common(push)
     push_args(push)
     _add_reflex(push)
+    push.add_argument("--replay", metavar="FILE.html",
+                      help="write a Meshcat replay (push arrow and CoM drawn) that "
+                           "opens offline in a browser")
     push.set_defaults(func=cmd_push)
 
     compare = sub.add_parser(
@@ -441,6 +506,36 @@ def build_parser() -> argparse.ArgumentParser:
     _add_common(sweep)
     _add_grid(sweep, "50:340:11 (the paper's Fig. 24)")
     sweep.set_defaults(func=cmd_sweep)
+
+    rmap = sub.add_parser(
+        "map", help="recovery map: magnitude against gait phase, with and without the reflex")
+    _add_common(rmap)
+    _add_grid(rmap, MAP_FORCES)
+    rmap.set_defaults(func=cmd_map)
+
+    figures = sub.add_parser("figures", help="the paper's figures, from simulations (PNG)")
+    _add_common(figures)
+    figures.add_argument("--out", metavar="DIR", default="figures",
+                         help="output directory (default ./figures)")
+    figures.add_argument("--force", type=_non_negative_float, default=220.0, metavar="N",
+                         help="push magnitude of Figs. 9, 19-23 (default 220, the paper's)")
+    figures.add_argument("--quick", action="store_true",
+                         help="short runs and 3 magnitudes (for tests)")
+    figures.add_argument("--jobs", type=_positive_int, default=2, metavar="N",
+                         help="local processes (default 2)")
+    figures.set_defaults(func=cmd_figures)
+
+    diagram = sub.add_parser("diagram", help="render the block diagram (Graphviz)")
+    diagram.add_argument("--scenario", metavar="FILE", help="scenario YAML file")
+    diagram.add_argument("--set", metavar="KEY=VALUE", action="append", default=[],
+                         help="override one scenario field")
+    diagram.add_argument("--out", metavar="FILE.svg", default="diagram.svg",
+                         help="output file: .svg, .png, .pdf or .dot (default diagram.svg)")
+    diagram.add_argument("--max-depth", type=_positive_int, default=3, metavar="N",
+                         help="sub-diagram levels drawn expanded (default 3)")
+    diagram.add_argument("--no-reflex", action="store_true",
+                         help="the foundation's diagram, without the reflex")
+    diagram.set_defaults(func=cmd_diagram, sim_time=None)
 
     bench = sub.add_parser("bench", help="real-time factors (benchmark, not a test)")
     _add_common(bench)

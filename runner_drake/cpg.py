@@ -232,3 +232,34 @@ class CompiledHopfNetwork(Diagram):
             builder.ExportOutput(gain.get_output_port(), name)
         builder.BuildInto(self)
         self.set_name("hopf_network")
+
+
+def simulate_network(config: CpgConfig, sim_time: float, *, n: int = 8, mu=None,
+                     enable_at=None, dt: float = 5e-4):
+    """Simulates the Python network alone (error-controlled, accuracy 1e-8,
+    steps <= dt); returns (t, x, y) logged every dt. ``enable_at`` switches
+    the LM oscillators on at that time (n = 8). For tests and figures."""
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+    builder = DiagramBuilder()
+    net = builder.AddSystem(HopfNetwork(config, n))
+    if mu is not None:
+        src = builder.AddSystem(ConstantVectorSource(np.full(net.n, mu)))
+        builder.Connect(src.get_output_port(), net.GetInputPort("mu"))
+    enable = None
+    if n == 8:
+        enable = builder.AddSystem(ConstantVectorSource([0.0]))
+        builder.Connect(enable.get_output_port(), net.GetInputPort("lm_enable"))
+    lx = LogVectorOutput(net.GetOutputPort("x"), builder, dt)
+    ly = LogVectorOutput(net.GetOutputPort("y"), builder, dt)
+    sim = Simulator(builder.Build())
+    sim.get_mutable_integrator().set_maximum_step_size(dt)
+    sim.get_mutable_integrator().set_target_accuracy(1e-8)
+    ctx = sim.get_mutable_context()
+    if enable_at is not None:
+        sim.AdvanceTo(enable_at)
+        enable.get_mutable_source_value(
+            enable.GetMyMutableContextFromRoot(ctx)).SetFromVector([1.0])
+    sim.AdvanceTo(sim_time)
+    t = lx.FindLog(ctx).sample_times()
+    return t, lx.FindLog(ctx).data(), ly.FindLog(ctx).data()

@@ -4,39 +4,13 @@ import math
 
 import numpy as np
 import pytest
-from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
 from runner_drake.config import ConfigError, CpgConfig, PAPER_K_T
-from runner_drake.cpg import HopfNetwork, coupling_matrix, hopf_derivatives
+from runner_drake.cpg import (HopfNetwork, coupling_matrix, hopf_derivatives,
+                              simulate_network)
 
 
-def run_network(config, sim_time, *, n=8, mu=None, enable_at=None, dt=5e-4):
-    """Simulates the network alone; returns (t, x, y) logged every dt."""
-    builder = DiagramBuilder()
-    net = builder.AddSystem(HopfNetwork(config, n))
-    if mu is not None:
-        src = builder.AddSystem(ConstantVectorSource(np.full(net.n, mu)))
-        builder.Connect(src.get_output_port(), net.GetInputPort("mu"))
-    enable = None
-    if n == 8:
-        enable = builder.AddSystem(ConstantVectorSource([0.0]))
-        builder.Connect(enable.get_output_port(), net.GetInputPort("lm_enable"))
-    lx = LogVectorOutput(net.GetOutputPort("x"), builder, dt)
-    ly = LogVectorOutput(net.GetOutputPort("y"), builder, dt)
-    diagram = builder.Build()
-    sim = Simulator(diagram)
-    sim.get_mutable_integrator().set_maximum_step_size(dt)
-    sim.get_mutable_integrator().set_target_accuracy(1e-8)
-    ctx = sim.get_mutable_context()
-    if enable_at is not None:
-        sim.AdvanceTo(enable_at)
-        enable.get_mutable_source_value(
-            enable.GetMyMutableContextFromRoot(ctx)).SetFromVector([1.0])
-    sim.AdvanceTo(sim_time)
-    t = lx.FindLog(ctx).sample_times()
-    return t, lx.FindLog(ctx).data(), ly.FindLog(ctx).data()
+run_network = simulate_network
 
 
 def phase(x, y):

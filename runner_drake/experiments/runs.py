@@ -37,6 +37,14 @@ def summary_of(scenario: Scenario) -> dict:
         return {"error": f"{type(e).__name__}: {e}", "fell": None}
 
 
+def summary_and_logs_of(scenario: Scenario):
+    """(summary, logs) of one scenario, for figures; logs are numpy arrays
+    (picklable, so this runs on worker processes too)."""
+    from ..simulate import simulate
+    result = simulate(scenario)
+    return result.summary, result.logs
+
+
 def make_pool(jobs: int):
     """A pool of ``jobs`` local worker processes (None for jobs <= 1)."""
     if jobs <= 1:
@@ -45,21 +53,22 @@ def make_pool(jobs: int):
                                mp_context=multiprocessing.get_context("spawn"))
 
 
-def run_many(scenarios, jobs: int = 1, progress=None, pool=None):
-    """Summaries of ``scenarios`` in order, on ``jobs`` local processes (or
-    on ``pool``, kept open by the caller across batches)."""
+def run_many(scenarios, jobs: int = 1, progress=None, pool=None, worker=summary_of):
+    """``worker(scenario)`` (by default the summary) of each scenario in
+    order, on ``jobs`` local processes (or on ``pool``, kept open by the
+    caller across batches)."""
     scenarios = list(scenarios)
     results = [None] * len(scenarios)
     if pool is None and jobs <= 1:
         for i, s in enumerate(scenarios):
-            results[i] = summary_of(s)
+            results[i] = worker(s)
             if progress:
                 progress(1)
         return results
     own = pool is None
     pool = pool or make_pool(jobs)
     try:
-        futures = {pool.submit(summary_of, s): i for i, s in enumerate(scenarios)}
+        futures = {pool.submit(worker, s): i for i, s in enumerate(scenarios)}
         for f in as_completed(futures):
             results[futures[f]] = f.result()
             if progress:

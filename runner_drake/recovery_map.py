@@ -1,0 +1,118 @@
+"""The recovery map (``runner-drake map``): push magnitude against the push's
+phase in the gait cycle, with and without the reflex, as heat maps of the
+outcome, with the robust limit and the tipping-energy yardsticks drawn on."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .config import Scenario, with_overrides
+
+STATUS_CODE = {"recovered": 0, "upright": 1, "fell": 2, "diverged": 3, "error": 3}
+STATUS_COLOURS = ["#2e9d5b", "#e8c547", "#d1495b", "#888888"]
+STATUS_LABELS = ["recovered", "upright, not yet recovered", "fell", "error / diverged"]
+
+
+def map_scenario(base: Scenario, forces=None, phases=None) -> Scenario:
+    """``base`` with the map's default grid where the sweep section keeps
+    the single-push defaults: 20..300 N in 15 steps, 6 phases, reflex on/off."""
+    over = {}
+    if forces is not None:
+        over["sweep.forces"] = forces
+    if phases is not None:
+        over["sweep.phases"] = phases
+    return with_overrides(base, **over) if over else base
+
+
+def robust_limit_from_rows(rows, phases) -> float:
+    """Largest grid force F with every grid force <= F withstood (not fallen,
+    no error) at every phase; 0 when the smallest already fails."""
+    forces = sorted({r["force"] for r in rows})
+    limit = 0.0
+    for f in forces:
+        cell = [r for r in rows if r["force"] == f]
+        ok = (len({r["phase"] for r in cell}) >= len(phases)
+              and all(r["status"] in ("recovered", "upright") for r in cell))
+        if not ok:
+            break
+        limit = f
+    return limit
+
+
+def plot_map(rows, scenario: Scenario, path: str | Path, yardsticks: dict | None = None):
+    """Heat maps (one panel per reflex setting and direction) of ``rows``."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+    from matplotlib.patches import Patch
+
+    panels = sorted({(r["reflex"], r["strategy"] or "", r["direction_deg"]) for r in rows},
+                    key=lambda k: (not k[0], k[1], k[2]))
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.6 * len(panels), 4.4),
+                             sharey=True, squeeze=False)
+    cmap = ListedColormap(STATUS_COLOURS)
+    norm = BoundaryNorm([-0.5, 0.5, 1.5, 2.5, 3.5], cmap.N)
+    T = scenario.cpg.gait_period
+    limits = {}
+    for ax, (reflex, strategy, direction) in zip(axes[0], panels):
+        sel = [r for r in rows if r["reflex"] == reflex and (r["strategy"] or "") == strategy
+               and r["direction_deg"] == direction]
+        forces = sorted({r["force"] for r in sel})
+        phases = sorted({r["phase"] for r in sel})
+        grid = np.full((len(forces), len(phases)), np.nan)
+        for r in sel:
+            grid[forces.index(r["force"]), phases.index(r["phase"])] = max(
+                grid[forces.index(r["force"]), phases.index(r["phase"])]
+                if np.isfinite(grid[forces.index(r["force"]), phases.index(r["phase"])]) else -1,
+                STATUS_CODE.get(r["status"], 3))
+        df = np.diff(forces).min() if len(forces) > 1 else 10.0
+        dp = np.diff(phases).min() if len(phases) > 1 else 1.0
+        ax.pcolormesh(np.r_[phases, phases[-1] + dp] - dp / 2,
+                      np.r_[forces, forces[-1] + df] - df / 2,
+                      np.ma.masked_invalid(grid), cmap=cmap, norm=norm, shading="flat")
+        limit = robust_limit_from_rows(sel, phases)
+        name = f"reflex {strategy}" if reflex else "no reflex"
+        limits[f"{name}, {direction:g} deg"] = limit
+        ax.axhline(limit + df / 2, color="k", lw=2,
+                   label=f"robust limit {limit:g} N (all phases)")
+        if yardsticks:
+            for key, style, label in (("tipping_force_narrow", "--", "tipping energy, feet under hips"),
+                                      ("tipping_force_spread", ":", "tipping energy, push side spread")):
+                if key in yardsticks:
+                    ax.axhline(yardsticks[key], color="k", ls=style, lw=1.2,
+                               label=f"{label}: {yardsticks[key]:.0f} N")
+        ax.set_title(f"{name}, push {'right' if direction == 0 else f'{direction:g} deg'}")
+        ax.set_xlabel(f"push start phase in the gait cycle (T = {T:g} s)")
+        ax.set_ylim(forces[0] - df / 2, max(forces[-1] + df / 2,
+                                            (yardsticks or {}).get("tipping_force_spread", 0) * 1.05))
+        ax.legend(fontsize=7, loc="upper right")
+    axes[0][0].set_ylabel("push magnitude (N), 0.2 s" if scenario.push.duration == 0.2
+                          else f"push magnitude (N), {scenario.push.duration:g} s")
+    fig.legend(handles=[Patch(color=c, label=lab) for c, lab in zip(STATUS_COLOURS, STATUS_LABELS)],
+               loc="lower center", ncol=4, fontsize=8, frameon=False)
+    fig.suptitle("Recovery map: outcome of a lateral push by magnitude and gait phase")
+    fig.tight_layout(rect=(0, 0.06, 1, 0.95))
+    fig.savefig(path)
+    plt.close(fig)
+    return limits
+
+
+def make_map(base: Scenario, out: str | Path, *, resume=False, jobs=2, scheduler=None,
+             progress=None) -> dict:
+    from .diagram import build_diagram
+    from .experiments.sweep import load_rows, run_sweep
+    from .lipm import yardsticks
+    out = Path(out)
+    result = run_sweep(base, out, resume=resume, jobs=jobs, scheduler=scheduler,
+                       progress=progress)
+    rows = load_rows(result["results"])
+    geometry = build_diagram(with_overrides(base, **{"reflex.enabled": False})).geometry
+    yard = yardsticks(geometry, base.reflex, base.push.duration, base.cpg.swing_time)
+    path = out / "recovery_map.png"
+    limits = plot_map(rows, base, path, yard)
+    return dict(result, figure=str(path), robust_limits=limits,
+                tipping_force_narrow=yard["tipping_force_narrow"],
+                tipping_force_spread=yard["tipping_force_spread"])
