@@ -1,0 +1,85 @@
+"""runner-drake figures / map / diagram / --replay: every output exists and
+says what it should."""
+
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+from runner_drake.config import Scenario, with_overrides
+from runner_drake.figures import FIGURES
+from runner_drake.recovery_map import robust_limit_from_rows
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "runner_drake.cli", *args],
+                          capture_output=True, text=True, timeout=900)
+
+
+def test_figures_quick_writes_every_paper_figure(tmp_path):
+    done = _cli("figures", "--quick", "--out", str(tmp_path), "--quiet")
+    assert done.returncode == 0, done.stderr
+    for key, name in FIGURES.items():
+        path = tmp_path / name
+        assert path.is_file(), key
+        assert path.stat().st_size > 20_000, f"{name} looks empty"
+    assert set(FIGURES) == {"fig05", "fig07", "fig09", "fig17", "fig19", "fig20",
+                            "fig21", "fig23", "fig24"}
+
+
+def test_robust_limit_from_rows():
+    def row(f, ph, status):
+        return dict(force=f, phase=ph, status=status)
+    rows = [row(50, 0, "recovered"), row(50, .5, "upright"), row(100, 0, "recovered"),
+            row(100, .5, "fell"), row(150, 0, "recovered"), row(150, .5, "recovered")]
+    # 150 N passes everywhere but 100 N does not: the robust limit is 50 N.
+    assert robust_limit_from_rows(rows, [0, .5]) == 50
+    assert robust_limit_from_rows([row(50, 0, "fell")], [0]) == 0.0
+
+
+def test_map_draws_the_heat_map(tmp_path):
+    done = _cli("map", "--out", str(tmp_path), "--forces", "60,200", "--phases", "2",
+                "--set", "push.start=0.5", "--set", "sweep.after=0.4", "--json", "--quiet")
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "recovery_map.png").stat().st_size > 20_000
+    assert '"robust_limits"' in done.stdout and '"tipping_force_spread"' in done.stdout
+    rows = (tmp_path / "results.csv").read_text().strip().splitlines()
+    assert len(rows) == 1 + 2 * 2 * 2          # header + forces x phases x reflex
+
+
+@pytest.mark.skipif(shutil.which("dot") is None, reason="Graphviz is installed by .ci/run")
+def test_diagram_svg_reads_like_the_papers_model(tmp_path):
+    out = tmp_path / "diagram.svg"
+    done = _cli("diagram", "--out", str(out))
+    assert done.returncode == 0, done.stderr
+    svg = out.read_text()
+    assert svg.lstrip().startswith("<?xml") and "<svg" in svg
+    for module in ("longitudinal_trot_control", "lateral_movement_signal_generation",
+                   "amplitude_calculation", "state_estimation", "hopf_network",
+                   "reflex_trigger", "lateral_step_planner", "plant"):
+        assert module in svg, module
+
+
+def test_diagram_dot_without_graphviz(tmp_path):
+    out = tmp_path / "diagram.dot"
+    done = _cli("diagram", "--out", str(out), "--no-reflex")
+    assert done.returncode == 0, done.stderr
+    text = out.read_text()
+    assert text.startswith("digraph") and "longitudinal_trot_control" in text
+    assert "lateral_movement_signal_generation" not in text
+    bad = _cli("diagram", "--out", str(tmp_path / "d.txt"))
+    assert bad.returncode == 2 and "suffix" in bad.stderr
+
+
+def test_replay_html_opens_offline(tmp_path):
+    from runner_drake.visual import simulate_with_replay
+    s = with_overrides(Scenario(), **{"push.enabled": True, "push.start": 0.3,
+                                      "simulation.sim_time": 0.8})
+    html = tmp_path / "replay.html"
+    result = simulate_with_replay(s, html)
+    text = html.read_text()
+    assert result.summary["replay"] == str(html)
+    assert text.lstrip().lower().startswith("<!doctype html") or "<html" in text[:500].lower()
+    assert "src=\"http" not in text and "src='http" not in text    # nothing fetched
+    assert len(text) > 500_000                                      # meshcat inlined
