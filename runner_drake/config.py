@@ -197,7 +197,9 @@ class GaitConfig(_Validated):
 class PlantConfig(_Validated):
     """MultibodyPlant settings (see ../shared/drake/NOTES.md)."""
     _prefix = "plant."
-    time_step: float = _param(1e-3, lo=1e-4, hi=1e-2, doc="discrete plant step (s)")
+    time_step: float = _param(2e-3, lo=1e-4, hi=1e-2, doc=(
+        "discrete plant step (s); 2 ms agrees with 0.5 ms on every headline "
+        "result (README: Convergence)"))
     discrete_contact_approximation: str = _param(
         "sap", choices=("sap", "similar", "lagged"),
         doc="Drake discrete contact approximation")
@@ -233,8 +235,10 @@ class SimulationConfig(_Validated):
     _prefix = "simulation."
     sim_time: float = _param(10.0, lo=0.0, hi=3600.0, lo_open=True,
                              doc="simulated time (s)")
-    controller_period: float = _param(0.0, lo=0.0, hi=0.02, doc=(
-        "period of the discrete controller events (s); 0 means the plant step"))
+    controller_period: float = _param(0.002, lo=0.0, hi=0.02, doc=(
+        "period of the discrete controller events: IMU filter, trigger, planner, "
+        "amplitudes (s); 0 means the plant step. Part of the controller's design: "
+        "4 ms lowers the robust limit from 195 to 165 N (README: Convergence)"))
     implementation: str = _param("compiled", choices=("compiled", "python"), doc=(
         "the per-step blocks (Hopf network, joint mapping): 'compiled' traces "
         "their equations (cpg.network_derivatives, joints.joint_targets) into "

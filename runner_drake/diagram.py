@@ -56,12 +56,15 @@ class RunnerDiagram:
             log = logger.FindLog(root_context)
             out[name] = (log.sample_times().copy(), log.data().copy())
         if "rpy" not in out:
-            # The IMU's attitude, from the logged plant state (same formula).
-            t, x = out["plant_state"]
-            iq = self.plant.GetBodyByName("torso", self.model).floating_positions_start()
-            rpy = np.array([rpy_from_quaternion(*q) for q in x[iq:iq + 4].T]).reshape(-1, 3).T
-            out["rpy"] = (t.copy(), rpy)
+            out["rpy"] = self.rpy_from_state_log(*out["plant_state"])
         return out
+
+    def rpy_from_state_log(self, t, x):
+        """(t, rpy[3, n]): the IMU's attitude from a plant-state log (the same
+        formula as TorsoImu, so it equals the logged IMU signal)."""
+        iq = self.plant.GetBodyByName("torso", self.model).floating_positions_start()
+        rpy = np.array([rpy_from_quaternion(*q) for q in x[iq:iq + 4].T]).reshape(-1, 3).T
+        return t.copy(), rpy
 
 
 def controller_period(scenario: Scenario) -> float:

@@ -1,6 +1,7 @@
 """Diagram-level: Runner trots for 10 s under the CPG (issue: the foundation)."""
 
 
+import numpy as np
 import pytest
 
 from runner_drake.config import Scenario, with_overrides
@@ -53,10 +54,23 @@ def test_forward_speed_matches_hip_amplitude(trot):
 def test_signals_are_logged(trot):
     logs = trot.logs
     for name in ("plant_state", "cpg_x", "cpg_y", "desired_state", "rpy",
-                 "lateral_acc", "lateral_acc_filtered", "com"):
+                 "lateral_acc_filtered", "reflex_state", "mu"):
         t, data = logs[name]
         assert t[-1] == pytest.approx(10.0, abs=0.01)
         assert data.shape[1] == len(t)
+    # The default logs only what C++ serves; Python-computed signals need 'all'.
+    assert "lateral_acc" not in logs and "zmp_lateral" not in logs
+
+
+def test_all_signals_and_the_derived_attitude():
+    r = simulate(with_overrides(Scenario(), **{"simulation.sim_time": 1.0,
+                                               "simulation.log_signals": "all"}))
+    for name in ("lateral_acc", "com", "zmp_lateral", "cop_lateral", "feet_lateral"):
+        assert name in r.logs
+    t, imu = r.logs["rpy"]
+    t2, derived = r.built.rpy_from_state_log(*r.logs["plant_state"])
+    np.testing.assert_allclose(t2, t)
+    np.testing.assert_allclose(derived, imu, atol=1e-12)
 
 
 def test_same_config_gives_identical_summaries():
