@@ -58,3 +58,20 @@ def test_push_without_reflex_reports_the_fall_as_a_result(tmp_path):
                 "lateral_steps", "roll_deg", "pitch_deg"):
         assert key in s
     assert s["reflex_on_time"] is None
+
+
+def test_bench_reports_the_speed_keys(tmp_path):
+    """The benchmark's JSON has its keys (timing itself is not tested)."""
+    import json
+    import subprocess
+    import sys
+    out = tmp_path / "bench.json"
+    done = subprocess.run([sys.executable, "-m", "runner_drake.cli", "bench", "--repeats", "1",
+                           "--sim-time", "0.4", "--json", str(out)],
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    result = json.loads(out.read_text())
+    for key in ("trot_rtf", "push_rtf", "plant_only_rtf", "overhead_ratio", "time_step",
+                "contact_approximation", "controller_period"):
+        assert key in result
+    assert result["plant_only_rtf"] > 0 and result["overhead_ratio"] > 0

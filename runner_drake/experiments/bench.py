@@ -23,6 +23,12 @@ from ..push import LateralPush
 from ..simulate import simulate
 
 
+#: The issue's yardstick: the same class of robot in MuJoCo with a Python
+#: controller runs at about 39x real time at 1 ms on this machine (quoted,
+#: not measured here).
+MUJOCO_REFERENCE_RTF = 39.0
+
+
 def closed_loop(scenario: Scenario):
     """(wall time, summary, desired-state log) of one closed-loop run."""
     result = simulate(scenario)
@@ -75,7 +81,11 @@ def benchmark(repeats: int = 3, sim_time: float = 8.0, base: Scenario | None = N
         plant_only_rtf=push_sim_time / med(plant_walls),
         overhead_ratio=med(push_walls) / med(plant_walls),
         time_step=base.plant.time_step,
+        controller_period=base.simulation.controller_period or base.plant.time_step,
+        implementation=base.simulation.implementation,
         contact_approximation=base.plant.discrete_contact_approximation,
+        mujoco_reference_rtf=MUJOCO_REFERENCE_RTF,
+        push_rtf_over_mujoco=(push_sim_time / med(push_walls)) / MUJOCO_REFERENCE_RTF,
         sim_time=sim_time,
         push_sim_time=push_sim_time,
         push_fell=summary["fell"],
