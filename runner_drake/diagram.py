@@ -21,6 +21,7 @@ from .config import Scenario
 from .cpg import CompiledHopfNetwork, HopfNetwork
 from .joints import CompiledJointMapping, JointMapping
 from .lipm import LateralStepPlanner
+from .monitor import FallMonitor
 from .model import JointIndex, RunnerGeometry, make_runner
 from .push import LateralPush
 from .reflex import ReflexTrigger
@@ -99,8 +100,9 @@ class _Module:
         return diagram
 
 
-def build_diagram(scenario: Scenario, *, meshcat=None) -> RunnerDiagram:
-    """Builds Runner + controller + push + logs for ``scenario``."""
+def build_diagram(scenario: Scenario, *, meshcat=None, progress=None) -> RunnerDiagram:
+    """Builds Runner + controller + push + fall monitor + logs for ``scenario``
+    (``progress(t)`` is called at every fall check)."""
     builder = DiagramBuilder()
     plant, scene_graph, model, geometry, index = make_runner(builder, scenario.plant)
     torso = plant.GetBodyByName("torso", model)
@@ -303,6 +305,13 @@ def build_diagram(scenario: Scenario, *, meshcat=None) -> RunnerDiagram:
         "lateral_push", LateralPush(plant, scenario.push))
     builder.Connect(push.GetOutputPort("spatial_forces"),
                     plant.get_applied_spatial_force_input_port())
+
+    sim_cfg = scenario.simulation
+    monitor = systems["fall_monitor"] = builder.AddNamedSystem("fall_monitor", FallMonitor(
+        plant, torso, geometry.torso_size / 2.0, sim_cfg.fall_angle_deg,
+        sim_cfg.fall_torso_clearance, sim_cfg.fall_check_period, sim_cfg.stop_on_fall,
+        progress))
+    builder.Connect(plant.get_state_output_port(), monitor.get_input_port())
 
     if meshcat is not None:
         from pydrake.geometry import MeshcatVisualizer

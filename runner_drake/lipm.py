@@ -218,16 +218,22 @@ class LateralStepPlanner(LeafSystem):
                 and bool((s[LIMIT:LIMIT + 4] == UNLIMITED).all()))
 
     def _update(self, context, discrete_state):
-        s = self._x(context).copy()
+        s = self._x(context)
         active, direction = self.reflex_port.Eval(context)[:2]
         active = active > 0.5
+        if not active and self.strategy != "paper" and self._at_rest(s):
+            return                      # idle brace / widen: nothing changes
+        s = s.copy()
         x = self.x_port.Eval(context)
         y = self.y_port.Eval(context)
         x_lm = x[4:]
         if not active and self._at_rest(s):
-            # Idle and nothing to undo: only the zero-crossing memory moves.
-            s[XPREV:XPREV + 4] = np.where(x_lm == 0.0, s[XPREV:XPREV + 4], x_lm)
-            self.outputs.write_memory(discrete_state, s)
+            # Idle and nothing to undo: only the paper strategy's zero-crossing
+            # memory moves (widen and brace do not use it); the outputs keep
+            # their values (the update starts from a copy of the state).
+            if self.strategy == "paper":
+                s[XPREV:XPREV + 4] = np.where(x_lm == 0.0, s[XPREV:XPREV + 4], x_lm)
+                self.outputs.write_memory(discrete_state, s)
             return
         crossed = np.sign(x_lm) != np.sign(s[XPREV:XPREV + 4])
         if self.strategy == "paper":

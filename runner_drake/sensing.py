@@ -154,25 +154,28 @@ class CenterOfMass(LeafSystem):
         self.DeclareVectorOutputPort("com_velocity", 3, self._calc_vel)
         self.DeclareVectorOutputPort(
             "com_lateral", 1, lambda c, o: o.SetAtIndex(
-                0, LATERAL_AXIS @ self.GetOutputPort("com").Eval(c)))
+                0, LATERAL_AXIS @ self._com(c)))
         self.DeclareVectorOutputPort(
             "com_lateral_velocity", 1, lambda c, o: o.SetAtIndex(
-                0, LATERAL_AXIS @ self.GetOutputPort("com_velocity").Eval(c)))
+                0, LATERAL_AXIS @ self._com_velocity(c)))
 
     def _update(self, context):
         x = self.state_port.Eval(context)
         self.plant.SetPositionsAndVelocities(self._ctx, x)
 
-    def _calc_com(self, context, output):
+    def _com(self, context):
         self._update(context)
-        output.SetFromVector(
-            self.plant.CalcCenterOfMassPositionInWorld(self._ctx, self.models))
+        return self.plant.CalcCenterOfMassPositionInWorld(self._ctx, self.models)
+
+    def _com_velocity(self, context):
+        self._update(context)
+        return self.plant.CalcCenterOfMassTranslationalVelocityInWorld(self._ctx, self.models)
+
+    def _calc_com(self, context, output):
+        output.SetFromVector(self._com(context))
 
     def _calc_vel(self, context, output):
-        self._update(context)
-        output.SetFromVector(
-            self.plant.CalcCenterOfMassTranslationalVelocityInWorld(
-                self._ctx, self.models))
+        output.SetFromVector(self._com_velocity(context))
 
 
 class FootKinematics(LeafSystem):

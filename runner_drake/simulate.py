@@ -12,11 +12,10 @@ from pydrake.systems.analysis import (
     Simulator,
     SimulatorConfig,
 )
-from pydrake.systems.framework import EventStatus
 
 from .config import Scenario
 from .diagram import RunnerDiagram, build_diagram
-from .metrics import fall_check, summarize
+from .metrics import summarize
 
 
 @dataclass
@@ -54,49 +53,21 @@ def simulate(scenario: Scenario, *, meshcat=None, progress=None) -> RunResult:
     summary says ``fell: true``. A diverged simulation (non-finite state or
     a solver failure) is reported as ``diverged: true``.
     """
-    built = build_diagram(scenario, meshcat=meshcat)
+    built = build_diagram(scenario, meshcat=meshcat, progress=progress)
     simulator = make_simulator(built)
     context = simulator.get_mutable_context()
     plant = built.plant
     plant_context = plant.GetMyContextFromRoot(context)
-    torso = plant.GetBodyByName("torso", built.model)
-    iq = torso.floating_positions_start()
-    sim_cfg = scenario.simulation
-    fall = {"time": None, "reason": None}
-    half = built.geometry.torso_size / 2.0
-
-    ok = EventStatus.Succeeded()
-    period = sim_cfg.fall_check_period
-    next_check = [0.0]
-
-    def monitor(root_context):
-        # Called after every step; the fall check and the progress callback
-        # run once per ``fall_check_period`` of simulated time.
-        t = root_context.get_time()
-        if t < next_check[0]:
-            return ok
-        next_check[0] = t + period - 1e-12
-        q = plant.GetPositions(plant_context)
-        reason = fall_check(q[iq:iq + 4], q[iq + 4:iq + 7], half,
-                            sim_cfg.fall_angle_deg, sim_cfg.fall_torso_clearance)
-        if reason and fall["time"] is None:
-            fall["time"] = t
-            fall["reason"] = reason
-            if sim_cfg.stop_on_fall:
-                return EventStatus.ReachedTermination(built.diagram, reason)
-        if progress is not None:
-            progress(t)
-        return ok
-
-    simulator.set_monitor(monitor)
+    monitor = built.systems["fall_monitor"]
     simulator.Initialize()
     diverged = None
     wall0 = time.perf_counter()
     try:
-        simulator.AdvanceTo(sim_cfg.sim_time)
+        simulator.AdvanceTo(scenario.simulation.sim_time)
     except RuntimeError as e:   # solver failure, non-finite state, ...
         diverged = str(e).splitlines()[0]
     wall = time.perf_counter() - wall0
+    fall = {"time": monitor.fall_time, "reason": monitor.fall_reason}
     logs = built.logs(context)
     state = plant.GetPositionsAndVelocities(plant_context)
     if diverged is None and not np.all(np.isfinite(state)):
