@@ -197,9 +197,11 @@ class GaitConfig(_Validated):
 class PlantConfig(_Validated):
     """MultibodyPlant settings (see ../shared/drake/NOTES.md)."""
     _prefix = "plant."
-    time_step: float = _param(2e-3, lo=1e-4, hi=1e-2, doc=(
-        "discrete plant step (s); 2 ms agrees with 0.5 ms on every headline "
-        "result (README: Convergence)"))
+    time_step: float = _param(5e-4, lo=1e-4, hi=1e-2, doc=(
+        "discrete plant step (s); the convergence study (README: Convergence) "
+        "finds 0.5 ms the coarsest step that agrees with 0.25 ms on every "
+        "probe; 2 ms runs 2.5x faster, gives the same outcomes and robust "
+        "limit, but moves a marginal release by a gait cycle"))
     discrete_contact_approximation: str = _param(
         "sap", choices=("sap", "similar", "lagged"),
         doc="Drake discrete contact approximation")
@@ -238,7 +240,8 @@ class SimulationConfig(_Validated):
     controller_period: float = _param(0.002, lo=0.0, hi=0.02, doc=(
         "period of the discrete controller events: IMU filter, trigger, planner, "
         "amplitudes (s); 0 means the plant step. Part of the controller's design: "
-        "4 ms lowers the robust limit from 195 to 165 N (README: Convergence)"))
+        "with a 2 ms plant, a 4 ms controller lowers the robust limit from 195 to "
+        "165 N (README: Convergence)"))
     implementation: str = _param("compiled", choices=("compiled", "python"), doc=(
         "the per-step blocks (Hopf network, joint mapping): 'compiled' traces "
         "their equations (cpg.network_derivatives, joints.joint_targets) into "

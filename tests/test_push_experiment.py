@@ -27,7 +27,7 @@ def test_220N_without_the_reflex_overturns_the_robot():
 @pytest.mark.xfail(strict=True, reason=(
     "measured: with the default 'brace' strategy the 220 N x 0.2 s push at "
     "t = 2.5 s still overturns this Runner; at that timing it withstands 210 N, "
-    "its robust limit over the gait cycle is 190 N, and 220 N is withstood at "
+    "its robust limit over the gait cycle is 195 N, and 220 N is withstood at "
     "t = 2.6 s (runner-drake limit --json). See the README's push results."))
 def test_220N_with_the_reflex_recovers():
     s = simulate(paper_push()).summary

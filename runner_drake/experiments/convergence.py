@@ -10,9 +10,10 @@ max |roll| and the reflex on/off times. The robust limit
 (it costs about a hundred simulations each).
 
 A setting *agrees* with the finest one when, on every probe: the same
-outcomes, max |roll| within 1 deg, reflex on and off times within one
-controller period; and, where both limits were measured, the limit within
-5 N. The fastest agreeing setting is the one to use by default
+outcomes, max |roll| within 1 deg (for runs that stay up: a fallen run's max
+roll is only where the fall check caught it), reflex on and off times within
+one controller period; and, where both limits were measured, the limit
+within 5 N. The fastest agreeing setting is the one to use by default
 (README: "Convergence").
 """
 
@@ -140,10 +141,14 @@ def compare(ref: dict, row: dict, period: float) -> dict:
         for key in ("fell", "recovered", "diverged"):
             if p[key] != r[key]:
                 reasons.append(f"{name}: {key} {p[key]} (finest: {r[key]})")
-        if p["max_abs_roll_deg"] is not None and r["max_abs_roll_deg"] is not None:
+        # A fallen run's max roll is where the fall check caught it (the
+        # fall angle plus what the body rolled in one check period): compared
+        # only when the robot stayed up in both.
+        both_up = not p["fell"] and not r["fell"]
+        if both_up and p["max_abs_roll_deg"] is not None and r["max_abs_roll_deg"] is not None:
             d = abs(p["max_abs_roll_deg"] - r["max_abs_roll_deg"])
             if d > ROLL_TOLERANCE_DEG:
-                reasons.append(f"{name}: max |roll| differs by {d:.2f} deg")
+                reasons.append(f"{name}: max abs roll differs by {d:.2f} deg")
         for key in ("reflex_on_time", "reflex_off_time"):
             if (p[key] is None) != (r[key] is None):
                 reasons.append(f"{name}: {key} {p[key]} (finest: {r[key]})")
