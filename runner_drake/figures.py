@@ -30,6 +30,9 @@ FIGURES = {
 }
 
 LEG_NAMES = {"lf": "1 LF", "rf": "2 RF", "rh": "3 RH", "lh": "4 LH"}
+#: In a trot the diagonals 1-3 and 2-4 move together: legs 3 and 4 dashed so
+#: both curves of a pair show.
+LEG_STYLE = {"lf": "-", "rf": "-", "rh": "--", "lh": "--"}
 
 
 def _pyplot():
@@ -115,8 +118,8 @@ def fig05(out: Path, config: CpgConfig, quick=False) -> Path:
     t, x, y = simulate_network(config, 3.0, n=4, dt=2e-3)
     fig, axes = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
     for i, leg in enumerate(LEGS):
-        axes[0].plot(t, x[i], label=f"x{i + 1} (leg {LEG_NAMES[leg]})")
-        axes[1].plot(t, y[i], label=f"y{i + 1}")
+        axes[0].plot(t, x[i], LEG_STYLE[leg], label=f"x{i + 1} (leg {LEG_NAMES[leg]})")
+        axes[1].plot(t, y[i], LEG_STYLE[leg], label=f"y{i + 1}")
     axes[0].set_ylabel("x (oscillator units)")
     axes[1].set_ylabel("y (oscillator units)")
     axes[1].set_xlabel("time (s)")
@@ -156,8 +159,10 @@ def fig09(out: Path, runs: FigureRuns) -> Path:
     window = (t >= p.start - 0.6) & (t <= p.start + 2.0)
     fig, axes = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
     for i, leg in enumerate(LEGS):
-        axes[0].plot(t[window], x[i, window], label=f"x{i + 1} hip {LEG_NAMES[leg]}")
-        axes[1].plot(t[window], x[4 + i, window], label=f"x{i + 5} LM {LEG_NAMES[leg]}")
+        axes[0].plot(t[window], x[i, window], LEG_STYLE[leg],
+                     label=f"x{i + 1} hip {LEG_NAMES[leg]}")
+        axes[1].plot(t[window], x[4 + i, window], LEG_STYLE[leg],
+                     label=f"x{i + 5} LM {LEG_NAMES[leg]}")
     for ax in axes:
         _shade_push(ax, p)
         _shade_reflex(ax, logs)
