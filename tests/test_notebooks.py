@@ -1,6 +1,5 @@
 """The notebooks run top to bottom (short simulations: RUNNER_DRAKE_QUICK=1)."""
 
-import os
 from pathlib import Path
 
 import pytest
