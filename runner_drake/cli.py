@@ -321,6 +321,9 @@ def _phases(text: str) -> list[float]:
 
 def _sweep_scenario(args) -> Scenario:
     """The scenario with the grid flags written into its ``sweep`` section."""
+    if args.sim_time is not None:
+        raise ConfigError("--sim-time does not apply to sweeps: each run ends "
+                          "sweep.after seconds after its push (--set sweep.after=S)")
     scenario = _scenario(args)
     over = {}
     for flag, key in (("forces", "forces"), ("directions", "directions_deg"),

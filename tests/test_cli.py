@@ -38,6 +38,14 @@ def test_trot_json_summary(tmp_path):
     (["push", "--strategy", "jump"], "invalid choice: 'jump'"),
     (["push", "--duration", "0"], "must be a finite number > 0"),
     (["limit", "--timings", "0"], "must be an integer >= 1"),
+    (["sweep", "--forces", "50:340"], "start:stop:count"),
+    (["sweep", "--reflex", "maybe"], "--reflex takes on, off or on,off"),
+    (["sweep", "--strategies", "foo"], "sweep.strategies: 'foo' is not allowed"),
+    (["sweep", "--sim-time", "3"], "--sim-time does not apply to sweeps"),
+    (["map", "--phases", "1.5"], "sweep.phases = 1.5 is out of range"),
+    (["map", "--directions", "up"], "is not a direction"),
+    (["figures", "--force", "-1"], "must be a finite number >= 0"),
+    (["diagram", "--out", "d.txt"], "suffix must be .svg"),
     (["compare", "--jobs", "x"], "is not an integer"),
 ])
 def test_bad_arguments_exit_2_with_a_message(args, message):
