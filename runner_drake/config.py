@@ -358,6 +358,16 @@ class ReflexConfig(_Validated):
     adapt_hip: bool = _param(False, doc=(
         "improved strategies: apply the hip amplitude minimum of Eqs. 9-10 "
         "(the 'paper' strategy always does)"))
+    crouch_depth: float = _param(0.10, lo=0.0, hi=0.15, doc=(
+        "improved strategies: while stepping, lower the body by this much (m), "
+        "feet kept under the hips (two-link inverse kinematics of each leg): a "
+        "lower CoM shortens the push's roll lever and raises the energy needed "
+        "to tip over the spread feet. 0 disables; the 'paper' strategy never "
+        "crouches"))
+    crouch_speed: float = _param(2.0, lo=0.0, lo_open=True, doc=(
+        "how fast the body is lowered once the reflex fires (m/s)"))
+    rise_speed: float = _param(0.2, lo=0.0, lo_open=True, doc=(
+        "how fast it rises back after the stepping ends (m/s)"))
     max_knee_lift: float = _param(0.05, lo=0.0, hi=0.3, doc=(
         "improved strategies: cap on the extra lift h_c of Eq. 11 (m), 0 = no "
         "cap; with a measured roll acceleration Eq. 11 asks for tens of cm. The "

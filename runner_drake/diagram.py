@@ -175,7 +175,8 @@ def build_diagram(scenario: Scenario, *, meshcat=None, progress=None) -> RunnerD
         trot.input("mu", mapping.GetInputPort("mu"))
         trot.input("lm_enable", cpg.GetInputPort("lm_enable"))
         for name in ("knee_amplitude", "lm_slide_amplitude", "lm_foot_offset",
-                     "leg_hold", "lm_force_limit", "lm_gain", "lm_joint_state"):
+                     "leg_hold", "lm_force_limit", "lm_gain", "lm_joint_state",
+                     "body_drop"):
             trot.input(name, mapping.GetInputPort(name))
 
     ctrl = DiagramBuilder()
@@ -222,7 +223,7 @@ def build_diagram(scenario: Scenario, *, meshcat=None, progress=None) -> RunnerD
         lat.output("lm_enable", trigger.GetOutputPort("lm_enable"))
         lat.output("reflex_state", trigger.GetOutputPort("reflex_state"))
         for name in ("lm_slide_amplitude", "lm_foot_offset", "leg_hold",
-                     "lm_force_limit", "lm_gain", "plan"):
+                     "lm_force_limit", "lm_gain", "plan", "body_drop"):
             lat.output(name, planner.GetOutputPort(name))
 
         # --- amplitude calculation ----------------------------------------
@@ -275,7 +276,7 @@ def build_diagram(scenario: Scenario, *, meshcat=None, progress=None) -> RunnerD
         ctrl.Connect(amp_d.GetOutputPort("knee_amplitude"),
                      trot_d.GetInputPort("knee_amplitude"))
         for name in ("lm_slide_amplitude", "lm_foot_offset", "leg_hold",
-                     "lm_force_limit", "lm_gain"):
+                     "lm_force_limit", "lm_gain", "body_drop"):
             ctrl.Connect(lat_d.GetOutputPort(name), trot_d.GetInputPort(name))
         ctrl.Connect(est_d.GetOutputPort("lm_joint_state"),
                      trot_d.GetInputPort("lm_joint_state"))
@@ -283,7 +284,7 @@ def build_diagram(scenario: Scenario, *, meshcat=None, progress=None) -> RunnerD
                      "feet_lateral"):
             export(name, est_d.GetOutputPort(name))
         for name in ("reflex_state", "lm_slide_amplitude", "lm_foot_offset", "leg_hold",
-                     "lm_force_limit", "plan"):
+                     "lm_force_limit", "plan", "body_drop"):
             export(name, lat_d.GetOutputPort(name))
         for name in ("mu", "knee_amplitude", "knee_lift"):
             export(name, amp_d.GetOutputPort(name))

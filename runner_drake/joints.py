@@ -38,6 +38,7 @@ class _FloatOps:
     """Scalar operations on floats (the Python JointMapping)."""
     sqrt = staticmethod(math.sqrt)
     abs = staticmethod(abs)
+    acos = staticmethod(math.acos)
 
     @staticmethod
     def select(cond, a, b):
@@ -67,6 +68,11 @@ class _SymbolicOps:
         return sym_abs(v)
 
     @staticmethod
+    def acos(v):
+        from pydrake.symbolic import acos
+        return acos(v)
+
+    @staticmethod
     def select(cond, a, b):
         from pydrake.symbolic import if_then_else
         if isinstance(cond, bool):
@@ -84,15 +90,47 @@ class _SymbolicOps:
         return logical_and(v > lo, v < hi)
 
 
+class _CrouchLeg:
+    """The leg geometry crouch_angles needs, with the leg's knee sign."""
+
+    def __init__(self, leg, knee_sign):
+        self.thigh_length, self.shank_length = leg.thigh_length, leg.shank_length
+        self.thigh_angle, self.shank_angle = leg.thigh_angle, leg.shank_angle
+        self.hip_to_foot = leg.hip_to_foot
+        self.knee_sign = knee_sign
+
+
+def crouch_angles(leg, drop, ops=_FloatOps):
+    """(hip, knee) offsets (rad) that lower the hip by ``drop`` (m) with the
+    foot kept under it: two-link inverse kinematics of the leg (thigh l_h at
+    theta, shank l_k at gamma from vertical, hip-foot distance d).
+
+    With h = d - drop the thigh's angle from the hip-foot line becomes
+    theta' = acos((l_h^2 + h^2 - l_k^2) / (2 l_h h)), the shank's gamma' =
+    acos((l_k^2 + h^2 - l_h^2) / (2 l_k h)); both fold further by dt = theta'
+    - theta and ds = gamma' - gamma. The hip turns by -sign dt and the knee by
+    -sign (dt + ds), sign = KNEE_SIGN (+1 elbow fore legs, -1 knee hind legs),
+    so that drop > 0 flexes every leg the way its swing does.
+    """
+    l_h, l_k = leg.thigh_length, leg.shank_length
+    h = leg.hip_to_foot - drop
+    theta = ops.acos((l_h * l_h + h * h - l_k * l_k) / (2.0 * l_h * h))
+    gamma = ops.acos((l_k * l_k + h * h - l_h * l_h) / (2.0 * l_k * h))
+    dt, ds = theta - leg.thigh_angle, gamma - leg.shank_angle
+    return -leg.knee_sign * dt, -leg.knee_sign * (dt + ds)
+
+
 def joint_targets(m, x, y, dx, dy, mu, knee_amplitude, lm_slide_amplitude,
                   lm_foot_offset, leg_hold, lm_gain, lm_force_limit,
-                  lm_joint_state, ops=_FloatOps):
+                  lm_joint_state, ops=_FloatOps, body_drop=None):
     """[q_d; v_d] (a list of 2 na values) for mapping constants ``m`` (a
     JointMapping): the equations of the JointMapping docstring, leg by leg.
 
     Inputs are sequences (floats or symbolic expressions); ``leg_hold``,
-    ``lm_gain`` and ``lm_force_limit`` may be None (not used), the others
-    carry their defaults. One function for both the Python system and the
+    ``lm_gain``, ``lm_force_limit`` and ``body_drop`` (a 1-vector, m) may be
+    None (not used), the others carry their defaults. The crouch of
+    ``body_drop`` (:func:`crouch_angles`) adds to the hip and knee targets of
+    every leg, held legs included. One function for both the Python system and the
     compiled one, so the equations have one home.
     """
     n = len(x)
@@ -109,6 +147,10 @@ def joint_targets(m, x, y, dx, dy, mu, knee_amplitude, lm_slide_amplitude,
         swing = y[i] <= 0.0
         q[m.i_knee[i]] = ops.select(swing, gain * y[i], 0.0)
         v[m.i_knee[i]] = ops.select(swing, gain * dy[i], 0.0)
+        if body_drop is not None:
+            hip_off, knee_off = crouch_angles(m.legs[i], body_drop[0], ops)
+            q[m.i_hip[i]] = q[m.i_hip[i]] + hip_off
+            q[m.i_knee[i]] = q[m.i_knee[i]] + knee_off
         # LM, Eq. 1: foot = ratio x_L, x_L = X_L x_{4+i} / sqrt(mu0).
         foot = lm_foot_offset[i]
         foot_rate = 0.0
@@ -175,6 +217,8 @@ class JointMapping(LeafSystem):
             target becomes q + G (q_d - q), v + G (v_d - v), i.e. the in-plant
             PD acts G times stiffer (the trot keeps compliant lateral legs,
             the reflex asks for stiff ones); default 1.
+        body_drop (1, m, optional): lower the body by this much, feet kept
+            under the hips (crouch_angles); default 0.
         lm_joint_state (8, optional): measured LM positions (m) and
             velocities (m/s); needed with lm_force_limit and lm_gain.
 
@@ -214,6 +258,8 @@ class JointMapping(LeafSystem):
         self.force_limit_port = self.DeclareVectorInputPort("lm_force_limit", 4)
         self.lm_gain_port = self.DeclareVectorInputPort("lm_gain", 4)
         self.lm_state_port = self.DeclareVectorInputPort("lm_joint_state", 8)
+        self.body_drop_port = self.DeclareVectorInputPort("body_drop", 1)
+        self.legs = [_CrouchLeg(geometry.legs[leg], KNEE_SIGN[leg]) for leg in LEGS]
         self.lm_kp = np.array([index.gains[(leg, "lm")][0] for leg in LEGS])
         self.lm_kd = np.array([index.gains[(leg, "lm")][1] for leg in LEGS])
         self.DeclareVectorOutputPort("desired_state", 2 * na, self._calc)
@@ -229,7 +275,7 @@ class JointMapping(LeafSystem):
             ("mu", self.mu_port), ("knee", self.knee_port),
             ("lm_amp", self.lm_amp_port), ("offset", self.lm_offset_port),
             ("hold", self.hold_port), ("limit", self.force_limit_port),
-            ("gain", self.lm_gain_port))}
+            ("gain", self.lm_gain_port), ("drop", self.body_drop_port))}
 
     def _calc(self, context, output: BasicVector):
         n = self.n
@@ -250,7 +296,8 @@ class JointMapping(LeafSystem):
             value("hold", self.hold_port, None),
             value("gain", self.lm_gain_port, None),
             value("limit", self.force_limit_port, None),
-            self.lm_state_port.Eval(context) if needs_meas else np.zeros(8))
+            self.lm_state_port.Eval(context) if needs_meas else np.zeros(8),
+            body_drop=value("drop", self.body_drop_port, None))
         output.SetFromVector(out)
 
 
@@ -270,7 +317,7 @@ class CompiledJointMapping(Diagram):
     """
 
     OPTIONAL = ("mu", "knee_amplitude", "lm_slide_amplitude", "lm_foot_offset",
-                "leg_hold", "lm_gain", "lm_force_limit")
+                "leg_hold", "lm_gain", "lm_force_limit", "body_drop")
 
     def __init__(self, cpg: CpgConfig, gait: GaitConfig, geometry: RunnerGeometry,
                  index: JointIndex, num_oscillators: int = 8, *,
@@ -287,7 +334,8 @@ class CompiledJointMapping(Diagram):
         n = num_oscillators
         sizes = {"x": n, "y": n, "state_derivative": 2 * n, "mu": n,
                  "knee_amplitude": 4, "lm_slide_amplitude": 4, "lm_foot_offset": 4,
-                 "leg_hold": 4, "lm_gain": 4, "lm_force_limit": 4, "lm_joint_state": 8}
+                 "leg_hold": 4, "lm_gain": 4, "lm_force_limit": 4, "lm_joint_state": 8,
+                 "body_drop": 1}
         ports = ["x", "y", "state_derivative"] + [
             k for k in self.OPTIONAL if k in optional_inputs]
         if "lm_gain" in optional_inputs or "lm_force_limit" in optional_inputs:
@@ -296,7 +344,7 @@ class CompiledJointMapping(Diagram):
         defaults = {"mu": m._mu0, "knee_amplitude": m._a_k0,
                     "lm_slide_amplitude": m._zero4, "lm_foot_offset": m._zero4,
                     "leg_hold": None, "lm_gain": None, "lm_force_limit": None,
-                    "lm_joint_state": np.zeros(8)}
+                    "lm_joint_state": np.zeros(8), "body_drop": None}
         arg = {k: var.get(k, defaults.get(k)) for k in sizes}
         dxy = arg["state_derivative"]
         with np.errstate(all="ignore"):
@@ -304,7 +352,8 @@ class CompiledJointMapping(Diagram):
                 m, arg["x"], arg["y"], dxy[:n], dxy[n:], arg["mu"],
                 arg["knee_amplitude"], arg["lm_slide_amplitude"],
                 arg["lm_foot_offset"], arg["leg_hold"], arg["lm_gain"],
-                arg["lm_force_limit"], arg["lm_joint_state"], ops=_SymbolicOps)
+                arg["lm_force_limit"], arg["lm_joint_state"], ops=_SymbolicOps,
+                body_drop=arg["body_drop"])
         u = np.concatenate([var[k] for k in ports])
         builder = DiagramBuilder()
         # A stateless (or discrete) SymbolicVectorSystem fails in a diagram

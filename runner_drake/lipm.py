@@ -79,8 +79,8 @@ def foot_reach(geometry, leg: str, slide_travel: float) -> float:
 # The planner.
 
 # Discrete state layout.
-AMP, OFFSET, XPREV, HOLD, LIMIT, PLAN = 0, 4, 8, 12, 16, 20
-PLANNER_STATE = PLAN + 3     # PLAN: [capture offset, step, steps]
+AMP, OFFSET, XPREV, HOLD, LIMIT, PLAN, DROP = 0, 4, 8, 12, 16, 20, 23
+PLANNER_STATE = DROP + 1     # PLAN: [capture offset, step, steps]; DROP: crouch (m)
 UNLIMITED = 1e9
 
 
@@ -137,9 +137,9 @@ class LateralStepPlanner(LeafSystem):
         cpg_x (8), cpg_y (8): oscillator outputs.
         feet_lateral (4, m): measured foot lateral positions (for 'brace').
 
-    State (discrete, 23): slide amplitude (4), foot offset (4), previous LM
-        oscillator x (4), leg hold (4), LM force limit (4), plan [capture
-        offset (m), step A (m), steps].
+    State (discrete, 24, plus a copy of each output): slide amplitude (4),
+        foot offset (4), previous LM oscillator x (4), leg hold (4), LM force
+        limit (4), plan [capture offset (m), step A (m), steps], body drop (m).
 
     Outputs:
         lm_slide_amplitude (4, m): x_L amplitude per leg (JointMapping).
@@ -151,6 +151,9 @@ class LateralStepPlanner(LeafSystem):
             ``lm_gain_boost`` while the reflex is active, else 1.
         plan (3): [capture offset xd/q at touchdown (m), last step A (m),
             number of steps planned].
+        body_drop (1, m): how far the body is lowered ('widen' and 'brace':
+            ramps to ``crouch_depth`` at ``crouch_speed`` while the reflex is
+            active and back at ``rise_speed``; always 0 for 'paper').
     """
 
     def __init__(self, config: ReflexConfig, geometry, swing_time: float,
@@ -189,6 +192,7 @@ class LateralStepPlanner(LeafSystem):
             "lm_force_limit": (4, lambda m: m[LIMIT:LIMIT + 4]),
             "plan": (3, lambda m: m[PLAN:PLAN + 3]),
             "lm_gain": (4, lambda m: np.full(4, boost if m[PLAN + 2] > 0 else 1.0)),
+            "body_drop": (1, lambda m: m[DROP:DROP + 1]),
         }, x0)
 
     def _x(self, context):
@@ -215,6 +219,7 @@ class LateralStepPlanner(LeafSystem):
         """No step, offset, hold, force limit or plan left from stepping."""
         return (not s[AMP:AMP + 4].any() and not s[OFFSET:OFFSET + 4].any()
                 and not s[HOLD:HOLD + 4].any() and s[PLAN + 2] == 0.0
+                and s[DROP] == 0.0
                 and bool((s[LIMIT:LIMIT + 4] == UNLIMITED).all()))
 
     def _update(self, context, discrete_state):
@@ -293,6 +298,12 @@ class LateralStepPlanner(LeafSystem):
                     wide = np.abs(offset) >= 0.9 * cfg.brace_fraction * self.reach
                     limit = np.where(push_side & (hold >= 1.0) & wide, UNLIMITED, limit)
         s[LIMIT:LIMIT + 4] = limit
+        # Crouch: down at crouch_speed while stepping, back at rise_speed.
+        depth = cfg.crouch_depth if active else 0.0
+        rate = (cfg.crouch_speed if depth > s[DROP] else cfg.rise_speed) * self.period
+        s[DROP] += min(max(depth - s[DROP], -rate), rate)
+        if abs(s[DROP]) < 1e-12:
+            s[DROP] = 0.0
         if active and s[PLAN + 2] == 0.0:
             com = float(self.com_port.Eval(context)[0])
             vel = float(self.vel_port.Eval(context)[0])

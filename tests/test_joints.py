@@ -144,8 +144,37 @@ def test_compiled_mapping_equals_the_python_system(parts, n, optional):
                 lm_foot_offset=rng.normal(scale=0.1, size=4),
                 leg_hold=rng.uniform(-0.2, 1.2, 4), lm_gain=rng.uniform(1, 5, 4),
                 lm_force_limit=rng.uniform(10, 400, 4),
-                lm_joint_state=rng.normal(scale=0.1, size=8))
+                lm_joint_state=rng.normal(scale=0.1, size=8),
+                body_drop=rng.uniform(0.0, 0.12, 1))
         want = evaluate(py, x, y, dxy, **inputs)
         got = evaluate(cc, x, y, dxy, **inputs)
         np.testing.assert_allclose(got[0], want[0], rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(got[1], want[1], rtol=1e-12, atol=1e-12)
+
+
+def test_crouch_lowers_the_hips_with_the_feet_under_them(parts):
+    """body_drop: the crouch angles put each foot straight under its hip,
+    lower by the drop (forward kinematics of the plant), and bend every leg
+    the way its swing does (elbows back on the fore legs, knees forward on the
+    hind legs)."""
+    from runner_drake.joints import _CrouchLeg, crouch_angles
+    from runner_drake.frames import KNEE_SIGN
+    builder = DiagramBuilder()
+    plant, _, model, geo, index = make_runner(builder, PlantConfig())
+    ctx = plant.CreateDefaultContext()
+    q = plant.GetPositions(ctx)
+    for drop in (0.0, 0.05, 0.10):
+        for leg in LEGS:
+            g = geo.legs[leg]
+            hip, knee = crouch_angles(_CrouchLeg(g, KNEE_SIGN[leg]), drop)
+            q[index.position[(leg, "hip")]] = hip
+            q[index.position[(leg, "knee")]] = knee
+            if drop > 0:
+                assert np.sign(knee) == -KNEE_SIGN[leg]
+        plant.SetPositions(ctx, q)
+        for leg in LEGS:
+            foot = plant.GetBodyByName(f"{leg}_foot", model).EvalPoseInWorld(ctx).translation()
+            hip_frame = plant.GetBodyByName(f"{leg}_thigh", model).EvalPoseInWorld(ctx).translation()
+            assert foot[0] - hip_frame[0] == pytest.approx(0.0, abs=1e-9)
+            assert hip_frame[2] - foot[2] == pytest.approx(geo.legs[leg].hip_to_foot - drop,
+                                                           abs=1e-9)

@@ -204,3 +204,28 @@ def test_brace_keeps_the_push_side_stance_foot_planted_and_stiffens_lm(geometry)
     assert hold[1] == pytest.approx(1.0)            # RF: out, then down
     assert hold[0] == 0.0 and hold[3] == 0.0        # far side trots on
     np.testing.assert_allclose(p.GetOutputPort("lm_gain").Eval(ctx), 5.0)
+
+
+def test_brace_crouches_at_its_speed_and_rises_after(geometry):
+    """body_drop ramps to crouch_depth at crouch_speed while active (1 ms
+    period: 2 m/s is 2 mm a step) and back at rise_speed; 'paper' never."""
+    p, ctx = planner(geometry, strategy="brace", crouch_depth=0.1, crouch_speed=2.0,
+                     rise_speed=0.2)
+    y = [1.0, -1.0, 1.0, -1.0, 0, 0, 0, 0]
+    feet = (-0.15, 0.15, 0.15, -0.15)
+    drop = []
+    for k in range(80):
+        step_discrete(p, ctx, k * 1e-3, **inputs(1.0, 1.0, [0.0] * 8, y, feet=feet))
+        drop.append(p.GetOutputPort("body_drop").Eval(ctx)[0])
+    assert drop[9] == pytest.approx(0.02)          # 10 steps x 2 mm
+    assert drop[-1] == pytest.approx(0.1)          # held at the depth
+    for k in range(80, 180):
+        step_discrete(p, ctx, k * 1e-3, **inputs(0.0, 1.0, [0.0] * 8, y, feet=feet))
+    assert p.GetOutputPort("body_drop").Eval(ctx)[0] == pytest.approx(0.1 - 100 * 0.2e-3)
+    for k in range(180, 600):
+        step_discrete(p, ctx, k * 1e-3, **inputs(0.0, 1.0, [0.0] * 8, y, feet=feet))
+    assert p.GetOutputPort("body_drop").Eval(ctx)[0] == 0.0
+    paper, pctx = planner(geometry, strategy="paper", crouch_depth=0.1)
+    for k in range(50):
+        step_discrete(paper, pctx, k * 1e-3, **inputs(1.0, 1.0, [0.0] * 8, y, feet=feet))
+    assert paper.GetOutputPort("body_drop").Eval(pctx)[0] == 0.0
