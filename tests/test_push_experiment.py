@@ -24,15 +24,31 @@ def test_220N_without_the_reflex_overturns_the_robot():
     assert s["recovered"] is False
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "measured: with the default 'brace' strategy the 220 N x 0.2 s push at "
-    "t = 2.5 s still overturns this Runner; at that timing it withstands 210 N, "
-    "its robust limit over the gait cycle is 195 N, and 220 N is withstood at "
-    "t = 2.6 s (runner-drake limit --json). See the README's push results."))
-def test_220N_with_the_reflex_recovers():
-    s = simulate(paper_push()).summary
-    assert not s["fell"]
-    assert s["recovered"]
+@pytest.mark.parametrize("direction", [0.0, 180.0])
+def test_220N_with_the_reflex_recovers_from_either_side(direction):
+    """The paper's push, 220 N x 0.2 s at t = 2.5 s: with the default reflex
+    the robot recovers, stepping ends within two gait cycles of firing
+    (paper: 2.5 -> 3.6 s), roll within +-15 deg (paper: -11.0 .. 9.8), and
+    the trot is back in its bands by the end ('recovered'). Both sides."""
+    result = simulate(paper_push(**{"push.direction_deg": direction}))
+    s = result.summary
+    assert not s["fell"], s
+    assert s["recovered"], s
+    assert 2.5 <= s["reflex_on_time"] <= 2.55
+    assert s["reflex_off_time"] - s["reflex_on_time"] <= 2 * PERIOD
+    lo, hi = s["roll_deg"]
+    assert -15.0 <= lo and hi <= 15.0
+    # The comparison of the paper: the same push without the reflex falls.
+    assert simulate(paper_push(**{"push.direction_deg": direction,
+                                  "reflex.enabled": False,
+                                  "simulation.sim_time": 4.0})).summary["fell"]
+
+
+def test_220N_with_the_paper_controller_as_written_falls():
+    """The faithful strategy and trigger (README: Strategies) do not save it."""
+    s = simulate(paper_push(**{"reflex.strategy": "paper", "reflex.trigger": "paper",
+                               "simulation.sim_time": 4.0})).summary
+    assert s["fell"] is True
 
 
 @pytest.mark.parametrize("direction", [0.0, 180.0])
