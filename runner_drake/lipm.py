@@ -339,6 +339,13 @@ def yardsticks(geometry, config: ReflexConfig, push_duration: float,
         J = tipping_impulse(m, z, r, I)
         out[f"tipping_impulse_{name}"] = J
         out[f"tipping_force_{name}"] = J / T
+    if config.crouch_depth > 0.0:
+        # The same bound with the CoM lowered by the crouch (the improved
+        # strategies), push side spread: what the crouched stance allows.
+        zc = z - config.crouch_depth
+        J = tipping_impulse(m, zc, r0 + reach, I)
+        out.update(crouched_com_height=zc, tipping_impulse_spread_crouched=J,
+                   tipping_force_spread_crouched=J / T)
     for n in (0, 1, 2, 10):
         d = capturability_distance(n, r0 + reach, swing_time, r0, q)
         out[f"capture_force_{n}_steps"] = m * q * d / T

@@ -80,14 +80,17 @@ def plot_map(rows, scenario: Scenario, path: str | Path, yardsticks: dict | None
                    label=f"robust limit {limit:g} N (all phases)")
         if yardsticks:
             for key, style, label in (("tipping_force_narrow", "--", "tipping energy, feet under hips"),
-                                      ("tipping_force_spread", ":", "tipping energy, push side spread")):
+                                      ("tipping_force_spread", ":", "tipping energy, push side spread"),
+                                      ("tipping_force_spread_crouched", "-.",
+                                       "tipping energy, spread and crouched")):
                 if key in yardsticks:
                     ax.axhline(yardsticks[key], color="k", ls=style, lw=1.2,
                                label=f"{label}: {yardsticks[key]:.0f} N")
         ax.set_title(f"{name}, push {'right' if direction == 0 else f'{direction:g} deg'}")
         ax.set_xlabel(f"push start phase in the gait cycle (T = {T:g} s)")
-        ax.set_ylim(forces[0] - df / 2, max(forces[-1] + df / 2,
-                                            (yardsticks or {}).get("tipping_force_spread", 0) * 1.05))
+        ax.set_ylim(forces[0] - df / 2, max(forces[-1] + df / 2, 1.05 * max(
+            (yardsticks or {}).get(k, 0.0) for k in
+            ("tipping_force_spread", "tipping_force_spread_crouched"))))
         ax.legend(fontsize=7, loc="upper right")
     axes[0][0].set_ylabel("push magnitude (N), 0.2 s" if scenario.push.duration == 0.2
                           else f"push magnitude (N), {scenario.push.duration:g} s")
@@ -115,4 +118,5 @@ def make_map(base: Scenario, out: str | Path, *, resume=False, jobs=2, scheduler
     limits = plot_map(rows, base, path, yard)
     return dict(result, figure=str(path), robust_limits=limits,
                 tipping_force_narrow=yard["tipping_force_narrow"],
-                tipping_force_spread=yard["tipping_force_spread"])
+                tipping_force_spread=yard["tipping_force_spread"],
+                tipping_force_spread_crouched=yard.get("tipping_force_spread_crouched"))

@@ -229,3 +229,17 @@ def test_brace_crouches_at_its_speed_and_rises_after(geometry):
     for k in range(50):
         step_discrete(paper, pctx, k * 1e-3, **inputs(1.0, 1.0, [0.0] * 8, y, feet=feet))
     assert paper.GetOutputPort("body_drop").Eval(pctx)[0] == 0.0
+
+
+def test_yardsticks_include_the_crouched_stance(geometry):
+    from runner_drake.lipm import yardsticks
+    cfg = ReflexConfig(crouch_depth=0.1)
+    y = yardsticks(geometry, cfg, 0.2, 0.3)
+    zc = geometry.standing_com_height - 0.1
+    assert y["crouched_com_height"] == pytest.approx(zc)
+    want = tipping_impulse(geometry.total_mass, zc, y["half_stance_width"] + y["foot_reach"],
+                           geometry.roll_inertia) / 0.2
+    assert y["tipping_force_spread_crouched"] == pytest.approx(want)
+    assert y["tipping_force_spread_crouched"] > y["tipping_force_spread"]
+    assert "tipping_force_spread_crouched" not in yardsticks(
+        geometry, ReflexConfig(crouch_depth=0.0), 0.2, 0.3)
