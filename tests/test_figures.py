@@ -83,3 +83,10 @@ def test_replay_html_opens_offline(tmp_path):
     assert text.lstrip().lower().startswith("<!doctype html") or "<html" in text[:500].lower()
     assert "src=\"http" not in text and "src='http" not in text    # nothing fetched
     assert len(text) > 500_000                                      # meshcat inlined
+    # The CoM ball and the push arrow are in the recorded scene (msgpack,
+    # base64 in the page).
+    import base64
+    import re
+    decoded = b"".join(base64.b64decode(b + "=" * (-len(b) % 4))
+                       for b in re.findall(r"[A-Za-z0-9+/=]{2000,}", text))
+    assert b"replay/push" in decoded and b"replay/com" in decoded
