@@ -197,11 +197,10 @@ class GaitConfig(_Validated):
 class PlantConfig(_Validated):
     """MultibodyPlant settings (see ../shared/drake/NOTES.md)."""
     _prefix = "plant."
-    time_step: float = _param(5e-4, lo=1e-4, hi=1e-2, doc=(
+    time_step: float = _param(2e-3, lo=1e-4, hi=1e-2, doc=(
         "discrete plant step (s); the convergence study (README: Convergence) "
-        "finds 0.5 ms the coarsest step that agrees with 0.25 ms on every "
-        "probe; 2 ms runs 2.5x faster, gives the same outcomes and robust "
-        "limit, but moves a marginal release by a gait cycle"))
+        "finds 2 ms with SAP the fastest setting that agrees with 0.25 ms on "
+        "every probe and with 0.5 ms on the robust limit (within 5 N)"))
     discrete_contact_approximation: str = _param(
         "sap", choices=("sap", "similar", "lagged"),
         doc="Drake discrete contact approximation")
@@ -240,8 +239,8 @@ class SimulationConfig(_Validated):
     controller_period: float = _param(0.002, lo=0.0, hi=0.02, doc=(
         "period of the discrete controller events: IMU filter, trigger, planner, "
         "amplitudes (s); 0 means the plant step. Part of the controller's design: "
-        "with a 2 ms plant, a 4 ms controller lowers the robust limit from 195 to "
-        "165 N (README: Convergence)"))
+        "before the crouch, a 4 ms controller lowered the robust limit from 195 "
+        "to 165 N (README: Convergence)"))
     implementation: str = _param("compiled", choices=("compiled", "python"), doc=(
         "the per-step blocks (Hopf network, joint mapping): 'compiled' traces "
         "their equations (cpg.network_derivatives, joints.joint_targets) into "
