@@ -94,8 +94,9 @@ def test_fig24_grid_killed_midway_then_resumed(tmp_path):
     """runner-drake sweep --forces 50:340:11: 11 rows per reflex setting;
     SIGKILL after some rows, --resume completes it, nothing lost or doubled."""
     out = tmp_path / "fig24"
-    args = ["--forces", "50:340:11", "--out", str(out), "--jobs", "2", "--quiet", *SHORT]
-    proc = subprocess.Popen(_cli(*args), stdout=subprocess.DEVNULL,
+    args = ["--forces", "50:340:11", "--out", str(out), "--quiet", *SHORT]
+    # One process first, so rows land one at a time and the kill comes early.
+    proc = subprocess.Popen(_cli(*args, "--jobs", "1"), stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, start_new_session=True)
     path = out / "results.csv"
     deadline = time.time() + 240
@@ -108,8 +109,8 @@ def test_fig24_grid_killed_midway_then_resumed(tmp_path):
     proc.wait()
     before = {r["run_id"]: r for r in ResultsTable(path).read()}
     assert 3 <= len(before) < 22
-    done = subprocess.run(_cli(*args, "--resume"), capture_output=True, text=True,
-                          timeout=600)
+    done = subprocess.run(_cli(*args, "--jobs", "2", "--resume"), capture_output=True,
+                          text=True, timeout=600)
     assert done.returncode == 0, done.stderr
     rows = ResultsTable(path).read()
     ids = [r["run_id"] for r in rows]
