@@ -12,7 +12,7 @@ import math
 import sys
 from pathlib import Path
 
-from .config import ConfigError, Scenario, load_scenario, with_overrides
+from .config import ConfigError, Scenario, load_scenario, parse_scalar, with_overrides
 
 
 def _number(cast, minimum, inclusive: bool):
@@ -39,20 +39,6 @@ _non_negative_float = _number(float, 0.0, inclusive=True)
 _positive_int = _number(int, 1, inclusive=True)
 
 
-def _parse_value(text: str):
-    low = text.lower()
-    if low in ("true", "false"):
-        return low == "true"
-    try:
-        return int(text)
-    except ValueError:
-        pass
-    try:
-        return float(text)
-    except ValueError:
-        return text
-
-
 def _add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scenario", metavar="FILE",
                    help="scenario YAML file (see scenarios/); flags override its fields")
@@ -72,7 +58,7 @@ def _scenario(args) -> Scenario:
         if "=" not in item:
             raise ConfigError(f"--set expects KEY=VALUE, got {item!r}")
         key, value = item.split("=", 1)
-        overrides[key.strip()] = _parse_value(value.strip())
+        overrides[key.strip()] = parse_scalar(value.strip())
     if args.sim_time is not None:
         overrides["simulation.sim_time"] = args.sim_time
     return with_overrides(scenario, **overrides) if overrides else scenario
@@ -160,6 +146,19 @@ def _add_reflex(p: argparse.ArgumentParser) -> None:
                    help="how the LM joints step (default: the scenario's, 'brace')")
 
 
+def _reflex_overrides(args) -> dict:
+    """--no-reflex / --strategy as scenario fields (``paper`` brings the
+    paper's trigger too: the controller as written)."""
+    over = {}
+    if args.no_reflex:
+        over["reflex.enabled"] = False
+    if args.strategy:
+        over["reflex.strategy"] = args.strategy
+        if args.strategy == "paper":
+            over["reflex.trigger"] = "paper"
+    return over
+
+
 def _push_scenario(args):
     scenario = _scenario(args)
     over = {"push.enabled": True}
@@ -171,12 +170,7 @@ def _push_scenario(args):
         over["push.duration"] = args.duration
     if args.direction is not None:
         over["push.direction_deg"] = args.direction
-    if args.no_reflex:
-        over["reflex.enabled"] = False
-    if args.strategy:
-        over["reflex.strategy"] = args.strategy
-        if args.strategy == "paper":     # the paper's controller, trigger included
-            over["reflex.trigger"] = "paper"
+    over.update(_reflex_overrides(args))
     if args.sim_time is None and not args.scenario:
         over["simulation.sim_time"] = 8.0
     return with_overrides(scenario, **over)
@@ -248,13 +242,7 @@ def cmd_compare(args) -> int:
 def cmd_limit(args) -> int:
     from .experiments.limit import push_timings, robust_limit
     scenario = _scenario(args)
-    over = {}
-    if args.no_reflex:
-        over["reflex.enabled"] = False
-    if args.strategy:
-        over["reflex.strategy"] = args.strategy
-        if args.strategy == "paper":
-            over["reflex.trigger"] = "paper"
+    over = _reflex_overrides(args)
     if args.duration is not None:
         over["push.duration"] = args.duration
     if args.direction is not None:
@@ -262,18 +250,12 @@ def cmd_limit(args) -> int:
     if over:
         scenario = with_overrides(scenario, **over)
     timings = push_timings(scenario, args.timings)
-    bar = None
-    progress = None
-    if not args.quiet and sys.stderr.isatty():
-        from tqdm import tqdm
-        bar = tqdm(unit="sim", file=sys.stderr, desc="limit")
-        progress = bar.update
+    progress, close = _count_bar(args, "limit")
     try:
         result = robust_limit(scenario, timings=timings, jobs=args.jobs,
                               max_force=args.max_force, progress=progress)
     finally:
-        if bar is not None:
-            bar.close()
+        close()
     headline = ["max_force", "grid_limit", "simulations", "per_timing_limits",
                 "reflex_enabled", "strategy", "wall_time"]
     _emit(result, args, headline)
@@ -377,39 +359,45 @@ def _sweep_progress(args, desc):
     return update, bar.close
 
 
-def cmd_sweep(args) -> int:
-    from .experiments.sweep import run_sweep
+def _run_grid(args, make, default_out: str, desc: str, headline) -> int:
+    """sweep and map: the grid scenario, a progress bar, ``make(scenario,
+    out, ...)`` on the chosen engine, the summary."""
     scenario = _sweep_scenario(args)
-    if scenario.sweep.strategies:
-        from .config import STRATEGIES
-        bad = [v for v in scenario.sweep.strategies if v not in STRATEGIES]
-        if bad:
-            raise ConfigError(f"--strategies: {bad} not allowed: must be among {STRATEGIES}")
-    update, close = _sweep_progress(args, "sweep")
+    update, close = _sweep_progress(args, desc)
     try:
-        result = run_sweep(scenario, args.out or "sweep", resume=args.resume,
-                           jobs=args.jobs, scheduler=args.scheduler, progress=update)
+        result = make(scenario, args.out or default_out, resume=args.resume,
+                      jobs=args.jobs, scheduler=args.scheduler, progress=update)
     finally:
         close()
-    _emit(result, args, ["results", "total", "done", "new_runs", "skipped"])
+    _emit(result, args, headline)
     return 0
+
+
+def cmd_sweep(args) -> int:
+    from .experiments.sweep import run_sweep
+    return _run_grid(args, run_sweep, "sweep", "sweep",
+                     ["results", "total", "done", "new_runs", "skipped"])
+
+
+def _count_bar(args, desc: str):
+    """(progress(n), close) for a bar counting simulations; no-ops when quiet
+    or not on a terminal."""
+    if args.quiet or not sys.stderr.isatty():
+        return None, lambda: None
+    from tqdm import tqdm
+    bar = tqdm(desc=desc, unit="sim", file=sys.stderr)
+    return bar.update, bar.close
 
 
 def cmd_figures(args) -> int:
     from .figures import make_figures
     scenario = _scenario(args)
-    bar = None
-    progress = None
-    if not args.quiet and sys.stderr.isatty():
-        from tqdm import tqdm
-        bar = tqdm(desc="figure simulations", unit="sim", file=sys.stderr)
-        progress = bar.update
+    progress, close = _count_bar(args, "figure simulations")
     try:
         result = make_figures(scenario, args.out, force=args.force, quick=args.quick,
                               jobs=args.jobs, progress=progress)
     finally:
-        if bar is not None:
-            bar.close()
+        close()
     if args.json:
         _emit(result, args, [])
     for name, path in result["figures"].items():
@@ -424,16 +412,9 @@ def cmd_map(args) -> int:
         args.forces = parse_values(MAP_FORCES)
     if args.phases is None:
         args.phases = parse_phases(MAP_PHASES)
-    scenario = _sweep_scenario(args)
-    update, close = _sweep_progress(args, "map")
-    try:
-        result = make_map(scenario, args.out or "recovery_map", resume=args.resume,
-                          jobs=args.jobs, scheduler=args.scheduler, progress=update)
-    finally:
-        close()
-    _emit(result, args, ["figure", "results", "robust_limits", "tipping_force_narrow",
-                         "tipping_force_spread", "done"])
-    return 0
+    return _run_grid(args, make_map, "recovery_map", "map",
+                     ["figure", "results", "robust_limits", "tipping_force_narrow",
+                      "tipping_force_spread", "tipping_force_spread_crouched", "done"])
 
 
 MAP_FORCES = "20:300:15"

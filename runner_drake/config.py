@@ -527,6 +527,20 @@ def dump_scenario(scenario) -> str:
     return yaml_dump_typed(scenario)
 
 
+def parse_scalar(text: str):
+    """A command-line or CSV value: true/false (any case) as bool, then int,
+    then float, else the string itself."""
+    low = text.lower()
+    if low in ("true", "false"):
+        return low == "true"
+    for cast in (int, float):
+        try:
+            return cast(text)
+        except ValueError:
+            pass
+    return text
+
+
 def with_overrides(scenario, **dotted: Any):
     """A copy of ``scenario`` with fields replaced, e.g.
     ``with_overrides(s, **{"simulation.sim_time": 2.0})``; validated."""

@@ -233,12 +233,11 @@ class LateralStepPlanner(LeafSystem):
         y = self.y_port.Eval(context)
         x_lm = x[4:]
         if not active and self._at_rest(s):
-            # Idle and nothing to undo: only the paper strategy's zero-crossing
-            # memory moves (widen and brace do not use it); the outputs keep
-            # their values (the update starts from a copy of the state).
-            if self.strategy == "paper":
-                s[XPREV:XPREV + 4] = np.where(x_lm == 0.0, s[XPREV:XPREV + 4], x_lm)
-                self.outputs.write_memory(discrete_state, s)
+            # Paper strategy, idle and nothing to undo: only its zero-crossing
+            # memory moves; the outputs keep their values (the update starts
+            # from a copy of the state).
+            s[XPREV:XPREV + 4] = np.where(x_lm == 0.0, s[XPREV:XPREV + 4], x_lm)
+            self.outputs.write_memory(discrete_state, s)
             return
         crossed = np.sign(x_lm) != np.sign(s[XPREV:XPREV + 4])
         if self.strategy == "paper":

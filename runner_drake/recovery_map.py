@@ -15,17 +15,6 @@ STATUS_COLOURS = ["#2e9d5b", "#e8c547", "#d1495b", "#888888"]
 STATUS_LABELS = ["recovered", "upright, not yet recovered", "fell", "error / diverged"]
 
 
-def map_scenario(base: Scenario, forces=None, phases=None) -> Scenario:
-    """``base`` with the map's default grid where the sweep section keeps
-    the single-push defaults: 20..300 N in 15 steps, 6 phases, reflex on/off."""
-    over = {}
-    if forces is not None:
-        over["sweep.forces"] = forces
-    if phases is not None:
-        over["sweep.phases"] = phases
-    return with_overrides(base, **over) if over else base
-
-
 def robust_limit_from_rows(rows, phases) -> float:
     """Largest grid force F with every grid force <= F withstood (not fallen,
     no error) at every phase; 0 when the smallest already fails."""
@@ -63,11 +52,9 @@ def plot_map(rows, scenario: Scenario, path: str | Path, yardsticks: dict | None
         forces = sorted({r["force"] for r in sel})
         phases = sorted({r["phase"] for r in sel})
         grid = np.full((len(forces), len(phases)), np.nan)
-        for r in sel:
-            grid[forces.index(r["force"]), phases.index(r["phase"])] = max(
-                grid[forces.index(r["force"]), phases.index(r["phase"])]
-                if np.isfinite(grid[forces.index(r["force"]), phases.index(r["phase"])]) else -1,
-                STATUS_CODE.get(r["status"], 3))
+        for r in sel:      # replicas: the worst outcome of a cell shows
+            i, j = forces.index(r["force"]), phases.index(r["phase"])
+            grid[i, j] = np.fmax(grid[i, j], STATUS_CODE.get(r["status"], 3))
         df = np.diff(forces).min() if len(forces) > 1 else 10.0
         dp = np.diff(phases).min() if len(phases) > 1 else 1.0
         ax.pcolormesh(np.r_[phases, phases[-1] + dp] - dp / 2,

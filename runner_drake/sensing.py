@@ -14,12 +14,6 @@ from pydrake.systems.primitives import LinearSystem
 from .frames import LATERAL_AXIS
 
 
-def heading_rotation(yaw: float) -> np.ndarray:
-    """R_WH: the yaw-only heading frame H (x forward, z up) in world."""
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
 class TorsoImu(LeafSystem):
     """What an attitude-estimating IMU on the torso reports.
 

@@ -64,8 +64,8 @@ def add_replay_markers(meshcat, built, logs, push) -> None:
     meshcat.SetTransform("/replay/push/shaft", RigidTransform([0, 0, 0.05 + length / 2]))
     meshcat.SetObject("/replay/push/head", MeshcatCone(0.05, 0.03, 0.03),
                       Rgba(1.0, 0.55, 0.0, 1.0))
-    # The cone's apex is at its origin and it opens along +z: the tip at the torso.
-    meshcat.SetTransform("/replay/push/head", RigidTransform([0, 0, 0.0]))
+    # The cone's apex is at its origin and it opens along +z: the tip at the
+    # group's origin, next to the torso.
     plant = built.plant
     ctx = plant.CreateDefaultContext()
     t, x = logs["plant_state"]

@@ -2,6 +2,7 @@
 
 import copy
 
+from runner_drake.config import Scenario
 from runner_drake.experiments.convergence import PROBES, Setting, compare, settings
 
 
@@ -53,6 +54,6 @@ def test_fallen_runs_are_not_compared_on_roll():
 def test_settings_grid():
     grid = settings((0.0005, 0.002), ("sap", "lagged"), (0.0, 0.01))
     assert len(grid) == 8 and Setting(0.002, "sap", 0.01) in grid
-    s = Setting(0.002, "lagged", 0.01).apply(__import__("runner_drake.config").config.Scenario())
+    s = Setting(0.002, "lagged", 0.01).apply(Scenario())
     assert s.plant.time_step == 0.002 and s.plant.discrete_contact_approximation == "lagged"
     assert s.plant.foot_mesh_resolution == 0.01

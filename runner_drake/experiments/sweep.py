@@ -26,8 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config import ConfigError, Scenario, with_overrides
-from .runs import push_scenario, summary_of
+from ..config import ConfigError, Scenario, dump_scenario, parse_scalar, with_overrides
+from .runs import make_pool, push_scenario, summary_of
 
 RESULTS_FILE = "results.csv"
 
@@ -203,19 +203,15 @@ def run_sweep(base: Scenario, out_dir: str | Path, *, resume: bool = False,
     if progress:
         progress(len(done), total)
     count = len(done)
-    (dump_dir := out_dir / "scenario.yaml").write_text(_dump(base))
+    scenario_file = out_dir / "scenario.yaml"
+    scenario_file.write_text(dump_scenario(base))
     for row in _execute(base, specs, jobs=jobs, scheduler=scheduler):
         table.append(row)
         count += 1
         if progress:
             progress(count, total)
     return dict(results=str(table.path), total=total, done=count,
-                new_runs=len(specs), skipped=len(done), scenario=str(dump_dir))
-
-
-def _dump(base: Scenario) -> str:
-    from ..config import dump_scenario
-    return dump_scenario(base)
+                new_runs=len(specs), skipped=len(done), scenario=str(scenario_file))
 
 
 def _execute(base, specs, *, jobs, scheduler):
@@ -233,13 +229,14 @@ def _execute(base, specs, *, jobs, scheduler):
         for s in specs:
             yield run_row(base, s, "local")
         return
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-    with ProcessPoolExecutor(max_workers=jobs,
-                             mp_context=multiprocessing.get_context("spawn")) as pool:
+    from concurrent.futures import as_completed
+    pool = make_pool(jobs)
+    try:
         futures = [pool.submit(run_row, base, s, "local") for s in specs]
         for f in as_completed(futures):
             yield f.result()
+    finally:
+        pool.shutdown(cancel_futures=True)
 
 
 def parse_values(text: str, *, integer: bool = False) -> list[float]:
@@ -282,15 +279,5 @@ def load_rows(path: str | Path) -> list[dict]:
 
 
 def _typed(v: str):
-    if v == "":
-        return None
-    if v in ("True", "False"):
-        return v == "True"
-    try:
-        return int(v)
-    except ValueError:
-        pass
-    try:
-        return float(v)
-    except ValueError:
-        return v
+    """A CSV cell back to its value: empty is None, else as parse_scalar."""
+    return None if v == "" else parse_scalar(v)
