@@ -10,7 +10,7 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from .frames import LEGS, SIDE
-from .state_ports import StateOutputs
+from .state_ports import ALL, MEMORY, PortInputs, StateOutputs
 
 
 def hip_amplitude(forward_speed: float, gait_period: float, hip_to_foot: float) -> float:
@@ -89,18 +89,24 @@ class HipAmplitude(LeafSystem):
             "mu": (8, lambda m: m[:8])}, x0)
 
     def _update(self, context, discrete_state):
-        s = context.get_discrete_state(self.state_index).get_value().copy()
-        active = self.reflex_port.Eval(context)[0] > 0.5
-        x = self.x_port.Eval(context)[:4]
+        memory, what = self.step(
+            context.get_discrete_state(self.state_index).get_value(),
+            context.get_time(), PortInputs(self, context))
+        self.outputs.apply(discrete_state, memory, what)
+
+    def step(self, memory, t: float, inputs):
+        """One update: (new memory, MEMORY or ALL); see ReflexTrigger.step."""
+        s = np.array(memory, dtype=float)
+        active = inputs.get("reflex_state")[0] > 0.5
+        x = inputs.get("cpg_x")[:4]
         if not active and bool((s[:4] == self.mu0).all()):
             s[8:] = np.where(x == 0.0, s[8:], x)     # idle: track x only
-            self.outputs.write_memory(discrete_state, s)
-            return
+            return s, MEMORY
         target = self.mu_stepping if active else self.mu0
         crossed = np.sign(x) != np.sign(s[8:])
         s[:4] = np.where(crossed, target, s[:4])
         s[8:] = np.where(x == 0.0, s[8:], x)
-        self.outputs.write(discrete_state, s)
+        return s, ALL
 
 
 class KneeAmplitude(LeafSystem):
@@ -155,18 +161,6 @@ class KneeAmplitude(LeafSystem):
             "knee_lift": (4, lambda m: m[8:]),
         }, x0)
 
-    def support_line_distances(self, state) -> np.ndarray:
-        """Horizontal distance (m) of each foot from the line through the
-        feet of the other diagonal (legs 1-3 and 2-4 pair up)."""
-        self.plant.SetPositionsAndVelocities(self._ctx, state)
-        p = np.array([f.EvalPoseInWorld(self._ctx).translation()[:2] for f in self.feet])
-        dist = np.zeros(4)
-        for i, (a, b) in enumerate(((1, 3), (0, 2), (1, 3), (0, 2))):
-            u = p[b] - p[a]
-            w = p[i] - p[a]
-            dist[i] = abs(u[0] * w[1] - u[1] * w[0]) / max(np.linalg.norm(u), 1e-9)
-        return dist
-
     def amplitude_for(self, leg: int, roll_acc: float, l_c: float, mu: float):
         g = self.geometry.legs[LEGS[leg]]
         alpha = max(0.0, roll_acc * self.right[leg])
@@ -180,23 +174,51 @@ class KneeAmplitude(LeafSystem):
         return min(max(a_kmin, self.a_k0), limit), h_c
 
     def _update(self, context, discrete_state):
-        s = context.get_discrete_state(self.state_index).get_value().copy()
-        active = self.reflex_port.Eval(context)[0] > 0.5
-        y = self.y_port.Eval(context)[:4]
+        inputs = PortInputs(self, context)
+        # The foot positions come from this system's own plant context.
+        memory, what = self.step(
+            context.get_discrete_state(self.state_index).get_value(),
+            context.get_time(), inputs, lambda: self._feet(inputs.get("state")))
+        self.outputs.apply(discrete_state, memory, what)
+
+    def _feet(self, state):
+        """(4, 3) foot centres in world (m) from the plant state."""
+        self.plant.SetPositionsAndVelocities(self._ctx, state)
+        return np.array([f.EvalPoseInWorld(self._ctx).translation() for f in self.feet])
+
+    def step(self, memory, t: float, inputs, feet_position):
+        """One update: (new memory, MEMORY or ALL); see ReflexTrigger.step.
+        ``feet_position()`` gives the (4, 3) foot centres in world (m), read
+        only when a foot lifts while stepping."""
+        s = np.array(memory, dtype=float)
+        active = inputs.get("reflex_state")[0] > 0.5
+        y = inputs.get("cpg_y")[:4]
         if not active and bool((s[:4] == self.a_k0).all()) and not s[8:].any():
             s[4:8] = y                                # idle: track y only
-            self.outputs.write_memory(discrete_state, s)
-            return
+            return s, MEMORY
         lift = (s[4:8] > 0.0) & (y <= 0.0)
         if np.any(lift):
             if active:
-                roll_acc = float(self.roll_acc_port.Eval(context)[0])
-                mu = self.mu_port.Eval(context)
-                l_c = self.support_line_distances(self.state_port.Eval(context))
+                roll_acc = float(inputs.get("roll_acc")[0])
+                mu = inputs.get("mu")
+                l_c = support_line_distances(feet_position())
                 for i in np.where(lift)[0]:
                     s[i], s[8 + i] = self.amplitude_for(i, roll_acc, l_c[i], mu[i])
             else:
                 s[:4] = np.where(lift, self.a_k0, s[:4])
                 s[8:] = np.where(lift, 0.0, s[8:])
         s[4:8] = y
-        self.outputs.write(discrete_state, s)
+        return s, ALL
+
+
+def support_line_distances(feet) -> np.ndarray:
+    """Horizontal distance (m) of each foot from the line through the feet
+    of the other diagonal (legs 1-3 and 2-4 pair up); ``feet`` is (4, >= 2)
+    foot positions in world, legs 1 LF, 2 RF, 3 RH, 4 LH."""
+    p = np.asarray(feet)[:, :2]
+    dist = np.zeros(4)
+    for i, (a, b) in enumerate(((1, 3), (0, 2), (1, 3), (0, 2))):
+        u = p[b] - p[a]
+        w = p[i] - p[a]
+        dist[i] = abs(u[0] * w[1] - u[1] * w[0]) / max(np.linalg.norm(u), 1e-9)
+    return dist

@@ -241,11 +241,14 @@ class SimulationConfig(_Validated):
         "amplitudes (s); 0 means the plant step. Part of the controller's design: "
         "before the crouch, a 4 ms controller lowered the robust limit from 195 "
         "to 165 N (README: Convergence)"))
-    implementation: str = _param("compiled", choices=("compiled", "python"), doc=(
-        "the per-step blocks (Hopf network, joint mapping): 'compiled' traces "
-        "their equations (cpg.network_derivatives, joints.joint_targets) into "
-        "C++ SymbolicVectorSystems, so no Python runs at every plant step; "
-        "'python' uses the readable LeafSystems. Same equations, same results"))
+    implementation: str = _param("compiled", choices=("fused", "compiled", "python"), doc=(
+        "how the controller runs: 'compiled' and 'python' are the block diagram "
+        "of the paper's modules, with the per-step blocks (Hopf network, joint "
+        "mapping) traced into C++ SymbolicVectorSystems ('compiled') or as the "
+        "readable LeafSystems ('python'); 'fused' runs the same blocks' functions "
+        "inside one discrete system (controller.py: two Python callbacks per "
+        "tick, the Hopf state integrated by RK2 in it). Same equations, same "
+        "results (tests/test_controller.py)"))
     cpg_max_step: float = _param(0.0, lo=0.0, hi=0.01, doc=(
         "fixed RK2 step for the continuous CPG state (s); 0 means the plant step"))
     log_signals: str = _param("cheap", choices=("cheap", "all"), doc=(

@@ -16,17 +16,16 @@ from pydrake.systems.framework import DiagramBuilder
 import numpy as np
 from pydrake.systems.primitives import LogVectorOutput, MatrixGain
 
-from .amplitudes import HipAmplitude, KneeAmplitude
+from .blocks import controller_period, lateral_filter, reflex_blocks  # noqa: F401
 from .config import Scenario
+from .controller import fused_controller
 from .cpg import CompiledHopfNetwork, HopfNetwork
 from .joints import CompiledJointMapping, JointMapping
-from .lipm import LateralStepPlanner
 from .monitor import FallMonitor
 from .model import JointIndex, RunnerGeometry, make_runner
 from .push import LateralPush
-from .reflex import ReflexTrigger
-from .sensing import (CenterOfMass, FootKinematics, TorsoImu, butterworth_lowpass,
-                      lm_joint_state_selector, rpy_from_quaternion)
+from .sensing import (CenterOfMass, FootKinematics, TorsoImu, lm_joint_state_selector,
+                      rpy_from_quaternion)
 from .zmp import ZmpEstimator
 
 
@@ -68,11 +67,6 @@ class RunnerDiagram:
         return t.copy(), rpy
 
 
-def controller_period(scenario: Scenario) -> float:
-    s = scenario.simulation
-    return s.controller_period or scenario.plant.time_step
-
-
 class _Module:
     """A named sub-diagram under construction."""
 
@@ -100,25 +94,17 @@ class _Module:
         return diagram
 
 
-def build_diagram(scenario: Scenario, *, meshcat=None, progress=None) -> RunnerDiagram:
-    """Builds Runner + controller + push + fall monitor + logs for ``scenario``
-    (``progress(t)`` is called at every fall check)."""
-    builder = DiagramBuilder()
-    plant, scene_graph, model, geometry, index = make_runner(builder, scenario.plant)
-    torso = plant.GetBodyByName("torso", model)
-    dt = controller_period(scenario)
-    log_dt = scenario.simulation.log_period or scenario.plant.time_step
+def _block_controller(scenario, plant, model, geometry, index, systems):
+    """The controller as the block diagram of the paper's Simulink modules:
+    (diagram, names of its exported signals)."""
     reflex_on = scenario.reflex.enabled
     n_osc = 8 if reflex_on else 4
-    systems = {}
-
+    torso = plant.GetBodyByName("torso", model)
     # --- state estimation -------------------------------------------------
     est = _Module("state_estimation")
     imu = systems["torso_imu"] = est.add("torso_imu", TorsoImu(plant, torso))
     lat_filter = systems["lateral_acc_filter"] = est.add(
-        "lateral_acc_filter",
-        butterworth_lowpass(scenario.sensing.lateral_filter_cutoff_hz,
-                            scenario.sensing.lateral_filter_order, dt))
+        "lateral_acc_filter", lateral_filter(scenario))
     est.builder.Connect(imu.GetOutputPort("lateral_acc"), lat_filter.get_input_port())
     com = systems["center_of_mass"] = est.add("center_of_mass", CenterOfMass(plant, model))
     est.input("state", imu.GetInputPort("state"))
@@ -201,12 +187,12 @@ def build_diagram(scenario: Scenario, *, meshcat=None, progress=None) -> RunnerD
     if reflex_on:
         ctrl.ExportInput(est_d.GetInputPort("contact_results"), "contact_results")
         # --- lateral movement signal generation ---------------------------
+        blocks = reflex_blocks(scenario, plant, model, geometry, mapping)
         lat = _Module("lateral_movement_signal_generation")
         trigger = systems["reflex_trigger"] = lat.add(
-            "reflex_trigger", ReflexTrigger(scenario.reflex, dt))
+            "reflex_trigger", blocks["reflex_trigger"])
         planner = systems["lateral_step_planner"] = lat.add(
-            "lateral_step_planner",
-            LateralStepPlanner(scenario.reflex, geometry, scenario.cpg.swing_time, dt))
+            "lateral_step_planner", blocks["lateral_step_planner"])
         lat.builder.Connect(trigger.GetOutputPort("reflex_state"),
                             planner.GetInputPort("reflex_state"))
         lat.input("lateral_acc_filtered", trigger.GetInputPort("lateral_acc_filtered"))
@@ -227,20 +213,10 @@ def build_diagram(scenario: Scenario, *, meshcat=None, progress=None) -> RunnerD
             lat.output(name, planner.GetOutputPort(name))
 
         # --- amplitude calculation ----------------------------------------
-        # The paper strategy uses Eqs. 9-13 as written; the improved ones
-        # may drop the hip minimum and cap the knee lift (ReflexConfig).
-        faithful = scenario.reflex.strategy == "paper"
         amp = _Module("amplitude_calculation")
-        hip = systems["hip_amplitude"] = amp.add(
-            "hip_amplitude",
-            HipAmplitude(scenario.cpg.mu0, mapping.hip_amplitude0,
-                         scenario.gait.min_hip_amplitude if faithful or scenario.reflex.adapt_hip
-                         else 0.0, dt))
+        hip = systems["hip_amplitude"] = amp.add("hip_amplitude", blocks["hip_amplitude"])
         knee = systems["knee_amplitude"] = amp.add(
-            "knee_amplitude",
-            KneeAmplitude(plant, model, geometry, scenario.gait.knee_amplitude,
-                          mapping.hip_scale, scenario.cpg.swing_time, dt,
-                          0.0 if faithful else scenario.reflex.max_knee_lift))
+            "knee_amplitude", blocks["knee_amplitude"])
         amp.builder.Connect(hip.GetOutputPort("mu"), knee.GetInputPort("mu"))
         amp.input("reflex_state", hip.GetInputPort("reflex_state"))
         amp.input("reflex_state", knee.GetInputPort("reflex_state"))
@@ -291,7 +267,31 @@ def build_diagram(scenario: Scenario, *, meshcat=None, progress=None) -> RunnerD
 
     controller_diagram = ctrl.Build()
     controller_diagram.set_name("controller")
-    controller = builder.AddSystem(controller_diagram)
+    return controller_diagram, list(exported)
+
+
+def build_diagram(scenario: Scenario, *, meshcat=None, progress=None) -> RunnerDiagram:
+    """Builds Runner + controller + push + fall monitor + logs for ``scenario``
+    (``progress(t)`` is called at every fall check)."""
+    builder = DiagramBuilder()
+    plant, scene_graph, model, geometry, index = make_runner(builder, scenario.plant)
+    torso = plant.GetBodyByName("torso", model)
+    log_dt = scenario.simulation.log_period or scenario.plant.time_step
+    reflex_on = scenario.reflex.enabled
+    systems = {}
+
+    if scenario.simulation.implementation == "fused":
+        controller_diagram, leaf, exported = fused_controller(
+            scenario, plant, model, geometry, index)
+        controller = builder.AddSystem(controller_diagram)
+        builder.Connect(plant.get_generalized_acceleration_output_port(),
+                        controller.GetInputPort("generalized_acceleration"))
+        systems["fused_controller"] = leaf
+        systems["joint_mapping"] = leaf.mapping
+    else:
+        controller_diagram, exported = _block_controller(
+            scenario, plant, model, geometry, index, systems)
+        controller = builder.AddSystem(controller_diagram)
     builder.Connect(plant.get_state_output_port(), controller.GetInputPort("state"))
     builder.Connect(plant.get_body_spatial_accelerations_output_port(),
                     controller.GetInputPort("body_spatial_accelerations"))

@@ -98,6 +98,9 @@ class _CrouchLeg:
         self.thigh_angle, self.shank_angle = leg.thigh_angle, leg.shank_angle
         self.hip_to_foot = leg.hip_to_foot
         self.knee_sign = knee_sign
+        l_h, l_k, d = self.thigh_length, self.shank_length, self.hip_to_foot
+        self.rest_thigh_angle = math.acos((l_h * l_h + d * d - l_k * l_k) / (2.0 * l_h * d))
+        self.rest_shank_angle = math.acos((l_k * l_k + d * d - l_h * l_h) / (2.0 * l_k * d))
 
 
 def crouch_angles(leg, drop, ops=_FloatOps):
@@ -116,7 +119,10 @@ def crouch_angles(leg, drop, ops=_FloatOps):
     h = leg.hip_to_foot - drop
     theta = ops.acos((l_h * l_h + h * h - l_k * l_k) / (2.0 * l_h * h))
     gamma = ops.acos((l_k * l_k + h * h - l_h * l_h) / (2.0 * l_k * h))
-    dt, ds = theta - leg.thigh_angle, gamma - leg.shank_angle
+    # theta and gamma at drop = 0 by the same formula (equal to the
+    # geometry's thigh and shank angles up to rounding), so that no drop
+    # gives offsets of exactly 0.
+    dt, ds = theta - leg.rest_thigh_angle, gamma - leg.rest_shank_angle
     return -leg.knee_sign * dt, -leg.knee_sign * (dt + ds)
 
 
@@ -147,7 +153,8 @@ def joint_targets(m, x, y, dx, dy, mu, knee_amplitude, lm_slide_amplitude,
         swing = y[i] <= 0.0
         q[m.i_knee[i]] = ops.select(swing, gain * y[i], 0.0)
         v[m.i_knee[i]] = ops.select(swing, gain * dy[i], 0.0)
-        if body_drop is not None:
+        if body_drop is not None and (ops is not _FloatOps or body_drop[0] != 0.0):
+            # (no drop: crouch_angles is exactly 0; floats skip it)
             hip_off, knee_off = crouch_angles(m.legs[i], body_drop[0], ops)
             q[m.i_hip[i]] = q[m.i_hip[i]] + hip_off
             q[m.i_knee[i]] = q[m.i_knee[i]] + knee_off

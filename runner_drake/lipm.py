@@ -11,7 +11,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from .config import ConfigError, ReflexConfig
 from .frames import LEGS, SIDE
 from .joints import linkage_ratio
-from .state_ports import StateOutputs
+from .state_ports import ALL, MEMORY, UNCHANGED, PortInputs, StateOutputs
 from .zmp import GRAVITY
 
 
@@ -217,34 +217,38 @@ class LateralStepPlanner(LeafSystem):
     @staticmethod
     def _at_rest(s) -> bool:
         """No step, offset, hold, force limit or plan left from stepping."""
-        return (not s[AMP:AMP + 4].any() and not s[OFFSET:OFFSET + 4].any()
-                and not s[HOLD:HOLD + 4].any() and s[PLAN + 2] == 0.0
-                and s[DROP] == 0.0
+        return (s[PLAN + 2] == 0.0 and s[DROP] == 0.0
+                and not s[AMP:OFFSET + 4].any() and not s[HOLD:HOLD + 4].any()
                 and bool((s[LIMIT:LIMIT + 4] == UNLIMITED).all()))
 
     def _update(self, context, discrete_state):
-        s = self._x(context)
-        active, direction = self.reflex_port.Eval(context)[:2]
+        memory, what = self.step(self._x(context), context.get_time(),
+                                 PortInputs(self, context))
+        self.outputs.apply(discrete_state, memory, what)
+
+    def step(self, memory, t: float, inputs):
+        """One update: (new memory, UNCHANGED, MEMORY or ALL); see
+        ReflexTrigger.step."""
+        s = memory
+        active, direction = inputs.get("reflex_state")[:2]
         active = active > 0.5
         if not active and self.strategy != "paper" and self._at_rest(s):
-            return                      # idle brace / widen: nothing changes
-        s = s.copy()
-        x = self.x_port.Eval(context)
-        y = self.y_port.Eval(context)
+            return s, UNCHANGED         # idle brace / widen: nothing changes
+        s = np.array(s, dtype=float)
+        x = inputs.get("cpg_x")
+        y = inputs.get("cpg_y")
         x_lm = x[4:]
         if not active and self._at_rest(s):
             # Paper strategy, idle and nothing to undo: only its zero-crossing
-            # memory moves; the outputs keep their values (the update starts
-            # from a copy of the state).
+            # memory moves; the outputs keep their values.
             s[XPREV:XPREV + 4] = np.where(x_lm == 0.0, s[XPREV:XPREV + 4], x_lm)
-            self.outputs.write_memory(discrete_state, s)
-            return
+            return s, MEMORY
         crossed = np.sign(x_lm) != np.sign(s[XPREV:XPREV + 4])
         if self.strategy == "paper":
             if np.any(crossed):
-                com = float(self.com_port.Eval(context)[0])
-                vel = float(self.vel_port.Eval(context)[0])
-                zmp = float(self.zmp_port.Eval(context)[0])
+                com = float(inputs.get("com_lateral")[0])
+                vel = float(inputs.get("com_lateral_velocity")[0])
+                zmp = float(inputs.get("zmp_lateral")[0])
             for i in np.where(crossed)[0]:
                 if active:
                     t_left = self.swing_time_left(x[i], y[i])
@@ -258,11 +262,11 @@ class LateralStepPlanner(LeafSystem):
                 else:
                     s[AMP + i] = 0.0
         else:   # widen, brace
-            self._update_brace(context, s, active, direction, y[:4])
+            self._step_brace(inputs, s, active, direction, y[:4])
         s[XPREV:XPREV + 4] = np.where(x_lm == 0.0, s[XPREV:XPREV + 4], x_lm)
-        self.outputs.write(discrete_state, s)
+        return s, ALL
 
-    def _update_brace(self, context, s, active, direction, y_hip):
+    def _step_brace(self, inputs, s, active, direction, y_hip):
         cfg = self.config
         push_side = self.right == direction
         swinging = y_hip < 0.0
@@ -285,8 +289,8 @@ class LateralStepPlanner(LeafSystem):
                 hold_target = np.where(push_side, hold_target, 1.0)
             hold += np.clip(hold_target - hold, -rate, rate)
             if active:
-                feet = self.feet_port.Eval(context)
-                com = float(self.com_port.Eval(context)[0])
+                feet = inputs.get("feet_lateral")
+                com = float(inputs.get("com_lateral")[0])
                 loaded = ~swinging | (hold >= 1.0)
                 edge = direction * (feet - com)
                 r = max(0.0, float(np.max(np.where(loaded & push_side, edge, 0.0))))
@@ -304,8 +308,8 @@ class LateralStepPlanner(LeafSystem):
         if abs(s[DROP]) < 1e-12:
             s[DROP] = 0.0
         if active and s[PLAN + 2] == 0.0:
-            com = float(self.com_port.Eval(context)[0])
-            vel = float(self.vel_port.Eval(context)[0])
+            com = float(inputs.get("com_lateral")[0])
+            vel = float(inputs.get("com_lateral_velocity")[0])
             s[PLAN] = capture_point(com, vel, self.q) - com
             s[PLAN + 1] = float(direction * cfg.brace_fraction * self.reach.max())
             s[PLAN + 2] = 1.0

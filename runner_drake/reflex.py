@@ -8,7 +8,7 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from .config import ReflexConfig
-from .state_ports import StateOutputs
+from .state_ports import ALL, PortInputs, StateOutputs
 
 # Discrete state layout.
 ACTIVE, DIRECTION, T_ON, T_OFF, FIRINGS, RAW_TIME, PREV_Y = 0, 1, 2, 3, 4, 5, 6
@@ -78,13 +78,21 @@ class ReflexTrigger(LeafSystem):
         return context.get_discrete_state(self.state_index).get_value()
 
     def _update(self, context, discrete_state):
+        memory, what = self.step(self._x(context), context.get_time(),
+                                 PortInputs(self, context))
+        self.outputs.apply(discrete_state, memory, what)
+
+    def step(self, memory, t: float, inputs):
+        """One update: (new memory, ALL) from the memory vector, the time
+        (s) and ``inputs`` (state_ports.LazyInputs with this system's input
+        names). The LeafSystem and the fused controller both run this."""
         # Scalar Python on purpose: this runs at every controller tick.
         cfg = self.config
-        x = self._x(context).copy()
-        t = context.get_time()
-        acc = float(self.acc_port.Eval(context)[0])
-        vel = float(self.vel_port.Eval(context)[0]) if self.vel_port.HasValue(context) else 0.0
-        y = self.hip_y_port.Eval(context)
+        x = np.array(memory, dtype=float)
+        acc = float(inputs.get("lateral_acc_filtered")[0])
+        vel_in = inputs.get("lateral_velocity")
+        vel = float(vel_in[0]) if vel_in is not None else 0.0
+        y = inputs.get("hip_y")
         prev = x[PREV_Y:]
         touchdown = any(p <= 0.0 < yi for p, yi in zip(prev, y))
         t_off = x[T_OFF]
@@ -93,8 +101,10 @@ class ReflexTrigger(LeafSystem):
         if x[ACTIVE] < 0.5:
             fire_acc = abs(acc) > cfg.acc_threshold
             fire_vel = fast and cfg.speed_threshold > 0.0 and abs(vel) > cfg.speed_threshold
-            use_raw = fast and cfg.raw_acc_threshold > 0 and self.raw_port.HasValue(context)
-            raw = float(self.raw_port.Eval(context)[0]) if use_raw else 0.0
+            raw_in = (inputs.get("lateral_acc") if fast and cfg.raw_acc_threshold > 0
+                      else None)
+            use_raw = raw_in is not None
+            raw = float(raw_in[0]) if use_raw else 0.0
             raw_time = x[RAW_TIME]
             if use_raw and abs(raw) > cfg.raw_acc_threshold:
                 sign = 1.0 if raw > 0.0 else -1.0
@@ -116,12 +126,12 @@ class ReflexTrigger(LeafSystem):
             calm = abs(acc) <= cfg.acc_threshold
             if cfg.trigger == "fast":
                 calm = calm and abs(vel) <= cfg.release_speed
-                if calm and self.roll_port.HasValue(context):
-                    roll = float(self.roll_port.Eval(context)[0])
-                    calm = abs(math.degrees(roll)) <= cfg.release_roll_deg
+                roll_in = inputs.get("roll") if calm else None
+                if roll_in is not None:
+                    calm = abs(math.degrees(float(roll_in[0]))) <= cfg.release_roll_deg
             long_enough = t - x[T_ON] >= cfg.min_active_time
             if calm and long_enough and touchdown:
                 x[ACTIVE] = 0.0
                 x[T_OFF] = t
         x[PREV_Y:] = y
-        self.outputs.write(discrete_state, x)
+        return x, ALL

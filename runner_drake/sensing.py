@@ -71,10 +71,7 @@ class TorsoImu(LeafSystem):
 
     def _heading_axes(self, context):
         """(lateral, forward) unit vectors of the heading frame in world."""
-        yaw = self._rpy(context)[2]
-        c, s = math.cos(yaw), math.sin(yaw)
-        # R_WH @ LATERAL_AXIS and R_WH @ FORWARD_AXIS (frames.py: -y and +x).
-        return np.array([s, -c, 0.0]), np.array([c, s, 0.0])
+        return heading_axes(self._rpy(context)[2])
 
     def _calc_lateral(self, context, output):
         lateral_W, _ = self._heading_axes(context)
@@ -83,6 +80,27 @@ class TorsoImu(LeafSystem):
     def _calc_roll_acc(self, context, output):
         _, forward_W = self._heading_axes(context)
         output.SetAtIndex(0, float(forward_W @ self._acc(context).rotational()))
+
+
+def heading_axes(yaw: float):
+    """(lateral, forward) unit vectors (world) of the heading frame of yaw
+    (rad): R_WH @ LATERAL_AXIS and R_WH @ FORWARD_AXIS (frames.py: -y, +x)."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([s, -c, 0.0]), np.array([c, s, 0.0])
+
+
+def imu_signals(quaternion, alpha_W, a_W):
+    """TorsoImu's (lateral_acc (m/s^2), roll_acc (rad/s^2), rpy (3, rad))
+    from the torso quaternion (w, x, y, z) and its spatial acceleration in
+    world: angular alpha_W and translational a_W of the torso origin (the
+    floating joint's generalized acceleration is exactly this). Scalar
+    arithmetic (the fused controller runs it at every tick); the products
+    with heading_axes(yaw) written out."""
+    rpy = rpy_from_quaternion(*quaternion)
+    c, s = math.cos(rpy[2]), math.sin(rpy[2])
+    ax, ay = float(a_W[0]), float(a_W[1])
+    wx, wy = float(alpha_W[0]), float(alpha_W[1])
+    return s * ax - c * ay, c * wx + s * wy, rpy
 
 
 def rpy_from_quaternion(w, x, y, z) -> np.ndarray:

@@ -13,12 +13,18 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector
 
+#: What a system's ``step`` returns besides its new memory: nothing changed,
+#: only the memory changed (the outputs keep their values), or everything.
+UNCHANGED, MEMORY, ALL = "unchanged", "memory", "all"
+
 
 class StateOutputs:
     """The output groups of one system: name -> (DiscreteStateIndex, function
     of the memory vector giving the output)."""
 
     def __init__(self, system, memory_index, outputs: dict, memory0):
+        self.spec = outputs                     # name -> (size, fn)
+        self.memory0 = np.array(memory0, dtype=float)
         self.groups = {}
         for name, (size, fn) in outputs.items():
             value0 = np.asarray(fn(np.asarray(memory0, float)), float).reshape(size)
@@ -38,3 +44,56 @@ class StateOutputs:
         for index, fn in self.groups.values():
             discrete_state.get_mutable_vector(index).SetFromVector(
                 np.atleast_1d(fn(memory)))
+
+    def apply(self, discrete_state, memory, what: str) -> None:
+        """Stores the result of a ``step``: ``what`` is UNCHANGED, MEMORY or ALL."""
+        if what == ALL:
+            self.write(discrete_state, memory)
+        elif what == MEMORY:
+            self.write_memory(discrete_state, memory)
+
+
+class LazyInputs:
+    """Named inputs of one update, each computed on first use and kept.
+
+    ``get(name)`` returns the value (a numpy vector), or None when ``name``
+    has no source (an unconnected optional port). A system's ``step`` reads
+    its inputs only through this, so the same step runs inside its own
+    LeafSystem (:class:`PortInputs`) and inside the fused controller
+    (controller.py), which computes the signals itself.
+    """
+
+    __slots__ = ("_sources", "_values")
+
+    def __init__(self, sources: dict):
+        self._sources = sources       # name -> () -> value or None
+        self._values = {}
+
+    def get(self, name):
+        try:
+            return self._values[name]
+        except KeyError:
+            source = self._sources.get(name)
+            value = self._values[name] = None if source is None else source()
+            return value
+
+
+class PortInputs(LazyInputs):
+    """LazyInputs read from a LeafSystem's input ports (by name) in ``context``."""
+
+    __slots__ = ("_system", "_context")
+
+    def __init__(self, system, context):
+        self._system = system
+        self._context = context
+        self._values = {}
+
+    def get(self, name):
+        try:
+            return self._values[name]
+        except KeyError:
+            port = self._system.GetInputPort(name)
+            context = self._context
+            value = port.Eval(context) if port.HasValue(context) else None
+            self._values[name] = value
+            return value

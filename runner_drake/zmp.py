@@ -91,28 +91,30 @@ class ZmpEstimator(LeafSystem):
             prerequisites_of_calc={
                 self.input_port_ticket(self.contact_port.get_index())})
 
-    def body_com_kinematics(self, context):
-        """(n, 3) CoM positions and (n, 3) CoM accelerations in world."""
-        plant, ctx = self.plant, self._ctx
-        plant.SetPositionsAndVelocities(ctx, self.state_port.Eval(context))
-        accs = self.acc_port.Eval(context)
+    def body_com_kinematics(self, plant_context, accs):
+        """(n, 3) CoM positions and (n, 3) CoM accelerations in world, from
+        a plant context holding the state and the plant's
+        body_spatial_accelerations list ``accs``."""
         p = np.empty((len(self.bodies), 3))
         a = np.empty((len(self.bodies), 3))
         for k, body in enumerate(self.bodies):
-            X = body.EvalPoseInWorld(ctx)
-            w = body.EvalSpatialVelocityInWorld(ctx).rotational()
+            X = body.EvalPoseInWorld(plant_context)
+            w = body.EvalSpatialVelocityInWorld(plant_context).rotational()
             r = X.rotation().multiply(self.p_BoBcm_B[k])
             p[k] = X.translation() + r
             a[k] = accs[int(body.index())].Shift(r, w).translational()
         return p, a
 
+    def lateral_zmp(self, plant_context, accs) -> float:
+        """Eq. 15 (m, lateral) for the state in ``plant_context``."""
+        p, a = self.body_com_kinematics(plant_context, accs)
+        return zmp_lateral(
+            self.masses, np.column_stack([p @ LATERAL_AXIS, p[:, 2]]),
+            np.column_stack([a @ LATERAL_AXIS, a[:, 2]]))
+
     def _calc_zmp(self, context, output):
-        p, a = self.body_com_kinematics(context)
-        lat = p @ LATERAL_AXIS
-        lat_acc = a @ LATERAL_AXIS
-        output.SetAtIndex(0, zmp_lateral(
-            self.masses, np.column_stack([lat, p[:, 2]]),
-            np.column_stack([lat_acc, a[:, 2]])))
+        self.plant.SetPositionsAndVelocities(self._ctx, self.state_port.Eval(context))
+        output.SetAtIndex(0, self.lateral_zmp(self._ctx, self.acc_port.Eval(context)))
 
     def _calc_cop(self, context, output):
         output.SetAtIndex(0, centre_of_pressure(self.contact_port.Eval(context))[0])

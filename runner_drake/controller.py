@@ -1,0 +1,388 @@
+"""The whole controller as one discrete LeafSystem (``implementation: fused``).
+
+The block diagram (diagram.py) is the controller as the paper draws it:
+about a dozen LeafSystems, each with its ports. Simulating it costs about
+ten Python callbacks at every 2 ms tick (one per block update and per
+Python output the others read), a symbolic evaluation of the Hopf network
+and the joint map at each RK2 stage, and the integrator's bookkeeping for
+the continuous CPG state; together about twice the plant's own cost
+(``benchmarks/``). ``FusedController`` runs the *same* block objects (their
+``step`` functions, cpg.network_derivatives, joints.joint_targets,
+sensing.imu_signals, the filter's matrices) inside one periodic discrete
+update and one output, so a tick costs two Python callbacks.
+
+Semantics are the block diagram's, exactly:
+
+* at a tick every block reads the other blocks' outputs as they were
+  before the tick (Drake updates simultaneous discrete events from the
+  same pre-update context), and the plant signals of this tick;
+* the Hopf state is integrated over the next plant step by explicit RK2
+  (Heun: k1 = f(s), k2 = f(s + h k1), s += h (k1 + k2) / 2, as Drake's
+  RungeKutta2Integrator; steps of ``simulation.cpg_max_step`` when that
+  is shorter than the plant step) with the mu and lm_enable of *after*
+  the tick, as the continuous state is in the block diagram;
+* desired_state at a plant step is the joint map of the Hopf state then,
+  its derivative, the block outputs and the measured LM joints.
+
+``tests/test_controller.py`` checks the two implementations give the same
+run. The fused system updates at the plant step; the estimator, trigger,
+planner and amplitudes at the controller period (a multiple of it).
+
+Inputs:
+    state (nq + nv): the plant's state.
+    generalized_acceleration (nv): the plant's output (one step old,
+        NOTES pitfall 4); the torso floating joint's entries are its spatial
+        acceleration in world, TorsoImu's signal.
+    body_spatial_accelerations (abstract, optional): for the Eq. 15 ZMP
+        (read by the paper strategy's planner and the zmp_lateral log only).
+    contact_results (abstract, optional): for the cop_lateral log only.
+
+State (discrete, one vector so a tick reads and writes it once): the
+    Hopf state [x; y] (2n) and its derivative, the filter state and output,
+    and with the reflex each block's memory followed by its outputs
+    (``FusedController.layout``: name -> slice).
+
+``fused_controller`` wraps it in the diagram "controller": a compiled
+Demultiplexer splits the state into the named signals, so reading them (the
+plant, the logs) runs no Python.
+
+Outputs (of the diagram): the block controller's, by the same names and units:
+    desired_state (2 na: rad, rad/s, m, m/s), cpg_x, cpg_y (n),
+    lateral_acc_filtered (1, m/s^2); with the reflex reflex_state (4),
+    lm_enable (1), step_direction (1), mu (8), knee_amplitude (4, rad),
+    knee_lift (4, m), lm_slide_amplitude, lm_foot_offset (4, m), leg_hold (4),
+    lm_force_limit (4, N), lm_gain (4), plan (3), body_drop (1, m); computed
+    in Python when read (logged with log_signals: all): lateral_acc (1),
+    rpy (3), roll_acc (1), com, com_velocity (3), com_lateral,
+    com_lateral_velocity (1), and with the reflex zmp_lateral, cop_lateral
+    (1), feet_lateral (4).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydrake.common.value import Value
+from pydrake.multibody.math import SpatialAcceleration
+from pydrake.multibody.plant import ContactResults
+from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import Demultiplexer
+
+from .blocks import controller_period, lateral_filter, reflex_blocks
+from .config import ConfigError, Scenario
+from .cpg import coupling_matrix, initial_oscillator_state, network_derivatives
+from .frames import LATERAL_AXIS, LEGS
+from .joints import JointMapping, joint_targets
+from .sensing import imu_signals
+from .state_ports import ALL, UNCHANGED
+from .zmp import ZmpEstimator, centre_of_pressure
+
+_BLOCKS = ("reflex_trigger", "lateral_step_planner", "hip_amplitude", "knee_amplitude")
+
+def _memory(block: str) -> str:
+    """The layout name of a block's memory."""
+    return f"{block}.memory"
+
+
+#: Signals computed in Python from the plant's outputs when read (logs).
+_PLANT_SIGNALS = {"lateral_acc": 1, "rpy": 3, "roll_acc": 1, "com": 3,
+                  "com_velocity": 3, "com_lateral": 1, "com_lateral_velocity": 1}
+_REFLEX_PLANT_SIGNALS = {"zmp_lateral": 1, "cop_lateral": 1, "feet_lateral": 4}
+
+
+class FusedController(LeafSystem):
+    __doc__ = __doc__
+
+    def __init__(self, scenario: Scenario, plant, model, geometry, index):
+        super().__init__()
+        self.scenario = scenario
+        cfg = scenario.cpg
+        self.reflex_on = scenario.reflex.enabled
+        n = self.n = 8 if self.reflex_on else 4
+        self.plant, self.model = plant, model
+        self._pctx = plant.CreateDefaultContext()
+        self.nq, nv = plant.num_positions(), plant.num_velocities()
+        torso = plant.GetBodyByName("torso", model)
+        self.iq = torso.floating_positions_start()
+        self.iv = torso.floating_velocities_start_in_v()
+        self.feet = [plant.GetBodyByName(f"{leg}_foot", model) for leg in LEGS]
+
+        # Ticks: the plant step; the logic every `ratio` ticks.
+        self.h = scenario.plant.time_step
+        period = controller_period(scenario)
+        ratio = period / self.h
+        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+            raise ConfigError(
+                f"simulation.controller_period = {period:g} s is not a whole multiple of "
+                f"plant.time_step = {self.h:g} s: the fused controller ticks at the plant "
+                "step (use a multiple, or simulation.implementation: compiled)")
+        self.ratio = int(round(ratio))
+        max_step = scenario.simulation.cpg_max_step or self.h
+        self.substeps = []
+        left = self.h
+        while left > 1e-12:
+            self.substeps.append(min(max_step, left))
+            left -= self.substeps[-1]
+
+        # The blocks (objects only: this system runs their functions).
+        self.cpg_config = cfg
+        self.K = coupling_matrix(cfg.coupling_trot, cfg.coupling_lambda, n)
+        self.mapping = JointMapping(cfg, scenario.gait, geometry, index, n)
+        filt = lateral_filter(scenario)
+        self.f_A, self.f_B, self.f_C = filt.A(), filt.B()[:, 0], filt.C()[0]
+        if np.any(filt.D() != 0.0):
+            raise ConfigError("the lateral filter must be strictly proper (D = 0)")
+        self.blocks = (reflex_blocks(scenario, plant, model, geometry, self.mapping)
+                       if self.reflex_on else {})
+        self.zmp = ZmpEstimator(plant, model) if self.reflex_on else None
+        self._mu0 = np.full(n, cfg.mu0)
+        self._lm_rows = np.array(
+            [index.position[(leg, "lm")] for leg in LEGS]
+            + [self.nq + index.velocity[(leg, "lm")] for leg in LEGS])
+
+        # The state vector: name -> slice, in order.
+        s0 = initial_oscillator_state(cfg, n)
+        order = len(self.f_B)
+        parts = [("cpg_x", s0[:n]), ("cpg_y", s0[n:]),
+                 ("cpg_derivative", self._f(s0, self._mu0, False)),
+                 ("filter", np.zeros(order)), ("lateral_acc_filtered", np.zeros(1))]
+        self.outputs = {}          # block -> [(output slice, fn)]
+        for name in _BLOCKS if self.reflex_on else ():
+            spec = self.blocks[name].outputs
+            parts.append((_memory(name), spec.memory0))
+            self.outputs[name] = []
+            for out, (size, fn) in spec.spec.items():
+                parts.append((out, np.asarray(fn(spec.memory0), float).reshape(size)))
+        self.layout = {}
+        start = 0
+        assert len({name for name, _ in parts}) == len(parts), "layout names collide"
+        for name, value in parts:
+            self.layout[name] = slice(start, start + len(value))
+            start += len(value)
+        for name in self.outputs:
+            self.outputs[name] = [(self.layout[out], fn) for out, (_, fn)
+                                  in self.blocks[name].outputs.spec.items()]
+        x0 = np.concatenate([v for _, v in parts])
+        L = self.layout
+        self._cpg = slice(L["cpg_x"].start, L["cpg_y"].stop)
+        self._mu = L.get("mu")
+        self._enable = L.get("lm_enable")
+        self._derivative = L["cpg_derivative"]
+        self._block_slots = [(name, self.blocks[name], L[_memory(name)], self.outputs[name])
+                             for name in self.outputs]
+
+        # Ports.
+        self.state_port = self.DeclareVectorInputPort("state", self.nq + nv)
+        self.acc_port = self.DeclareVectorInputPort("generalized_acceleration", nv)
+        self.body_acc_port = self.DeclareAbstractInputPort(
+            "body_spatial_accelerations", Value([SpatialAcceleration()]))
+        self.contact_port = self.DeclareAbstractInputPort(
+            "contact_results", Value(ContactResults()))
+        self.DeclareStateOutputPort("controller_state",
+                                    self.DeclareDiscreteState(BasicVector(x0)))
+        self.DeclarePeriodicDiscreteUpdateEvent(self.h, 0.0, self._update)
+        self.DeclareVectorOutputPort(
+            "desired_state", 2 * self.mapping.na, self._calc_desired,
+            prerequisites_of_calc={self.xd_ticket(),
+                                   self.input_port_ticket(self.state_port.get_index())})
+        signals = dict(_PLANT_SIGNALS)
+        if self.reflex_on:
+            signals.update(_REFLEX_PLANT_SIGNALS)
+        for name, size in signals.items():
+            self.DeclareVectorOutputPort(
+                name, size, self._signal_calc(name),
+                prerequisites_of_calc={self.all_input_ports_ticket()})
+
+    # ------------------------------------------------------------------
+    def _f(self, s, mu, enabled):
+        n = self.n
+        return network_derivatives(s[:n], s[n:], mu, bool(enabled), self.cpg_config, self.K)
+
+    def _update(self, context, discrete_state):
+        t = context.get_time()
+        old = context.get_discrete_state(0).get_value()
+        new = old.copy()
+        L = self.layout
+        if round(t / self.h) % self.ratio == 0:
+            signals = _Signals(self, context, old)
+            xf = self.f_A @ old[L["filter"]] + self.f_B * signals.get("lateral_acc")[0]
+            new[L["filter"]] = xf
+            new[L["lateral_acc_filtered"]] = self.f_C @ xf
+            for name, block, memory_slice, outputs in self._block_slots:
+                memory = old[memory_slice]
+                if name == "knee_amplitude":
+                    memory, what = block.step(memory, t, signals,
+                                              lambda: signals.get("feet_position"))
+                else:
+                    memory, what = block.step(memory, t, signals)
+                if what != UNCHANGED:
+                    new[memory_slice] = memory
+                    if what == ALL:
+                        for out, fn in outputs:
+                            new[out] = fn(memory)
+        # The Hopf state over the next plant step, driven by the new mu and
+        # lm_enable (Heun's RK2, as the block diagram's integrator).
+        s = old[self._cpg]
+        if self.reflex_on:
+            mu, enabled = new[self._mu], new[self._enable][0] > 0.5
+            same = (enabled == (old[self._enable][0] > 0.5)
+                    and mu.tobytes() == old[self._mu].tobytes())
+        else:
+            mu, enabled, same = self._mu0, False, True
+        k1 = old[self._derivative] if same else self._f(s, mu, enabled)
+        for i, h in enumerate(self.substeps):
+            if i:
+                k1 = self._f(s, mu, enabled)
+            k2 = self._f(s + h * k1, mu, enabled)
+            s = s + (0.5 * h) * (k1 + k2)
+        new[self._cpg] = s
+        new[self._derivative] = self._f(s, mu, enabled)
+        discrete_state.set_value(0, new)
+
+    def _calc_desired(self, context, output):
+        n, L, m = self.n, self.layout, self.mapping
+        x = context.get_discrete_state(0).get_value()
+        s, ds = x[self._cpg], x[L["cpg_derivative"]]
+        if self.reflex_on:
+            plant_state = self.state_port.Eval(context)
+            out = joint_targets(
+                m, s[:n], s[n:], ds[:n], ds[n:], x[L["mu"]], x[L["knee_amplitude"]],
+                x[L["lm_slide_amplitude"]], x[L["lm_foot_offset"]], x[L["leg_hold"]],
+                x[L["lm_gain"]], x[L["lm_force_limit"]], plant_state[self._lm_rows],
+                body_drop=x[L["body_drop"]])
+        else:
+            out = joint_targets(m, s[:n], s[n:], ds[:n], ds[n:], m._mu0, m._a_k0,
+                                m._zero4, m._zero4, None, None, None, np.zeros(8))
+        output.SetFromVector(out)
+
+    def _signal_calc(self, name):
+        def calc(context, output):
+            signals = _Signals(self, context, context.get_discrete_state(0).get_value())
+            output.SetFromVector(signals.get(name))
+        return calc
+
+
+def fused_controller(scenario: Scenario, plant, model, geometry, index):
+    """The diagram "controller": FusedController and a compiled
+    Demultiplexer that serves its state as the named signals. Returns
+    (diagram, the FusedController, names of the exported signals)."""
+    builder = DiagramBuilder()
+    leaf = builder.AddNamedSystem("fused_controller",
+                                  FusedController(scenario, plant, model, geometry, index))
+    for i in range(leaf.num_input_ports()):
+        port = leaf.get_input_port(i)
+        builder.ExportInput(port, port.get_name())
+    builder.ExportOutput(leaf.GetOutputPort("desired_state"), "desired_state")
+    names = list(leaf.layout)
+    demux = builder.AddNamedSystem("signals", Demultiplexer(
+        [leaf.layout[k].stop - leaf.layout[k].start for k in names]))
+    builder.Connect(leaf.GetOutputPort("controller_state"), demux.get_input_port())
+    internal = {"cpg_derivative", "filter", "lm_enable", "step_direction", "lm_gain",
+                *map(_memory, _BLOCKS)}
+    exported = []
+    for i, name in enumerate(names):
+        if name not in internal:
+            builder.ExportOutput(demux.get_output_port(i), name)
+            exported.append(name)
+    for name in {**_PLANT_SIGNALS, **(_REFLEX_PLANT_SIGNALS if leaf.reflex_on else {})}:
+        builder.ExportOutput(leaf.GetOutputPort(name), name)
+        exported.append(name)
+    diagram = builder.Build()
+    diagram.set_name("controller")
+    return diagram, leaf, exported
+
+
+class _Signals:
+    """The plant and controller signals of one tick, by the block ports'
+    names, each computed on first use (the state_ports.LazyInputs interface
+    the blocks' ``step`` functions read). Controller signals are the values
+    before the tick (``old``: the state vector then)."""
+
+    __slots__ = ("_c", "_context", "_old", "_values", "_kinematics")
+
+    def __init__(self, controller: FusedController, context, old):
+        self._c = controller
+        self._context = context
+        self._old = old
+        self._values = {}
+        self._kinematics = False
+
+    def get(self, name):
+        try:
+            return self._values[name]
+        except KeyError:
+            c = self._c
+            sl = c.layout.get(name)
+            value = self._old[sl] if sl is not None else getattr(self, "_" + name)()
+            self._values[name] = value
+            return value
+
+    # --- plant -----------------------------------------------------------
+    def _state(self):
+        return self._c.state_port.Eval(self._context)
+
+    def _plant_context(self):
+        c = self._c
+        if not self._kinematics:
+            c.plant.SetPositionsAndVelocities(c._pctx, self.get("state"))
+            self._kinematics = True
+        return c._pctx
+
+    def _imu(self):
+        c = self._c
+        x = self.get("state")
+        vd = c.acc_port.Eval(self._context)
+        return imu_signals(x[c.iq:c.iq + 4], vd[c.iv:c.iv + 3], vd[c.iv + 3:c.iv + 6])
+
+    def _lateral_acc(self):
+        return np.array([self.get("imu")[0]])
+
+    def _roll_acc(self):
+        return np.array([self.get("imu")[1]])
+
+    def _rpy(self):
+        return self.get("imu")[2]
+
+    def _roll(self):
+        return self.get("rpy")[:1]
+
+    def _com(self):
+        c = self._c
+        return c.plant.CalcCenterOfMassPositionInWorld(self._plant_context(), [c.model])
+
+    def _com_velocity(self):
+        c = self._c
+        return c.plant.CalcCenterOfMassTranslationalVelocityInWorld(
+            self._plant_context(), [c.model])
+
+    def _com_lateral(self):
+        return np.array([LATERAL_AXIS @ self.get("com")])
+
+    def _com_lateral_velocity(self):
+        return np.array([LATERAL_AXIS @ self.get("com_velocity")])
+
+    def _lateral_velocity(self):
+        return self.get("com_lateral_velocity")
+
+    def _feet_position(self):
+        ctx = self._plant_context()
+        return np.array([f.EvalPoseInWorld(ctx).translation() for f in self._c.feet])
+
+    def _feet_lateral(self):
+        return self.get("feet_position") @ LATERAL_AXIS
+
+    def _zmp_lateral(self):
+        c = self._c
+        accs = c.body_acc_port.Eval(self._context)
+        return np.array([c.zmp.lateral_zmp(self._plant_context(), accs)])
+
+    def _cop_lateral(self):
+        c = self._c
+        if not c.contact_port.HasValue(self._context):
+            return np.array([math.nan])
+        return np.array([centre_of_pressure(c.contact_port.Eval(self._context))[0]])
+
+    # --- controller (before the tick; the rest are layout slices) ----------
+    def _hip_y(self):
+        return self.get("cpg_y")[:4]
