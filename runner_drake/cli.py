@@ -426,6 +426,10 @@ def cmd_diagram(args) -> int:
     scenario = _scenario(args)
     if args.no_reflex:
         scenario = with_overrides(scenario, **{"reflex.enabled": False})
+    if not args.fused and scenario.simulation.implementation == "fused":
+        # The drawing shows the paper's modules: the block diagram the
+        # fused controller runs inside one system.
+        scenario = with_overrides(scenario, **{"simulation.implementation": "compiled"})
     path = render_diagram(scenario, args.out, max_depth=args.max_depth)
     print(path)
     return 0
@@ -519,6 +523,9 @@ def build_parser() -> argparse.ArgumentParser:
                          help="sub-diagram levels drawn expanded (default 3)")
     diagram.add_argument("--no-reflex", action="store_true",
                          help="the foundation's diagram, without the reflex")
+    diagram.add_argument("--fused", action="store_true",
+                         help="draw the fused controller (one system) instead of the "
+                              "block diagram of the paper's modules that it runs")
     diagram.set_defaults(func=cmd_diagram, sim_time=None)
 
     bench = sub.add_parser("bench", help="real-time factors (benchmark, not a test)")

@@ -241,7 +241,7 @@ class SimulationConfig(_Validated):
         "amplitudes (s); 0 means the plant step. Part of the controller's design: "
         "before the crouch, a 4 ms controller lowered the robust limit from 195 "
         "to 165 N (README: Convergence)"))
-    implementation: str = _param("compiled", choices=("fused", "compiled", "python"), doc=(
+    implementation: str = _param("fused", choices=("fused", "compiled", "python"), doc=(
         "how the controller runs: 'compiled' and 'python' are the block diagram "
         "of the paper's modules, with the per-step blocks (Hopf network, joint "
         "mapping) traced into C++ SymbolicVectorSystems ('compiled') or as the "

@@ -19,14 +19,16 @@ Semantics are the block diagram's, exactly:
 * the Hopf state is integrated over the next plant step by explicit RK2
   (Heun: k1 = f(s), k2 = f(s + h k1), s += h (k1 + k2) / 2, as Drake's
   RungeKutta2Integrator; steps of ``simulation.cpg_max_step`` when that
-  is shorter than the plant step) with the mu and lm_enable of *after*
-  the tick, as the continuous state is in the block diagram;
+  is shorter than the plant step; cpg.heun_hopf_steps, compiled by numba
+  from cpg.hopf_rates) with the mu and lm_enable of *after* the tick, as
+  the continuous state is in the block diagram;
 * desired_state at a plant step is the joint map of the Hopf state then,
   its derivative, the block outputs and the measured LM joints.
 
 ``tests/test_controller.py`` checks the two implementations give the same
-run. The fused system updates at the plant step; the estimator, trigger,
-planner and amplitudes at the controller period (a multiple of it).
+run. The fused system updates at the plant step (or, when the controller
+period is not a multiple of it, at the largest step dividing both); the
+estimator, trigger, planner and amplitudes at the controller period.
 
 Inputs:
     state (nq + nv): the plant's state.
@@ -71,7 +73,8 @@ from pydrake.systems.primitives import Demultiplexer
 
 from .blocks import controller_period, lateral_filter, reflex_blocks
 from .config import ConfigError, Scenario
-from .cpg import coupling_matrix, initial_oscillator_state, network_derivatives
+from .cpg import (coupling_matrix, heun_hopf_steps, initial_oscillator_state,
+                  network_derivatives)
 from .frames import LATERAL_AXIS, LEGS
 from .joints import JointMapping, joint_targets
 from .sensing import imu_signals
@@ -79,6 +82,15 @@ from .state_ports import ALL, UNCHANGED
 from .zmp import ZmpEstimator, centre_of_pressure
 
 _BLOCKS = ("reflex_trigger", "lateral_step_planner", "hip_amplitude", "knee_amplitude")
+
+def _common_step(a: float, b: float) -> float:
+    """The largest step (s) that divides both a and b (to 1 us)."""
+    from fractions import Fraction
+    fa, fb = (Fraction(x).limit_denominator(10 ** 6) for x in (a, b))
+    return float(Fraction(math.gcd(fa.numerator * fb.denominator,
+                                   fb.numerator * fa.denominator),
+                          fa.denominator * fb.denominator))
+
 
 def _memory(block: str) -> str:
     """The layout name of a block's memory."""
@@ -108,26 +120,30 @@ class FusedController(LeafSystem):
         self.iv = torso.floating_velocities_start_in_v()
         self.feet = [plant.GetBodyByName(f"{leg}_foot", model) for leg in LEGS]
 
-        # Ticks: the plant step; the logic every `ratio` ticks.
-        self.h = scenario.plant.time_step
+        # Ticks: the plant step, or the largest step that divides both it and
+        # the controller period; the logic every `ratio` ticks.
+        step = scenario.plant.time_step
         period = controller_period(scenario)
-        ratio = period / self.h
-        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+        self.h = _common_step(step, period)
+        if self.h < 1e-4 - 1e-12:
             raise ConfigError(
-                f"simulation.controller_period = {period:g} s is not a whole multiple of "
-                f"plant.time_step = {self.h:g} s: the fused controller ticks at the plant "
-                "step (use a multiple, or simulation.implementation: compiled)")
-        self.ratio = int(round(ratio))
+                f"simulation.controller_period = {period:g} s and plant.time_step = "
+                f"{step:g} s have no common step of at least 0.1 ms: make the controller "
+                "period a multiple of the plant step")
+        self.ratio = int(round(period / self.h))
         max_step = scenario.simulation.cpg_max_step or self.h
-        self.substeps = []
+        substeps = []
         left = self.h
         while left > 1e-12:
-            self.substeps.append(min(max_step, left))
-            left -= self.substeps[-1]
+            substeps.append(min(max_step, left))
+            left -= substeps[-1]
+        self._steps = np.array(substeps)
 
         # The blocks (objects only: this system runs their functions).
         self.cpg_config = cfg
         self.K = coupling_matrix(cfg.coupling_trot, cfg.coupling_lambda, n)
+        self._hopf_args = (cfg.a, cfg.b, cfg.tau, cfg.stance_frequency,
+                           cfg.swing_frequency)
         self.mapping = JointMapping(cfg, scenario.gait, geometry, index, n)
         filt = lateral_filter(scenario)
         self.f_A, self.f_B, self.f_C = filt.A(), filt.B()[:, 0], filt.C()[0]
@@ -231,13 +247,11 @@ class FusedController(LeafSystem):
         else:
             mu, enabled, same = self._mu0, False, True
         k1 = old[self._derivative] if same else self._f(s, mu, enabled)
-        for i, h in enumerate(self.substeps):
-            if i:
-                k1 = self._f(s, mu, enabled)
-            k2 = self._f(s + h * k1, mu, enabled)
-            s = s + (0.5 * h) * (k1 + k2)
+        s, derivative = heun_hopf_steps(
+            s, k1, np.ascontiguousarray(mu), self.K, *self._hopf_args,
+            1.0 if enabled else 0.0, self.cpg_config.lm_rest_rate, self._steps)
         new[self._cpg] = s
-        new[self._derivative] = self._f(s, mu, enabled)
+        new[self._derivative] = derivative
         discrete_state.set_value(0, new)
 
     def _calc_desired(self, context, output):
@@ -274,6 +288,7 @@ def fused_controller(scenario: Scenario, plant, model, geometry, index):
         port = leaf.get_input_port(i)
         builder.ExportInput(port, port.get_name())
     builder.ExportOutput(leaf.GetOutputPort("desired_state"), "desired_state")
+    builder.ExportOutput(leaf.GetOutputPort("controller_state"), "controller_state")
     names = list(leaf.layout)
     demux = builder.AddNamedSystem("signals", Demultiplexer(
         [leaf.layout[k].stop - leaf.layout[k].start for k in names]))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 from pydrake.systems.framework import (BasicVector, ContinuousStateIndex, Diagram,
                                        DiagramBuilder, LeafSystem)
@@ -33,24 +34,82 @@ def coupling_matrix(k_t, coupling_lambda: float, num_oscillators: int = 8):
     return K
 
 
-def hopf_derivatives(x, y, mu, K, a, b, tau, w_st, w_sw):
-    """Right-hand side of Eq. 2 for all oscillators (vectorised).
+def hopf_rates(x, y, mu, K, a, b, tau, w_st, w_sw, lm_on, rate, out):
+    """Right-hand side of Eq. 2 for all n oscillators, into ``out`` = [dx; dy]:
 
     dx_i = a (mu_i - r_i^2) x_i - w_i y_i
     dy_i = b (mu_i - r_i^2) y_i + w_i x_i + sum_j k_ij y_j
     w_i  = w_st / (exp(-tau y_i) + 1) + w_sw / (exp(tau y_i) + 1)
 
-    The logistic functions are evaluated as 0.5 (1 +- tanh(tau y / 2)), which
-    is the same function without overflow. Works on float arrays and on
-    arrays of pydrake.symbolic expressions (``CompiledHopfNetwork``).
+    The logistic functions are evaluated as 0.5 (1 +- tanh(tau y / 2)), the
+    same function without overflow. For n = 8, oscillators 5-8 (the LM ones)
+    follow Eq. 2 when ``lm_on`` is 1 and relax to rest, d/dt = -rate (x, y),
+    when it is 0 (the blend is exact for floats: 1 a + 0 b = a).
+
+    The one home of Eq. 2, written one oscillator at a time so that the same
+    source runs compiled by numba on float arrays (network_derivatives, the
+    fused controller) and in Python on arrays of pydrake.symbolic
+    expressions (CompiledHopfNetwork traces it; ``out`` then has dtype
+    object and ``lm_on`` is an expression).
     """
-    r2 = x * x + y * y
-    s = 0.5 * (1.0 + np.tanh(0.5 * tau * y))   # 1 / (exp(-tau y) + 1)
-    w = w_st * s + w_sw * (1.0 - s)
-    grow = mu - r2
-    dx = a * grow * x - w * y
-    dy = b * grow * y + w * x + K @ y
-    return dx, dy
+    n = x.shape[0]
+    for i in range(n):
+        xi, yi = x[i], y[i]
+        r2 = xi * xi + yi * yi
+        s = 0.5 * (1.0 + np.tanh(0.5 * tau * yi))   # 1 / (exp(-tau y) + 1)
+        w = w_st * s + w_sw * (1.0 - s)
+        grow = mu[i] - r2
+        coupling = 0.0
+        for j in range(n):
+            if K[i, j] != 0.0:
+                coupling = coupling + K[i, j] * y[j]
+        dx = a * grow * xi - w * yi
+        dy = b * grow * yi + w * xi + coupling
+        if n == 8 and i >= 4:
+            dx = lm_on * dx + (1.0 - lm_on) * (-rate * xi)
+            dy = lm_on * dy + (1.0 - lm_on) * (-rate * yi)
+        out[i] = dx
+        out[n + i] = dy
+    return out
+
+
+_hopf_rates_jit = numba.njit(cache=True)(hopf_rates)
+
+
+@numba.njit(cache=True)
+def heun_hopf_steps(s, k1, mu, K, a, b, tau, w_st, w_sw, lm_on, rate, steps):
+    """Integrates the network from [x; y] = ``s`` over the step lengths
+    ``steps`` (s) by Heun's RK2, Drake's RungeKutta2Integrator:
+    k2 = f(s + h k1), s += h (k1 + k2) / 2; ``k1`` = f(s) on entry. Returns
+    (s, f(s)) at the end (compiled: the fused controller runs it each tick)."""
+    n = s.shape[0] // 2
+    k2 = np.empty(2 * n)
+    for m in range(steps.shape[0]):
+        h = steps[m]
+        if m > 0:
+            k1 = _hopf_rates_jit(s[:n], s[n:], mu, K, a, b, tau, w_st, w_sw, lm_on, rate,
+                                 np.empty(2 * n))
+        trial = s + h * k1
+        _hopf_rates_jit(trial[:n], trial[n:], mu, K, a, b, tau, w_st, w_sw, lm_on, rate, k2)
+        s = s + (0.5 * h) * (k1 + k2)
+    end = _hopf_rates_jit(s[:n], s[n:], mu, K, a, b, tau, w_st, w_sw, lm_on, rate,
+                          np.empty(2 * n))
+    return s, end
+
+
+def _floats(v, n):
+    """v (a scalar or n values) as a contiguous float array of n."""
+    return np.ascontiguousarray(np.broadcast_to(np.asarray(v, dtype=float), (n,)))
+
+
+def hopf_derivatives(x, y, mu, K, a, b, tau, w_st, w_sw):
+    """(dx, dy) of Eq. 2 for float arrays, every oscillator free (hopf_rates)."""
+    x = np.ascontiguousarray(x, dtype=float)
+    n = len(x)
+    out = _hopf_rates_jit(x, _floats(y, n), _floats(mu, n),
+                          np.ascontiguousarray(K, dtype=float), a, b, tau, w_st, w_sw,
+                          1.0, 0.0, np.empty(2 * n))
+    return out[:n], out[n:]
 
 
 class HopfNetwork(LeafSystem):
@@ -133,26 +192,24 @@ class HopfNetwork(LeafSystem):
 
 def network_derivatives(x, y, mu, enabled, config: CpgConfig, K):
     """[dx; dy] of the whole network: Eq. 2 with coupling K, and, for n = 8
-    with the LM oscillators disabled, their relaxation to rest.
+    with the LM oscillators disabled, their relaxation to rest (hopf_rates).
 
-    ``enabled`` is a bool (float arrays) or a symbolic Formula
-    (``CompiledHopfNetwork``); with n = 4 it is ignored.
+    Float arrays (``enabled`` a bool) run the numba-compiled kernel; arrays of
+    pydrake.symbolic expressions (``enabled`` a bool or a symbolic Formula)
+    are traced through the same source (``CompiledHopfNetwork``).
     """
     n = len(x)
-    dx, dy = hopf_derivatives(x, y, mu, K, config.a, config.b, config.tau,
-                              config.stance_frequency, config.swing_frequency)
-    if n == 8:
-        rate = config.lm_rest_rate
-        if isinstance(enabled, (bool, np.bool_)):
-            if not enabled:
-                dx[4:] = -rate * x[4:]
-                dy[4:] = -rate * y[4:]
-        else:
-            from pydrake.symbolic import if_then_else
-            for i in range(4, 8):
-                dx[i] = if_then_else(enabled, dx[i], -rate * x[i])
-                dy[i] = if_then_else(enabled, dy[i], -rate * y[i])
-    return np.concatenate([dx, dy])
+    args = (config.a, config.b, config.tau, config.stance_frequency,
+            config.swing_frequency)
+    if np.asarray(x).dtype != object:
+        return _hopf_rates_jit(_floats(x, n), _floats(y, n), _floats(mu, n), K, *args,
+                               1.0 if enabled else 0.0, config.lm_rest_rate,
+                               np.empty(2 * n))
+    from pydrake.symbolic import Expression, Formula, if_then_else
+    lm_on = (if_then_else(enabled, Expression(1.0), Expression(0.0))
+             if isinstance(enabled, Formula) else (1.0 if enabled else 0.0))
+    return hopf_rates(np.asarray(x), np.asarray(y), np.asarray(mu), K, *args, lm_on,
+                      config.lm_rest_rate, np.empty(2 * n, dtype=object))
 
 
 def initial_oscillator_state(config: CpgConfig, n: int) -> np.ndarray:

@@ -49,12 +49,22 @@ class RunnerDiagram:
     loggers: dict = field(default_factory=dict)   # signal name -> VectorLogSink
     systems: dict = field(default_factory=dict)   # name -> system
 
+    #: The fused controller's state is logged by one logger and split into
+    #: the named signals here: (logger, {name: slice}).
+    state_log: tuple | None = None
+
     def logs(self, root_context) -> dict:
         """name -> (times, data[n_signals, n_samples]) for the finished run."""
         out = {}
         for name, logger in self.loggers.items():
             log = logger.FindLog(root_context)
             out[name] = (log.sample_times().copy(), log.data().copy())
+        if self.state_log is not None:
+            logger, slices = self.state_log
+            log = logger.FindLog(root_context)
+            t, data = log.sample_times(), log.data()
+            for name, rows in slices.items():
+                out[name] = (t.copy(), data[rows].copy())
         if "rpy" not in out:
             out["rpy"] = self.rpy_from_state_log(*out["plant_state"])
         return out
@@ -329,6 +339,16 @@ def build_diagram(scenario: Scenario, *, meshcat=None, progress=None) -> RunnerD
     log("desired_state", controller.GetOutputPort("desired_state"))
     log("push_force", push.GetOutputPort("force"))
     everything = scenario.simulation.log_signals == "all"
+    state_log = None
+    if "fused_controller" in systems:
+        # One logger for every signal the fused controller keeps in state.
+        leaf = systems["fused_controller"]
+        logger = LogVectorOutput(controller.GetOutputPort("controller_state"), builder,
+                                 log_dt)
+        logger.set_name("log_controller_state")
+        state_log = (logger, {name: leaf.layout[name] for name in exported
+                              if name in leaf.layout})
+        exported = [name for name in exported if name not in leaf.layout]
     for name in exported:
         if everything or name not in PYTHON_SIGNALS:
             log(name, controller.GetOutputPort(name))
@@ -338,4 +358,4 @@ def build_diagram(scenario: Scenario, *, meshcat=None, progress=None) -> RunnerD
     return RunnerDiagram(
         diagram=diagram, plant=plant, scene_graph=scene_graph, model=model,
         geometry=geometry, index=index, scenario=scenario, loggers=loggers,
-        systems=systems)
+        systems=systems, state_log=state_log)

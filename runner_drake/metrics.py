@@ -5,34 +5,40 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from pydrake.common.eigen_geometry import Quaternion
-from pydrake.math import RollPitchYaw, RotationMatrix
 
 from .amplitudes import speed_from_hip_amplitude
+from .sensing import rpy_from_quaternion
 
 
 def torso_lowest_point(quat_wxyz, position, half_size) -> float:
-    """Height (m) of the torso box's lowest corner."""
-    R = RotationMatrix(Quaternion(np.asarray(quat_wxyz) / np.linalg.norm(quat_wxyz))).matrix()
-    return float(position[2] - np.abs(R[2, :]) @ half_size)
+    """Height (m) of the torso box's lowest corner: z - |R[2, :]| . half_size,
+    with the third row of the rotation matrix of the (normalised) quaternion
+    in closed form."""
+    w, x, y, z = quat_wxyz
+    n2 = w * w + x * x + y * y + z * z
+    row = (2.0 * (x * z - w * y) / n2, 2.0 * (y * z + w * x) / n2,
+           1.0 - 2.0 * (x * x + y * y) / n2)
+    return float(position[2] - sum(abs(r) * h for r, h in zip(row, half_size)))
 
 
 def fall_check(quat_wxyz, position, half_size, angle_deg, clearance):
     """The reason the robot counts as fallen, or None.
 
     "Fell" means |roll| or |pitch| over ``angle_deg`` or the torso touching
-    the ground (lowest corner below ``clearance``).
+    the ground (lowest corner below ``clearance``). Closed forms on Python
+    floats (the fall monitor runs it every 10 ms).
     """
-    q = np.asarray(quat_wxyz)
-    if not np.all(np.isfinite(q)) or not np.all(np.isfinite(position)):
+    q = [float(v) for v in quat_wxyz]
+    p = [float(v) for v in position]
+    if not all(math.isfinite(v) for v in q + p):
         return "non-finite state"
-    rpy = RollPitchYaw(RotationMatrix(Quaternion(q / np.linalg.norm(q)))).vector()
+    roll, pitch, _ = rpy_from_quaternion(*q)
     lim = math.radians(angle_deg)
-    if abs(rpy[0]) > lim:
+    if abs(roll) > lim:
         return f"|roll| over {angle_deg:g} deg"
-    if abs(rpy[1]) > lim:
+    if abs(pitch) > lim:
         return f"|pitch| over {angle_deg:g} deg"
-    if torso_lowest_point(q, position, half_size) < clearance:
+    if torso_lowest_point(q, p, half_size) < clearance:
         return "torso touched the ground"
     return None
 

@@ -8,7 +8,7 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from .config import ReflexConfig
-from .state_ports import ALL, PortInputs, StateOutputs
+from .state_ports import ALL, MEMORY, PortInputs, StateOutputs
 
 # Discrete state layout.
 ACTIVE, DIRECTION, T_ON, T_OFF, FIRINGS, RAW_TIME, PREV_Y = 0, 1, 2, 3, 4, 5, 6
@@ -83,18 +83,23 @@ class ReflexTrigger(LeafSystem):
         self.outputs.apply(discrete_state, memory, what)
 
     def step(self, memory, t: float, inputs):
-        """One update: (new memory, ALL) from the memory vector, the time
-        (s) and ``inputs`` (state_ports.LazyInputs with this system's input
-        names). The LeafSystem and the fused controller both run this."""
-        # Scalar Python on purpose: this runs at every controller tick.
+        """One update: (new memory, MEMORY or ALL: ALL when an output
+        changed) from the memory vector, the time (s) and ``inputs``
+        (state_ports.LazyInputs with this system's input names). The
+        LeafSystem and the fused controller both run this."""
+        # Scalar Python on Python floats on purpose: this runs at every tick.
         cfg = self.config
-        x = np.array(memory, dtype=float)
+        x = memory.tolist()
+        outputs_before = x[:4]
         acc = float(inputs.get("lateral_acc_filtered")[0])
         vel_in = inputs.get("lateral_velocity")
         vel = float(vel_in[0]) if vel_in is not None else 0.0
-        y = inputs.get("hip_y")
+        y = inputs.get("hip_y").tolist()
         prev = x[PREV_Y:]
-        touchdown = any(p <= 0.0 < yi for p, yi in zip(prev, y))
+        touchdown = False
+        for p, yi in zip(prev, y):
+            if p <= 0.0 < yi:
+                touchdown = True
         t_off = x[T_OFF]
         rested = t_off != t_off or t - t_off >= cfg.refractory_time    # NaN: never released
         fast = cfg.trigger == "fast" and rested
@@ -119,7 +124,7 @@ class ReflexTrigger(LeafSystem):
                 x[ACTIVE] = 1.0
                 x[DIRECTION] = math.copysign(1.0, signal) if signal != 0.0 else 0.0
                 x[T_ON] = t
-                x[T_OFF] = np.nan
+                x[T_OFF] = math.nan
                 x[FIRINGS] += 1.0
                 x[RAW_TIME] = 0.0
         else:
@@ -134,4 +139,9 @@ class ReflexTrigger(LeafSystem):
                 x[ACTIVE] = 0.0
                 x[T_OFF] = t
         x[PREV_Y:] = y
-        return x, ALL
+        # The outputs are functions of [active, direction, t_on, t_off].
+        changed = False
+        for a, b in zip(x[:4], outputs_before):
+            if a != b and not (a != a and b != b):              # NaN == NaN here
+                changed = True
+        return np.array(x), ALL if changed else MEMORY

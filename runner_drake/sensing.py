@@ -96,10 +96,11 @@ def imu_signals(quaternion, alpha_W, a_W):
     floating joint's generalized acceleration is exactly this). Scalar
     arithmetic (the fused controller runs it at every tick); the products
     with heading_axes(yaw) written out."""
-    rpy = rpy_from_quaternion(*quaternion)
+    w, x, y, z = quaternion.tolist()
+    rpy = rpy_from_quaternion(w, x, y, z)
     c, s = math.cos(rpy[2]), math.sin(rpy[2])
-    ax, ay = float(a_W[0]), float(a_W[1])
-    wx, wy = float(alpha_W[0]), float(alpha_W[1])
+    ax, ay = a_W.tolist()[:2]
+    wx, wy = alpha_W.tolist()[:2]
     return s * ax - c * ay, c * wx + s * wy, rpy
 
 

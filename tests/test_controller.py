@@ -1,0 +1,98 @@
+"""FusedController: the whole controller in one system gives the block
+diagram's run, signal for signal."""
+
+import numpy as np
+import pytest
+
+from runner_drake.config import ConfigError, Scenario, with_overrides
+from runner_drake.diagram import build_diagram
+from runner_drake.simulate import simulate
+
+PUSH = {"push.enabled": True, "push.magnitude": 220.0, "push.start": 2.5,
+        "push.duration": 0.2}
+
+
+def _runs(**overrides):
+    """(block diagram, fused) runs of one scenario, logged at every plant
+    step (the block diagram's RK2 steps split at publish times that fall
+    between plant steps, so only then are the two integrations the same)."""
+    base = with_overrides(Scenario(), **{"simulation.log_period": 0.0, **overrides})
+    block = simulate(with_overrides(base, **{"simulation.implementation": "compiled"}))
+    fused = simulate(with_overrides(base, **{"simulation.implementation": "fused"}))
+    return block, fused
+
+
+def _assert_same(block, fused, tol=1e-7):
+    for key in ("fell", "fall_time", "reflex_on_time", "reflex_off_time", "reflex_firings"):
+        assert block.summary.get(key) == fused.summary.get(key), key
+    assert set(block.logs) == set(fused.logs)
+    for name, (t, data) in block.logs.items():
+        tf, df = fused.logs[name]
+        np.testing.assert_array_equal(t, tf)
+        np.testing.assert_allclose(df, data, atol=tol, rtol=0, err_msg=name)
+
+
+def test_fused_equals_the_block_diagram_through_a_220N_push_and_recovery():
+    block, fused = _runs(**PUSH, **{"simulation.sim_time": 3.4})
+    assert block.summary["reflex_on_time"] == pytest.approx(2.506)
+    assert not fused.summary["fell"]
+    _assert_same(block, fused)
+
+
+def test_fused_equals_the_block_diagram_for_the_paper_strategy_falling():
+    # The paper strategy plans with the Eq. 15 ZMP (body accelerations).
+    block, fused = _runs(**PUSH, **{"simulation.sim_time": 3.0,
+                                    "reflex.strategy": "paper",
+                                    "reflex.trigger": "paper"})
+    assert fused.summary["fell"]
+    _assert_same(block, fused)
+
+
+def test_fused_equals_the_block_diagram_without_the_reflex():
+    block, fused = _runs(**{"reflex.enabled": False, "simulation.sim_time": 1.0})
+    _assert_same(block, fused, tol=1e-9)
+    assert "reflex_state" not in fused.logs
+
+
+def test_fused_runs_the_logic_at_a_slower_controller_period():
+    # 4 ms logic, 2 ms plant and Hopf steps: as the block diagram.
+    block, fused = _runs(**PUSH, **{"simulation.sim_time": 2.8,
+                                    "simulation.controller_period": 0.004})
+    assert fused.summary["reflex_on_time"] == pytest.approx(2.508)
+    _assert_same(block, fused)
+
+
+def test_fused_run_does_not_depend_on_the_log_period():
+    base = with_overrides(Scenario(), **{"simulation.implementation": "fused",
+                                         "simulation.sim_time": 1.0})
+    every_step = simulate(with_overrides(base, **{"simulation.log_period": 0.002}))
+    coarse = simulate(with_overrides(base, **{"simulation.log_period": 0.01}))
+    t, x = every_step.logs["plant_state"]
+    tc, xc = coarse.logs["plant_state"]
+    np.testing.assert_array_equal(xc, x[:, ::5])
+
+
+def test_fused_serves_every_signal_of_the_block_controller():
+    for signals in ("cheap", "all"):
+        runs = [simulate(with_overrides(Scenario(), **{
+            "simulation.implementation": impl, "simulation.log_signals": signals,
+            "simulation.sim_time": 0.02})) for impl in ("compiled", "fused")]
+        assert set(runs[0].logs) == set(runs[1].logs)
+
+
+def test_a_controller_period_that_is_no_multiple_of_the_plant_step_ticks_finer():
+    from runner_drake.controller import _common_step
+    assert _common_step(0.005, 0.002) == pytest.approx(0.001)
+    assert _common_step(0.002, 0.002) == 0.002
+    assert _common_step(0.0005, 0.002) == pytest.approx(0.0005)
+    # 5 ms plant, 2 ms controller: ticks of 1 ms, the logic every 2.
+    built = build_diagram(with_overrides(Scenario(), **{"plant.time_step": 0.005}))
+    leaf = built.systems["fused_controller"]
+    assert (leaf.h, leaf.ratio) == (pytest.approx(0.001), 2)
+
+
+def test_controller_period_and_plant_step_need_a_common_step():
+    bad = with_overrides(Scenario(), **{"plant.time_step": 0.00201,
+                                        "simulation.controller_period": 0.002})
+    with pytest.raises(ConfigError, match="simulation.controller_period"):
+        build_diagram(bad)
