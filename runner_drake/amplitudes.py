@@ -80,6 +80,7 @@ class HipAmplitude(LeafSystem):
         super().__init__()
         self.mu0 = mu0
         self.mu_stepping = adapted_mu(mu0, hip_amplitude0, min_hip_amplitude)
+        self._mu0_list = [float(mu0)] * 4
         self.reflex_port = self.DeclareVectorInputPort("reflex_state", 4)
         self.x_port = self.DeclareVectorInputPort("cpg_x", 8)
         x0 = np.concatenate([np.full(8, mu0), np.zeros(4)])
@@ -99,8 +100,8 @@ class HipAmplitude(LeafSystem):
         s = np.array(memory, dtype=float)
         active = inputs.get("reflex_state")[0] > 0.5
         x = inputs.get("cpg_x")[:4]
-        if not active and bool((s[:4] == self.mu0).all()):
-            s[8:] = np.where(x == 0.0, s[8:], x)     # idle: track x only
+        if not active and s[:4].tolist() == self._mu0_list:
+            np.copyto(s[8:], x, where=x != 0.0)      # idle: track x only
             return s, MEMORY
         target = self.mu_stepping if active else self.mu0
         crossed = np.sign(x) != np.sign(s[8:])
@@ -143,6 +144,7 @@ class KneeAmplitude(LeafSystem):
         self.feet = [plant.GetBodyByName(f"{leg}_foot", model) for leg in LEGS]
         self.geometry = geometry
         self.a_k0 = knee_amplitude0
+        self._a_k0_list = [float(knee_amplitude0)] * 4
         self.hip_scale = hip_scale
         self.swing_time = swing_time
         # Roll is positive right side down: it drops the right feet.
@@ -193,7 +195,7 @@ class KneeAmplitude(LeafSystem):
         s = np.array(memory, dtype=float)
         active = inputs.get("reflex_state")[0] > 0.5
         y = inputs.get("cpg_y")[:4]
-        if not active and bool((s[:4] == self.a_k0).all()) and not s[8:].any():
+        if not active and s[:4].tolist() == self._a_k0_list and not s[8:].any():
             s[4:8] = y                                # idle: track y only
             return s, MEMORY
         lift = (s[4:8] > 0.0) & (y <= 0.0)

@@ -76,7 +76,7 @@ from .config import ConfigError, Scenario
 from .cpg import (coupling_matrix, heun_hopf_steps, initial_oscillator_state,
                   network_derivatives)
 from .frames import LATERAL_AXIS, LEGS
-from .joints import JointMapping, joint_targets
+from .joints import JointMapping, _targets_float, joint_targets
 from .sensing import imu_signals
 from .state_ports import ALL, UNCHANGED
 from .zmp import ZmpEstimator, centre_of_pressure
@@ -153,6 +153,7 @@ class FusedController(LeafSystem):
                        if self.reflex_on else {})
         self.zmp = ZmpEstimator(plant, model) if self.reflex_on else None
         self._mu0 = np.full(n, cfg.mu0)
+        self._out = np.empty(2 * self.mapping.na)
         self._lm_rows = np.array(
             [index.position[(leg, "lm")] for leg in LEGS]
             + [self.nq + index.velocity[(leg, "lm")] for leg in LEGS])
@@ -255,16 +256,19 @@ class FusedController(LeafSystem):
         discrete_state.set_value(0, new)
 
     def _calc_desired(self, context, output):
+        # joints.joint_targets' compiled kernel, called directly: every
+        # argument is already a float64 view of the state vector.
         n, L, m = self.n, self.layout, self.mapping
         x = context.get_discrete_state(0).get_value()
         s, ds = x[self._cpg], x[L["cpg_derivative"]]
         if self.reflex_on:
             plant_state = self.state_port.Eval(context)
-            out = joint_targets(
-                m, s[:n], s[n:], ds[:n], ds[n:], x[L["mu"]], x[L["knee_amplitude"]],
-                x[L["lm_slide_amplitude"]], x[L["lm_foot_offset"]], x[L["leg_hold"]],
-                x[L["lm_gain"]], x[L["lm_force_limit"]], plant_state[self._lm_rows],
-                body_drop=x[L["body_drop"]])
+            out = _targets_float(
+                m.kernel_constants, m.hip_scale, m.unit, s[:n], s[n:], ds[:n], ds[n:],
+                x[L["mu"]], x[L["knee_amplitude"]], x[L["lm_slide_amplitude"]],
+                x[L["lm_foot_offset"]], x[L["leg_hold"]], x[L["lm_gain"]],
+                x[L["lm_force_limit"]], plant_state[self._lm_rows],
+                float(x[L["body_drop"]][0]), True, True, True, True, False, self._out)
         else:
             out = joint_targets(m, s[:n], s[n:], ds[:n], ds[n:], m._mu0, m._a_k0,
                                 m._zero4, m._zero4, None, None, None, np.zeros(8))

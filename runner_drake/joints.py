@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, LeafSystem
 
@@ -102,6 +103,125 @@ class _CrouchLeg:
         self.rest_thigh_angle = math.acos((l_h * l_h + d * d - l_k * l_k) / (2.0 * l_h * d))
         self.rest_shank_angle = math.acos((l_k * l_k + d * d - l_h * l_h) / (2.0 * l_k * d))
 
+    def row(self):
+        """[l_h, l_k, d, rest theta, rest gamma, knee sign] (the kernels' form)."""
+        return [self.thigh_length, self.shank_length, self.hip_to_foot,
+                self.rest_thigh_angle, self.rest_shank_angle, self.knee_sign]
+
+
+# ----------------------------------------------------------------------------
+# The equations, once. ``_crouch_source`` and ``_targets_source`` are written
+# with the operations select / clip / between / sqrt / fabs / acos / crouch
+# as global names; ``_variant`` binds them to float functions (compiled by
+# numba: the Python and fused controllers) or to pydrake.symbolic ones
+# (CompiledJointMapping traces the same source).
+
+def _unbound(*args):
+    raise RuntimeError("an operation of the joint-map source: call a variant "
+                       "(_targets_float, _targets_symbolic), not the source")
+
+
+select = clip = between = sqrt = fabs = acos = crouch = _unbound
+
+
+def _crouch_source(l_h, l_k, d, rest_theta, rest_gamma, knee_sign, drop):
+    h = d - drop
+    theta = acos((l_h * l_h + h * h - l_k * l_k) / (2.0 * l_h * h))
+    gamma = acos((l_k * l_k + h * h - l_h * l_h) / (2.0 * l_k * h))
+    dt = theta - rest_theta
+    ds = gamma - rest_gamma
+    return -knee_sign * dt, -knee_sign * (dt + ds)
+
+
+def _targets_source(P, hip_scale, unit, x, y, dx, dy, mu, knee_amplitude,
+                    lm_slide_amplitude, lm_foot_offset, leg_hold, lm_gain,
+                    lm_force_limit, lm_joint_state, drop, has_hold, has_gain,
+                    has_limit, has_drop, always_crouch, out):
+    na = out.shape[0] // 2
+    for k in range(2 * na):
+        out[k] = 0.0
+    n8 = x.shape[0] == 8
+    for i in range(4):
+        i_hip, i_knee, i_lm = int(P[i, 0]), int(P[i, 1]), int(P[i, 2])
+        keep = 1.0
+        if has_hold:
+            keep = 1.0 - clip(leg_hold[i], 0.0, 1.0)
+        # Hip, Eq. 10 scaling.
+        q_hip = hip_scale * x[i] * keep
+        v_hip = hip_scale * dx[i] * keep
+        # Knee, Eq. 14 (second case fixed: 0 for y > 0, stance).
+        gain = P[i, 3] * knee_amplitude[i] / sqrt(mu[i]) * keep
+        swing = y[i] <= 0.0
+        q_knee = select(swing, gain * y[i], 0.0)
+        v_knee = select(swing, gain * dy[i], 0.0)
+        if has_drop and (always_crouch or drop != 0.0):
+            hip_off, knee_off = crouch(P[i, 9], P[i, 10], P[i, 11], P[i, 12], P[i, 13],
+                                       P[i, 3], drop)
+            q_hip = q_hip + hip_off
+            q_knee = q_knee + knee_off
+        # LM, Eq. 1: foot = ratio x_L, x_L = X_L x_{4+i} / sqrt(mu0).
+        foot = lm_foot_offset[i]
+        foot_rate = 0.0
+        if n8:
+            amp = lm_slide_amplitude[i] * P[i, 4] * unit
+            foot = foot + amp * x[4 + i]
+            foot_rate = amp * dx[4 + i]
+        lo, hi = P[i, 5], P[i, 6]
+        q_lm = clip(-foot, lo, hi)
+        v_lm = select(between(-foot, lo, hi), -foot_rate, 0.0)
+        q_meas, v_meas = lm_joint_state[i], lm_joint_state[4 + i]
+        if has_gain:
+            q_lm = q_meas + lm_gain[i] * (q_lm - q_meas)
+            v_lm = v_meas + lm_gain[i] * (v_lm - v_meas)
+        if has_limit:
+            # limit_pd_force, one joint.
+            limit = lm_force_limit[i]
+            force = P[i, 7] * (q_lm - q_meas) + P[i, 8] * (v_lm - v_meas)
+            over = fabs(force) > limit
+            q_lm = select(over, q_meas + clip(force, -limit, limit) / P[i, 7], q_lm)
+            v_lm = select(over, v_meas, v_lm)
+        out[i_hip] = q_hip
+        out[na + i_hip] = v_hip
+        out[i_knee] = q_knee
+        out[na + i_knee] = v_knee
+        out[i_lm] = q_lm
+        out[na + i_lm] = v_lm
+    return out
+
+
+def _variant(fn, names: dict):
+    """``fn`` with its global names in ``names`` rebound."""
+    import types
+    space = dict(fn.__globals__)
+    space.update(names)
+    return types.FunctionType(fn.__code__, space, fn.__name__, fn.__defaults__,
+                              fn.__closure__)
+
+
+def _float_select(cond, a, b):
+    return a if cond else b
+
+
+def _float_clip(v, lo, hi):
+    return min(max(v, lo), hi)
+
+
+def _float_between(v, lo, hi):
+    return lo < v < hi
+
+
+_FLOAT = {"select": numba.njit(_float_select), "clip": numba.njit(_float_clip),
+          "between": numba.njit(_float_between), "sqrt": math.sqrt, "fabs": abs,
+          "acos": math.acos}
+_crouch_float = numba.njit(cache=True)(_variant(_crouch_source, _FLOAT))
+_targets_float = numba.njit(cache=True)(
+    _variant(_targets_source, {**_FLOAT, "crouch": _crouch_float}))
+_SYMBOLIC = {"select": _SymbolicOps.select, "clip": _SymbolicOps.clip,
+             "between": _SymbolicOps.between, "sqrt": _SymbolicOps.sqrt,
+             "fabs": _SymbolicOps.abs, "acos": _SymbolicOps.acos}
+_crouch_symbolic = _variant(_crouch_source, _SYMBOLIC)
+_targets_symbolic = _variant(_targets_source, {**_SYMBOLIC, "crouch": _crouch_symbolic})
+
 
 def crouch_angles(leg, drop, ops=_FloatOps):
     """(hip, knee) offsets (rad) that lower the hip by ``drop`` (m) with the
@@ -111,78 +231,55 @@ def crouch_angles(leg, drop, ops=_FloatOps):
     With h = d - drop the thigh's angle from the hip-foot line becomes
     theta' = acos((l_h^2 + h^2 - l_k^2) / (2 l_h h)), the shank's gamma' =
     acos((l_k^2 + h^2 - l_h^2) / (2 l_k h)); both fold further by dt = theta'
-    - theta and ds = gamma' - gamma. The hip turns by -sign dt and the knee by
-    -sign (dt + ds), sign = KNEE_SIGN (+1 elbow fore legs, -1 knee hind legs),
-    so that drop > 0 flexes every leg the way its swing does.
+    - theta and ds = gamma' - gamma (theta, gamma: the same formulas at
+    drop = 0, so no drop gives exactly 0). The hip turns by -sign dt and the
+    knee by -sign (dt + ds), sign = KNEE_SIGN (+1 elbow fore legs, -1 knee
+    hind legs), so that drop > 0 flexes every leg the way its swing does.
     """
-    l_h, l_k = leg.thigh_length, leg.shank_length
-    h = leg.hip_to_foot - drop
-    theta = ops.acos((l_h * l_h + h * h - l_k * l_k) / (2.0 * l_h * h))
-    gamma = ops.acos((l_k * l_k + h * h - l_h * l_h) / (2.0 * l_k * h))
-    # theta and gamma at drop = 0 by the same formula (equal to the
-    # geometry's thigh and shank angles up to rounding), so that no drop
-    # gives offsets of exactly 0.
-    dt, ds = theta - leg.rest_thigh_angle, gamma - leg.rest_shank_angle
-    return -leg.knee_sign * dt, -leg.knee_sign * (dt + ds)
+    fn = _crouch_symbolic if ops is _SymbolicOps else _crouch_float
+    return fn(*leg.row(), drop)
 
 
 def joint_targets(m, x, y, dx, dy, mu, knee_amplitude, lm_slide_amplitude,
                   lm_foot_offset, leg_hold, lm_gain, lm_force_limit,
                   lm_joint_state, ops=_FloatOps, body_drop=None):
-    """[q_d; v_d] (a list of 2 na values) for mapping constants ``m`` (a
-    JointMapping): the equations of the JointMapping docstring, leg by leg.
+    """[q_d; v_d] (2 na values) for mapping constants ``m`` (a JointMapping):
+    the equations of the JointMapping docstring, leg by leg.
 
     Inputs are sequences (floats or symbolic expressions); ``leg_hold``,
     ``lm_gain``, ``lm_force_limit`` and ``body_drop`` (a 1-vector, m) may be
     None (not used), the others carry their defaults. The crouch of
     ``body_drop`` (:func:`crouch_angles`) adds to the hip and knee targets of
-    every leg, held legs included. One function for both the Python system and the
-    compiled one, so the equations have one home.
+    every leg, held legs included. One source (``_targets_source``) for the
+    Python, fused and compiled systems, so the equations have one home:
+    floats run it compiled by numba, ``ops=_SymbolicOps`` traces it.
     """
-    n = len(x)
-    q = [0.0] * m.na
-    v = [0.0] * m.na
-    unit = 1.0 / math.sqrt(m.mu0)
-    for i in range(4):
-        keep = 1.0 if leg_hold is None else 1.0 - ops.clip(leg_hold[i], 0.0, 1.0)
-        # Hip, Eq. 10 scaling.
-        q[m.i_hip[i]] = m.hip_scale * x[i] * keep
-        v[m.i_hip[i]] = m.hip_scale * dx[i] * keep
-        # Knee, Eq. 14 (second case fixed: 0 for y > 0, stance).
-        gain = m.knee_sign[i] * knee_amplitude[i] / ops.sqrt(mu[i]) * keep
-        swing = y[i] <= 0.0
-        q[m.i_knee[i]] = ops.select(swing, gain * y[i], 0.0)
-        v[m.i_knee[i]] = ops.select(swing, gain * dy[i], 0.0)
-        if body_drop is not None and (ops is not _FloatOps or body_drop[0] != 0.0):
-            # (no drop: crouch_angles is exactly 0; floats skip it)
-            hip_off, knee_off = crouch_angles(m.legs[i], body_drop[0], ops)
-            q[m.i_hip[i]] = q[m.i_hip[i]] + hip_off
-            q[m.i_knee[i]] = q[m.i_knee[i]] + knee_off
-        # LM, Eq. 1: foot = ratio x_L, x_L = X_L x_{4+i} / sqrt(mu0).
-        foot = lm_foot_offset[i]
-        foot_rate = 0.0
-        if n == 8:
-            amp = lm_slide_amplitude[i] * m.ratio[i] * unit
-            foot = foot + amp * x[4 + i]
-            foot_rate = amp * dx[4 + i]
-        lo, hi = m.lm_limits[0][i], m.lm_limits[1][i]
-        q_lm = ops.clip(-foot, lo, hi)
-        v_lm = ops.select(ops.between(-foot, lo, hi), -foot_rate, 0.0)
-        q_meas, v_meas = lm_joint_state[i], lm_joint_state[4 + i]
-        if lm_gain is not None:
-            q_lm = q_meas + lm_gain[i] * (q_lm - q_meas)
-            v_lm = v_meas + lm_gain[i] * (v_lm - v_meas)
-        if lm_force_limit is not None:
-            # limit_pd_force, one joint.
-            limit = lm_force_limit[i]
-            force = m.lm_kp[i] * (q_lm - q_meas) + m.lm_kd[i] * (v_lm - v_meas)
-            over = ops.abs(force) > limit
-            q_lm = ops.select(over, q_meas + ops.clip(force, -limit, limit) / m.lm_kp[i],
-                              q_lm)
-            v_lm = ops.select(over, v_meas, v_lm)
-        q[m.i_lm[i]] = q_lm
-        v[m.i_lm[i]] = v_lm
-    return q + v
+    z4 = m._zero4
+    args = [leg_hold, lm_gain, lm_force_limit]
+    flags = [a is not None for a in args]
+    has_drop = body_drop is not None
+    if ops is _SymbolicOps:
+        arr = lambda v: np.asarray(v, dtype=object)          # noqa: E731
+        args = [arr(a) if a is not None else z4 for a in args]
+        return _targets_symbolic(
+            m.kernel_constants, m.hip_scale, m.unit, arr(x), arr(y), arr(dx), arr(dy),
+            arr(mu), arr(knee_amplitude), arr(lm_slide_amplitude), arr(lm_foot_offset),
+            *args, np.asarray(lm_joint_state), body_drop[0] if has_drop else 0.0,
+            *flags, has_drop, True, np.empty(2 * m.na, dtype=object))
+    f = _as_floats
+    args = [f(a) if a is not None else z4 for a in args]
+    return _targets_float(
+        m.kernel_constants, m.hip_scale, m.unit, f(x), f(y), f(dx), f(dy), f(mu),
+        f(knee_amplitude), f(lm_slide_amplitude), f(lm_foot_offset), *args,
+        f(lm_joint_state), float(body_drop[0]) if has_drop else 0.0, *flags, has_drop,
+        False, np.empty(2 * m.na))
+
+
+def _as_floats(v):
+    """A contiguous float64 array of v (no copy when it already is one)."""
+    if type(v) is np.ndarray and v.dtype == np.float64 and v.flags.c_contiguous:
+        return v
+    return np.ascontiguousarray(v, dtype=float)
 
 
 class JointMapping(LeafSystem):
@@ -270,6 +367,14 @@ class JointMapping(LeafSystem):
         self.lm_kp = np.array([index.gains[(leg, "lm")][0] for leg in LEGS])
         self.lm_kd = np.array([index.gains[(leg, "lm")][1] for leg in LEGS])
         self.DeclareVectorOutputPort("desired_state", 2 * na, self._calc)
+        # Per leg, the kernels' constants (_targets_source):
+        # [i_hip, i_knee, i_lm, knee sign, ratio, lm lo, lm hi, lm kp, lm kd,
+        #  l_h, l_k, d, rest theta, rest gamma].
+        self.unit = 1.0 / math.sqrt(self.mu0)
+        self.kernel_constants = np.array([
+            [self.i_hip[i], self.i_knee[i], self.i_lm[i], self.knee_sign[i],
+             self.ratio[i], lm_lo[i], lm_hi[i], self.lm_kp[i], self.lm_kd[i],
+             *self.legs[i].row()[:5]] for i in range(4)], dtype=float)
         self._mu0 = np.full(n, self.mu0)
         self._a_k0 = np.full(4, self.knee_amplitude0)
         self._zero4 = np.zeros(4)

@@ -82,6 +82,15 @@ def foot_reach(geometry, leg: str, slide_travel: float) -> float:
 AMP, OFFSET, XPREV, HOLD, LIMIT, PLAN, DROP = 0, 4, 8, 12, 16, 20, 23
 PLANNER_STATE = DROP + 1     # PLAN: [capture offset, step, steps]; DROP: crouch (m)
 UNLIMITED = 1e9
+_ALL_UNLIMITED = [UNLIMITED] * 4
+_UNLIMITED4 = np.full(4, UNLIMITED)
+_UNLIMITED4.flags.writeable = False
+
+
+def _clip(v, lo, hi):
+    """np.clip for small arrays (the same values; np.clip's dispatch costs
+    more than the arithmetic here)."""
+    return np.minimum(np.maximum(v, lo), hi)
 
 
 class LateralStepPlanner(LeafSystem):
@@ -219,7 +228,7 @@ class LateralStepPlanner(LeafSystem):
         """No step, offset, hold, force limit or plan left from stepping."""
         return (s[PLAN + 2] == 0.0 and s[DROP] == 0.0
                 and not s[AMP:OFFSET + 4].any() and not s[HOLD:HOLD + 4].any()
-                and bool((s[LIMIT:LIMIT + 4] == UNLIMITED).all()))
+                and s[LIMIT:LIMIT + 4].tolist() == _ALL_UNLIMITED)
 
     def _update(self, context, discrete_state):
         memory, what = self.step(self._x(context), context.get_time(),
@@ -230,7 +239,7 @@ class LateralStepPlanner(LeafSystem):
         """One update: (new memory, UNCHANGED, MEMORY or ALL); see
         ReflexTrigger.step."""
         s = memory
-        active, direction = inputs.get("reflex_state")[:2]
+        active, direction = inputs.get("reflex_state")[:2].tolist()
         active = active > 0.5
         if not active and self.strategy != "paper" and self._at_rest(s):
             return s, UNCHANGED         # idle brace / widen: nothing changes
@@ -276,8 +285,8 @@ class LateralStepPlanner(LeafSystem):
         target = np.where(out, direction * cfg.brace_fraction * self.reach, 0.0)
         step = np.where(out, cfg.brace_speed * self.period,
                         np.where(swinging, cfg.return_speed * self.period, 0.0))
-        offset += np.clip(target - offset, -step, step)
-        limit = np.full(4, UNLIMITED)
+        offset += _clip(target - offset, -step, step)
+        limit = _UNLIMITED4
         if self.strategy == "brace":
             rate = self.period / cfg.hold_time if cfg.hold_time > 0 else 1.0
             far_enough = np.abs(offset) >= cfg.hold_reach * cfg.brace_fraction * self.reach
@@ -287,13 +296,13 @@ class LateralStepPlanner(LeafSystem):
             hold_target = (push_side & active & down).astype(float)
             if cfg.hold_all and active:
                 hold_target = np.where(push_side, hold_target, 1.0)
-            hold += np.clip(hold_target - hold, -rate, rate)
+            hold += _clip(hold_target - hold, -rate, rate)
             if active:
                 feet = inputs.get("feet_lateral")
                 com = float(inputs.get("com_lateral")[0])
                 loaded = ~swinging | (hold >= 1.0)
                 edge = direction * (feet - com)
-                r = max(0.0, float(np.max(np.where(loaded & push_side, edge, 0.0))))
+                r = max(0.0, float(np.where(loaded & push_side, edge, 0.0).max()))
                 f_max = cfg.yield_gain * self.weight * r / self.com_height
                 share = f_max / max(1, int(np.count_nonzero(loaded)))
                 limit = np.where(loaded, share, UNLIMITED)
