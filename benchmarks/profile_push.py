@@ -4,7 +4,9 @@
     python benchmarks/profile_push.py --summarise push.txt
 
 The second form prints the share of samples under the plant's step, the
-compiled blocks, the integrator and each Python block of the controller.
+controller (fused: its tick and its joint-target output; block diagram: the
+compiled blocks and each Python block), the integrator and the logs.
+Extra arguments are scenario overrides, e.g. simulation.implementation=compiled.
 """
 
 import re
@@ -13,9 +15,12 @@ from collections import Counter
 
 GROUPS = {
     "plant step (SAP)": "SapDriver",
+    "fused controller tick (FusedController._update)": "FusedController._update",
+    "joint targets (FusedController._calc_desired)": "FusedController._calc_desired",
     "compiled blocks (SymbolicVectorSystem)": "SymbolicVectorSystem",
-    "RK2 integrator": "IntegratorBase",
+    "integrator": "IntegratorBase",
     "logging": "VectorLogSink",
+    "fall check": "FallMonitor._check",
 }
 
 
@@ -42,9 +47,11 @@ def main(argv) -> int:
     if len(argv) == 2 and argv[0] == "--summarise":
         summarise(argv[1])
         return 0
-    from runner_drake.config import Scenario, with_overrides
+    from runner_drake.config import Scenario, parse_scalar, with_overrides
     from runner_drake.simulate import simulate
-    scenario = with_overrides(Scenario(), **{"push.enabled": True, "simulation.sim_time": 8.0})
+    overrides = dict(kv.split("=", 1) for kv in argv)
+    scenario = with_overrides(Scenario(), **{"push.enabled": True, "simulation.sim_time": 8.0,
+                                             **{k: parse_scalar(v) for k, v in overrides.items()}})
     for _ in range(3):
         simulate(scenario)
     return 0

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
@@ -86,62 +87,86 @@ class ReflexTrigger(LeafSystem):
         """One update: (new memory, MEMORY or ALL: ALL when an output
         changed) from the memory vector, the time (s) and ``inputs``
         (state_ports.LazyInputs with this system's input names). The
-        LeafSystem and the fused controller both run this."""
-        # Scalar Python on Python floats on purpose: this runs at every tick.
+        LeafSystem and the fused controller both run this; the rules are
+        :func:`trigger_update`."""
         cfg = self.config
-        x = memory.tolist()
-        outputs_before = x[:4]
-        acc = float(inputs.get("lateral_acc_filtered")[0])
-        vel_in = inputs.get("lateral_velocity")
-        vel = float(vel_in[0]) if vel_in is not None else 0.0
-        y = inputs.get("hip_y").tolist()
-        prev = x[PREV_Y:]
-        touchdown = False
-        for p, yi in zip(prev, y):
-            if p <= 0.0 < yi:
-                touchdown = True
-        t_off = x[T_OFF]
-        rested = t_off != t_off or t - t_off >= cfg.refractory_time    # NaN: never released
-        fast = cfg.trigger == "fast" and rested
-        if x[ACTIVE] < 0.5:
-            fire_acc = abs(acc) > cfg.acc_threshold
-            fire_vel = fast and cfg.speed_threshold > 0.0 and abs(vel) > cfg.speed_threshold
-            raw_in = (inputs.get("lateral_acc") if fast and cfg.raw_acc_threshold > 0
-                      else None)
-            use_raw = raw_in is not None
-            raw = float(raw_in[0]) if use_raw else 0.0
-            raw_time = x[RAW_TIME]
-            if use_raw and abs(raw) > cfg.raw_acc_threshold:
-                sign = 1.0 if raw > 0.0 else -1.0
-                same = raw_time == 0.0 or (raw_time > 0.0) == (sign > 0.0)
-                raw_time = (raw_time if same else 0.0) + sign * self.period
-            else:
-                raw_time = 0.0
-            x[RAW_TIME] = raw_time
-            fire_raw = use_raw and abs(raw_time) >= cfg.raw_acc_time - 1e-12
-            if fire_acc or fire_vel or fire_raw:
-                signal = acc if fire_acc else raw_time if fire_raw else vel
-                x[ACTIVE] = 1.0
-                x[DIRECTION] = math.copysign(1.0, signal) if signal != 0.0 else 0.0
-                x[T_ON] = t
-                x[T_OFF] = math.nan
-                x[FIRINGS] += 1.0
-                x[RAW_TIME] = 0.0
+        fast = cfg.trigger == "fast"
+        vel = inputs.get("lateral_velocity")
+        raw = inputs.get("lateral_acc") if fast and cfg.raw_acc_threshold > 0 else None
+        roll = inputs.get("roll") if fast else None
+        x, changed = _trigger_update_jit(
+            np.ascontiguousarray(memory, dtype=float), t,
+            float(inputs.get("lateral_acc_filtered")[0]),
+            float(vel[0]) if vel is not None else 0.0,
+            float(raw[0]) if raw is not None else 0.0, raw is not None,
+            float(roll[0]) if roll is not None else 0.0, roll is not None,
+            np.ascontiguousarray(inputs.get("hip_y"), dtype=float), fast,
+            cfg.acc_threshold, cfg.speed_threshold, cfg.raw_acc_threshold,
+            cfg.raw_acc_time, cfg.refractory_time, cfg.release_speed,
+            cfg.release_roll_deg, cfg.min_active_time, self.period)
+        return x, ALL if changed else MEMORY
+
+
+def trigger_update(memory, t, acc, vel, raw, has_raw, roll, has_roll, hip_y, fast,
+                   acc_threshold, speed_threshold, raw_acc_threshold, raw_acc_time,
+                   refractory_time, release_speed, release_roll_deg, min_active_time,
+                   period):
+    """The trigger's rules (ReflexTrigger's docstring), one update:
+    (new memory, whether [active, direction, t_on, t_off] changed).
+
+    acc: filtered lateral acceleration (m/s^2); vel: CoM lateral speed (m/s,
+    0 when not measured); raw: unfiltered lateral acceleration (m/s^2) when
+    has_raw; roll (rad) when has_roll; hip_y: y of the 4 hip oscillators;
+    fast: ``trigger: fast``. Plain scalar code, compiled by numba
+    (``_trigger_update_jit``) because it runs at every controller tick.
+    """
+    x = memory.copy()
+    touchdown = False
+    for i in range(4):
+        if x[PREV_Y + i] <= 0.0 < hip_y[i]:
+            touchdown = True
+    t_off = x[T_OFF]
+    rested = t_off != t_off or t - t_off >= refractory_time    # NaN: never released
+    quick = fast and rested
+    if x[ACTIVE] < 0.5:
+        fire_acc = abs(acc) > acc_threshold
+        fire_vel = quick and speed_threshold > 0.0 and abs(vel) > speed_threshold
+        use_raw = quick and raw_acc_threshold > 0.0 and has_raw
+        raw_time = x[RAW_TIME]
+        if use_raw and abs(raw) > raw_acc_threshold:
+            sign = 1.0 if raw > 0.0 else -1.0
+            same = raw_time == 0.0 or (raw_time > 0.0) == (sign > 0.0)
+            raw_time = (raw_time if same else 0.0) + sign * period
         else:
-            calm = abs(acc) <= cfg.acc_threshold
-            if cfg.trigger == "fast":
-                calm = calm and abs(vel) <= cfg.release_speed
-                roll_in = inputs.get("roll") if calm else None
-                if roll_in is not None:
-                    calm = abs(math.degrees(float(roll_in[0]))) <= cfg.release_roll_deg
-            long_enough = t - x[T_ON] >= cfg.min_active_time
-            if calm and long_enough and touchdown:
-                x[ACTIVE] = 0.0
-                x[T_OFF] = t
-        x[PREV_Y:] = y
-        # The outputs are functions of [active, direction, t_on, t_off].
-        changed = False
-        for a, b in zip(x[:4], outputs_before):
-            if a != b and not (a != a and b != b):              # NaN == NaN here
-                changed = True
-        return np.array(x), ALL if changed else MEMORY
+            raw_time = 0.0
+        x[RAW_TIME] = raw_time
+        fire_raw = use_raw and abs(raw_time) >= raw_acc_time - 1e-12
+        if fire_acc or fire_vel or fire_raw:
+            signal = acc if fire_acc else raw_time if fire_raw else vel
+            x[ACTIVE] = 1.0
+            x[DIRECTION] = math.copysign(1.0, signal) if signal != 0.0 else 0.0
+            x[T_ON] = t
+            x[T_OFF] = math.nan
+            x[FIRINGS] += 1.0
+            x[RAW_TIME] = 0.0
+    else:
+        calm = abs(acc) <= acc_threshold
+        if fast:
+            calm = calm and abs(vel) <= release_speed
+            if calm and has_roll:
+                calm = abs(math.degrees(roll)) <= release_roll_deg
+        long_enough = t - x[T_ON] >= min_active_time
+        if calm and long_enough and touchdown:
+            x[ACTIVE] = 0.0
+            x[T_OFF] = t
+    for i in range(4):
+        x[PREV_Y + i] = hip_y[i]
+    changed = False
+    for i in range(4):
+        a, b = x[i], memory[i]
+        if a != b and not (a != a and b != b):              # NaN == NaN here
+            changed = True
+    return x, changed
+
+
+_trigger_update_jit = numba.njit(cache=True)(trigger_update)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 from pydrake.common.value import Value
 from pydrake.multibody.math import SpatialAcceleration
@@ -93,27 +94,39 @@ def imu_signals(quaternion, alpha_W, a_W):
     """TorsoImu's (lateral_acc (m/s^2), roll_acc (rad/s^2), rpy (3, rad))
     from the torso quaternion (w, x, y, z) and its spatial acceleration in
     world: angular alpha_W and translational a_W of the torso origin (the
-    floating joint's generalized acceleration is exactly this). Scalar
-    arithmetic (the fused controller runs it at every tick); the products
-    with heading_axes(yaw) written out."""
-    w, x, y, z = quaternion.tolist()
-    rpy = rpy_from_quaternion(w, x, y, z)
-    c, s = math.cos(rpy[2]), math.sin(rpy[2])
-    ax, ay = a_W.tolist()[:2]
-    wx, wy = alpha_W.tolist()[:2]
-    return s * ax - c * ay, c * wx + s * wy, rpy
+    floating joint's generalized acceleration is exactly this). The
+    products with heading_axes(yaw) written out; compiled by numba (the
+    fused controller runs it at every tick)."""
+    lateral, roll_acc, roll, pitch, yaw = _imu_jit(
+        np.ascontiguousarray(quaternion, dtype=float),
+        np.ascontiguousarray(alpha_W, dtype=float), np.ascontiguousarray(a_W, dtype=float))
+    return lateral, roll_acc, np.array([roll, pitch, yaw])
+
+
+def _rpy_tuple(w, x, y, z):
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    w, x, y, z = w / n, x / n, y / n, z / n
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
+    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return roll, pitch, yaw
+
+
+_rpy_jit = numba.njit(cache=True)(_rpy_tuple)
+
+
+@numba.njit(cache=True)
+def _imu_jit(q, alpha_W, a_W):
+    roll, pitch, yaw = _rpy_jit(q[0], q[1], q[2], q[3])
+    c, s = math.cos(yaw), math.sin(yaw)
+    return (s * a_W[0] - c * a_W[1], c * alpha_W[0] + s * alpha_W[1], roll, pitch, yaw)
 
 
 def rpy_from_quaternion(w, x, y, z) -> np.ndarray:
     """Drake's RollPitchYaw (R = Rz(yaw) Ry(pitch) Rx(roll)) of a unit
     quaternion, by the closed form (cheaper than building a RotationMatrix;
     tests/test_sensing.py checks it against Drake away from pitch = +-90 deg)."""
-    n = math.sqrt(w * w + x * x + y * y + z * z)
-    w, x, y, z = w / n, x / n, y / n, z / n
-    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
-    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-    return np.array([roll, pitch, yaw])
+    return np.array(_rpy_tuple(float(w), float(x), float(y), float(z)))
 
 
 def butterworth_state_space(cutoff_hz: float, order: int):

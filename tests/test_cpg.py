@@ -190,3 +190,42 @@ def test_compiled_network_equals_the_python_system(n, enabled):
                                    rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(cc.GetOutputPort("x").Eval(cc_ctx), s[:n])
         np.testing.assert_allclose(cc.GetOutputPort("y").Eval(cc_ctx), s[n:])
+
+
+def test_disabled_lm_oscillators_relax_exactly_and_hips_are_unchanged():
+    from runner_drake.cpg import network_derivatives
+    cfg = CpgConfig()
+    K = coupling_matrix(cfg.coupling_trot, cfg.coupling_lambda, 8)
+    rng = np.random.default_rng(0)
+    x, y, mu = rng.normal(size=8) * 0.3, rng.normal(size=8) * 0.3, np.full(8, cfg.mu0)
+    on = network_derivatives(x, y, mu, True, cfg, K)
+    off = network_derivatives(x, y, mu, False, cfg, K)
+    np.testing.assert_array_equal(off[4:8], -cfg.lm_rest_rate * x[4:])
+    np.testing.assert_array_equal(off[12:], -cfg.lm_rest_rate * y[4:])
+    np.testing.assert_array_equal(off[:4], on[:4])
+    np.testing.assert_array_equal(off[8:12], on[8:12])
+
+
+def test_heun_steps_are_drakes_rk2():
+    """cpg.heun_hopf_steps (the fused controller's integrator) against
+    Drake's RungeKutta2Integrator on the Python network, one 2 ms step."""
+    from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
+    from runner_drake.cpg import heun_hopf_steps, network_derivatives
+    cfg = CpgConfig()
+    net = HopfNetwork(cfg, 4)
+    sim = Simulator(net)
+    ApplySimulatorConfig(SimulatorConfig(integration_scheme="runge_kutta2",
+                                         max_step_size=0.002, use_error_control=False), sim)
+    ctx = sim.get_mutable_context()
+    net.GetInputPort("mu").FixValue(ctx, np.full(4, cfg.mu0))
+    s0 = ctx.get_continuous_state_vector().CopyToVector()
+    sim.AdvanceTo(0.002)
+    K = coupling_matrix(cfg.coupling_trot, cfg.coupling_lambda, 4)
+    k1 = network_derivatives(s0[:4], s0[4:], np.full(4, cfg.mu0), False, cfg, K)
+    s, end = heun_hopf_steps(s0, k1, np.full(4, cfg.mu0), K, cfg.a, cfg.b, cfg.tau,
+                             cfg.stance_frequency, cfg.swing_frequency, 0.0,
+                             cfg.lm_rest_rate, np.array([0.002]))
+    np.testing.assert_allclose(s, ctx.get_continuous_state_vector().CopyToVector(),
+                               rtol=0, atol=1e-15)
+    np.testing.assert_allclose(end, network_derivatives(s[:4], s[4:], np.full(4, cfg.mu0),
+                                                        False, cfg, K), rtol=0, atol=0)
