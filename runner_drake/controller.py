@@ -92,6 +92,9 @@ def _common_step(a: float, b: float) -> float:
                           fa.denominator * fb.denominator))
 
 
+_MISSING = object()
+
+
 def _memory(block: str) -> str:
     """The layout name of a block's memory."""
     return f"{block}.memory"
@@ -328,14 +331,12 @@ class _Signals:
         self._kinematics = False
 
     def get(self, name):
-        try:
-            return self._values[name]
-        except KeyError:
-            c = self._c
-            sl = c.layout.get(name)
+        value = self._values.get(name, _MISSING)
+        if value is _MISSING:
+            sl = self._c.layout.get(name)
             value = self._old[sl] if sl is not None else getattr(self, "_" + name)()
             self._values[name] = value
-            return value
+        return value
 
     # --- plant -----------------------------------------------------------
     def _state(self):

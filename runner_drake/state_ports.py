@@ -70,12 +70,11 @@ class LazyInputs:
         self._values = {}
 
     def get(self, name):
-        try:
+        if name in self._values:
             return self._values[name]
-        except KeyError:
-            source = self._sources.get(name)
-            value = self._values[name] = None if source is None else source()
-            return value
+        source = self._sources.get(name)
+        value = self._values[name] = None if source is None else source()
+        return value
 
 
 class PortInputs(LazyInputs):
@@ -89,11 +88,10 @@ class PortInputs(LazyInputs):
         self._values = {}
 
     def get(self, name):
-        try:
+        if name in self._values:
             return self._values[name]
-        except KeyError:
-            port = self._system.GetInputPort(name)
-            context = self._context
-            value = port.Eval(context) if port.HasValue(context) else None
-            self._values[name] = value
-            return value
+        port = self._system.GetInputPort(name)
+        context = self._context
+        value = port.Eval(context) if port.HasValue(context) else None
+        self._values[name] = value
+        return value
