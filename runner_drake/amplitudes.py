@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
@@ -80,7 +81,6 @@ class HipAmplitude(LeafSystem):
         super().__init__()
         self.mu0 = mu0
         self.mu_stepping = adapted_mu(mu0, hip_amplitude0, min_hip_amplitude)
-        self._mu0_list = [float(mu0)] * 4
         self.reflex_port = self.DeclareVectorInputPort("reflex_state", 4)
         self.x_port = self.DeclareVectorInputPort("cpg_x", 8)
         x0 = np.concatenate([np.full(8, mu0), np.zeros(4)])
@@ -97,17 +97,12 @@ class HipAmplitude(LeafSystem):
 
     def step(self, memory, t: float, inputs):
         """One update: (new memory, MEMORY or ALL); see ReflexTrigger.step."""
-        s = np.array(memory, dtype=float)
-        active = inputs.get("reflex_state")[0] > 0.5
-        x = inputs.get("cpg_x")[:4]
-        if not active and s[:4].tolist() == self._mu0_list:
-            np.copyto(s[8:], x, where=x != 0.0)      # idle: track x only
-            return s, MEMORY
-        target = self.mu_stepping if active else self.mu0
-        crossed = np.sign(x) != np.sign(s[8:])
-        s[:4] = np.where(crossed, target, s[:4])
-        s[8:] = np.where(x == 0.0, s[8:], x)
-        return s, ALL
+        s, changed = _hip_update_jit(
+            np.ascontiguousarray(memory, dtype=float),
+            inputs.get("reflex_state")[0] > 0.5,
+            np.ascontiguousarray(inputs.get("cpg_x")[:4], dtype=float),
+            self.mu0, self.mu_stepping)
+        return s, ALL if changed else MEMORY
 
 
 class KneeAmplitude(LeafSystem):
@@ -144,7 +139,6 @@ class KneeAmplitude(LeafSystem):
         self.feet = [plant.GetBodyByName(f"{leg}_foot", model) for leg in LEGS]
         self.geometry = geometry
         self.a_k0 = knee_amplitude0
-        self._a_k0_list = [float(knee_amplitude0)] * 4
         self.hip_scale = hip_scale
         self.swing_time = swing_time
         # Roll is positive right side down: it drops the right feet.
@@ -192,25 +186,76 @@ class KneeAmplitude(LeafSystem):
         """One update: (new memory, MEMORY or ALL); see ReflexTrigger.step.
         ``feet_position()`` gives the (4, 3) foot centres in world (m), read
         only when a foot lifts while stepping."""
-        s = np.array(memory, dtype=float)
         active = inputs.get("reflex_state")[0] > 0.5
-        y = inputs.get("cpg_y")[:4]
-        if not active and s[:4].tolist() == self._a_k0_list and not s[8:].any():
-            s[4:8] = y                                # idle: track y only
-            return s, MEMORY
-        lift = (s[4:8] > 0.0) & (y <= 0.0)
-        if np.any(lift):
-            if active:
-                roll_acc = float(inputs.get("roll_acc")[0])
-                mu = inputs.get("mu")
-                l_c = support_line_distances(feet_position())
-                for i in np.where(lift)[0]:
-                    s[i], s[8 + i] = self.amplitude_for(i, roll_acc, l_c[i], mu[i])
-            else:
-                s[:4] = np.where(lift, self.a_k0, s[:4])
-                s[8:] = np.where(lift, 0.0, s[8:])
-        s[4:8] = y
-        return s, ALL
+        y = np.ascontiguousarray(inputs.get("cpg_y")[:4], dtype=float)
+        s, what = _knee_update_jit(np.ascontiguousarray(memory, dtype=float), active, y,
+                                   self.a_k0)
+        if what == _KNEE_LIFT:
+            # A foot lifts while stepping: Eqs. 11-13 for each such leg.
+            roll_acc = float(inputs.get("roll_acc")[0])
+            mu = inputs.get("mu")
+            l_c = support_line_distances(feet_position())
+            for i in np.where((memory[4:8] > 0.0) & (y <= 0.0))[0]:
+                s[i], s[8 + i] = self.amplitude_for(i, roll_acc, l_c[i], mu[i])
+        return s, MEMORY if what == _KNEE_IDLE else ALL
+
+
+def hip_update(memory, active, x_hip, mu0, mu_stepping):
+    """HipAmplitude's rule, one update: (new memory [mu (8), previous hip x
+    (4)], whether mu changed). Idle with every hip at mu0: only the x memory
+    moves. Otherwise a hip's mu becomes the target (mu_stepping while
+    active, else mu0) where its x changed sign. A zero x keeps the memory.
+    Scalar code compiled by numba (``_hip_update_jit``): it runs every tick."""
+    s = memory.copy()
+    idle = not active
+    for i in range(4):
+        if s[i] != mu0:
+            idle = False
+    changed = False
+    if not idle:
+        target = mu_stepping if active else mu0
+        for i in range(4):
+            if np.sign(x_hip[i]) != np.sign(s[8 + i]) and s[i] != target:
+                s[i] = target
+                changed = True
+    for i in range(4):
+        if x_hip[i] != 0.0:
+            s[8 + i] = x_hip[i]
+    return s, changed
+
+
+_hip_update_jit = numba.njit(cache=True)(hip_update)
+
+_KNEE_IDLE, _KNEE_DONE, _KNEE_LIFT = 0, 1, 2
+
+
+def knee_update(memory, active, y_hip, a_k0):
+    """KneeAmplitude's rule without the Eqs. 11-13 part, one update: (new
+    memory [A_k (4), previous hip y (4), h_c (4)], what): _KNEE_IDLE (idle,
+    nothing to undo: only the y memory moves), _KNEE_DONE (feet that lift
+    while idle get A_k0 back and h_c 0), or _KNEE_LIFT (a foot lifts while
+    stepping: the caller applies Eqs. 11-13 to those legs). Compiled by
+    numba (``_knee_update_jit``)."""
+    s = memory.copy()
+    idle = not active
+    for i in range(4):
+        if s[i] != a_k0 or s[8 + i] != 0.0:
+            idle = False
+    what = _KNEE_IDLE if idle else _KNEE_DONE
+    if not idle:
+        for i in range(4):
+            if s[4 + i] > 0.0 and y_hip[i] <= 0.0:          # lifts now
+                if active:
+                    what = _KNEE_LIFT
+                else:
+                    s[i] = a_k0
+                    s[8 + i] = 0.0
+    for i in range(4):
+        s[4 + i] = y_hip[i]
+    return s, what
+
+
+_knee_update_jit = numba.njit(cache=True)(knee_update)
 
 
 def support_line_distances(feet) -> np.ndarray:

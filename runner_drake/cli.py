@@ -267,7 +267,8 @@ def cmd_bench(args) -> int:
     scenario = _scenario(args)
     result = benchmark(repeats=args.repeats, sim_time=args.sim_time or 8.0, base=scenario)
     _emit(result, args, ["trot_rtf", "push_rtf", "plant_only_rtf", "overhead_ratio",
-                         "time_step", "contact_approximation", "repeats"])
+                         "idle_controller_overhead_ratio", "time_step",
+                         "contact_approximation", "repeats"])
     return 0
 
 

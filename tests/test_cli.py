@@ -83,3 +83,6 @@ def test_bench_reports_the_speed_keys(tmp_path):
                 "contact_approximation", "controller_period"):
         assert key in result
     assert result["plant_only_rtf"] > 0 and result["overhead_ratio"] > 0
+    # The floor: the diagram with a controller that does no work (fused).
+    assert result["implementation"] == "fused"
+    assert result["idle_controller_overhead_ratio"] > 0

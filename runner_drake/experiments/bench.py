@@ -3,7 +3,9 @@
 The plant-only baseline replays the joint targets of a closed-loop run
 through a compiled Drake source (``TrajectorySource`` of a first-order-hold
 ``PiecewisePolynomial``), so no Python runs per step: the difference is the
-controller's cost. Timing belongs here, never in the tests.
+controller's cost. The idle-controller run is the closed-loop diagram with a
+controller that does no work: the floor of the overhead ratio. Timing
+belongs here, never in the tests.
 """
 
 from __future__ import annotations
@@ -59,6 +61,32 @@ def plant_only_wall_time(scenario: Scenario, desired_log) -> float:
     return time.perf_counter() - wall0
 
 
+def idle_controller_wall_time(scenario: Scenario, desired_log) -> float | None:
+    """Wall time of the closed-loop diagram (logs, fall check and all) with
+    the fused controller doing no work: its tick does nothing and its targets
+    are ``desired_log`` looked up per step. What the diagram and two Python
+    callbacks per tick cost before any controller arithmetic: the floor of
+    the overhead ratio. None for the block-diagram implementations."""
+    if scenario.simulation.implementation != "fused":
+        return None
+    from .. import controller as ctl
+    t, data = desired_log
+    traj = PiecewisePolynomial.FirstOrderHold(t, data)
+
+    class IdleController(ctl.FusedController):
+        def _update(self, context, discrete_state):
+            pass
+
+        def _calc_desired(self, context, output):
+            output.SetFromVector(traj.value(context.get_time()).ravel())
+
+    real, ctl.FusedController = ctl.FusedController, IdleController
+    try:
+        return simulate(scenario).summary["wall_time"]
+    finally:
+        ctl.FusedController = real
+
+
 def benchmark(repeats: int = 3, sim_time: float = 8.0, base: Scenario | None = None) -> dict:
     """Medians over ``repeats`` runs of the default trot and push experiments
     and of the plant-only replay of the push."""
@@ -68,11 +96,12 @@ def benchmark(repeats: int = 3, sim_time: float = 8.0, base: Scenario | None = N
     # The replay needs the targets at every plant step: one untimed run.
     _, summary, desired = closed_loop(
         with_overrides(push, **{"simulation.log_period": 0.0}))
-    trot_walls, push_walls, plant_walls = [], [], []
+    trot_walls, push_walls, plant_walls, idle_walls = [], [], [], []
     for _ in range(repeats):
         trot_walls.append(closed_loop(trot)[0])
         push_walls.append(closed_loop(push)[0])
         plant_walls.append(plant_only_wall_time(push, desired))
+        idle_walls.append(idle_controller_wall_time(push, desired))
     push_sim_time = float(desired[0][-1])
     med = statistics.median
     return dict(
@@ -80,6 +109,9 @@ def benchmark(repeats: int = 3, sim_time: float = 8.0, base: Scenario | None = N
         push_rtf=push_sim_time / med(push_walls),
         plant_only_rtf=push_sim_time / med(plant_walls),
         overhead_ratio=med(push_walls) / med(plant_walls),
+        # The same diagram with a controller that does no work (fused only).
+        idle_controller_overhead_ratio=(
+            med(idle_walls) / med(plant_walls) if idle_walls[0] is not None else None),
         time_step=base.plant.time_step,
         controller_period=base.simulation.controller_period or base.plant.time_step,
         implementation=base.simulation.implementation,
@@ -90,5 +122,6 @@ def benchmark(repeats: int = 3, sim_time: float = 8.0, base: Scenario | None = N
         push_sim_time=push_sim_time,
         push_fell=summary["fell"],
         repeats=repeats,
-        wall_times=dict(trot=trot_walls, push=push_walls, plant_only=plant_walls),
+        wall_times=dict(trot=trot_walls, push=push_walls, plant_only=plant_walls,
+                        idle_controller=idle_walls),
     )
