@@ -190,14 +190,18 @@ class KneeAmplitude(LeafSystem):
         y = np.ascontiguousarray(inputs.get("cpg_y")[:4], dtype=float)
         s, what = _knee_update_jit(np.ascontiguousarray(memory, dtype=float), active, y,
                                    self.a_k0)
-        if what == _KNEE_LIFT:
-            # A foot lifts while stepping: Eqs. 11-13 for each such leg.
-            roll_acc = float(inputs.get("roll_acc")[0])
-            mu = inputs.get("mu")
-            l_c = support_line_distances(feet_position())
-            for i in np.where((memory[4:8] > 0.0) & (y <= 0.0))[0]:
-                s[i], s[8 + i] = self.amplitude_for(i, roll_acc, l_c[i], mu[i])
-        return s, MEMORY if what == _KNEE_IDLE else ALL
+        if what == KNEE_LIFT:
+            self.lift(s, memory, y, inputs, feet_position)
+        return s, MEMORY if what == KNEE_IDLE else ALL
+
+    def lift(self, s, memory, y, inputs, feet_position) -> None:
+        """Eqs. 11-13 for each leg whose foot lifts while stepping (its hip y
+        crossed from > 0 in ``memory`` to <= 0 in ``y``), into ``s``."""
+        roll_acc = float(inputs.get("roll_acc")[0])
+        mu = inputs.get("mu")
+        l_c = support_line_distances(feet_position())
+        for i in np.where((memory[4:8] > 0.0) & (y <= 0.0))[0]:
+            s[i], s[8 + i] = self.amplitude_for(i, roll_acc, l_c[i], mu[i])
 
 
 def hip_update(memory, active, x_hip, mu0, mu_stepping):
@@ -226,14 +230,14 @@ def hip_update(memory, active, x_hip, mu0, mu_stepping):
 
 _hip_update_jit = numba.njit(cache=True)(hip_update)
 
-_KNEE_IDLE, _KNEE_DONE, _KNEE_LIFT = 0, 1, 2
+KNEE_IDLE, KNEE_DONE, KNEE_LIFT = 0, 1, 2
 
 
 def knee_update(memory, active, y_hip, a_k0):
     """KneeAmplitude's rule without the Eqs. 11-13 part, one update: (new
-    memory [A_k (4), previous hip y (4), h_c (4)], what): _KNEE_IDLE (idle,
-    nothing to undo: only the y memory moves), _KNEE_DONE (feet that lift
-    while idle get A_k0 back and h_c 0), or _KNEE_LIFT (a foot lifts while
+    memory [A_k (4), previous hip y (4), h_c (4)], what): KNEE_IDLE (idle,
+    nothing to undo: only the y memory moves), KNEE_DONE (feet that lift
+    while idle get A_k0 back and h_c 0), or KNEE_LIFT (a foot lifts while
     stepping: the caller applies Eqs. 11-13 to those legs). Compiled by
     numba (``_knee_update_jit``)."""
     s = memory.copy()
@@ -241,12 +245,12 @@ def knee_update(memory, active, y_hip, a_k0):
     for i in range(4):
         if s[i] != a_k0 or s[8 + i] != 0.0:
             idle = False
-    what = _KNEE_IDLE if idle else _KNEE_DONE
+    what = KNEE_IDLE if idle else KNEE_DONE
     if not idle:
         for i in range(4):
             if s[4 + i] > 0.0 and y_hip[i] <= 0.0:          # lifts now
                 if active:
-                    what = _KNEE_LIFT
+                    what = KNEE_LIFT
                 else:
                     s[i] = a_k0
                     s[8 + i] = 0.0

@@ -64,6 +64,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 from pydrake.common.value import Value
 from pydrake.multibody.math import SpatialAcceleration
@@ -79,6 +80,8 @@ from .frames import LATERAL_AXIS, LEGS
 from .joints import JointMapping, _targets_float, joint_targets
 from .sensing import imu_signals
 from .state_ports import ALL, UNCHANGED
+from .amplitudes import KNEE_IDLE, KNEE_LIFT, _hip_update_jit, _knee_update_jit
+from .reflex import _trigger_update_jit
 from .zmp import ZmpEstimator, centre_of_pressure
 
 _BLOCKS = ("reflex_trigger", "lateral_step_planner", "hip_amplitude", "knee_amplitude")
@@ -189,8 +192,24 @@ class FusedController(LeafSystem):
         self._mu = L.get("mu")
         self._enable = L.get("lm_enable")
         self._derivative = L["cpg_derivative"]
-        self._block_slots = [(name, self.blocks[name], L[_memory(name)], self.outputs[name])
-                             for name in self.outputs]
+        self._slots = {name: (name, self.blocks[name], L[_memory(name)], self.outputs[name])
+                       for name in self.outputs}
+        self._filter_at = np.array([L["filter"].start, L["filter"].stop - L["filter"].start,
+                                    L["lateral_acc_filtered"].start])
+        self._hip_y = slice(L["cpg_y"].start, L["cpg_y"].start + 4)
+        if self.reflex_on:
+            def at(name):
+                return [L[name].start, L[name].stop - L[name].start]
+            self._offsets = np.array(
+                at("filter") + [L["lateral_acc_filtered"].start]
+                + at(_memory("reflex_trigger")) + [L["cpg_y"].start]
+                + at(_memory("hip_amplitude")) + [L["reflex_state"].start, L["cpg_x"].start]
+                + at(_memory("knee_amplitude")))
+            trigger = self.blocks["reflex_trigger"]
+            self._trigger_params = np.array(trigger.params)
+            hip = self.blocks["hip_amplitude"]
+            self._hip_params = (hip.mu0, hip.mu_stepping)
+            self._knee_a_k0 = self.blocks["knee_amplitude"].a_k0
 
         # Ports.
         self.state_port = self.DeclareVectorInputPort("state", self.nq + nv)
@@ -223,24 +242,13 @@ class FusedController(LeafSystem):
         t = context.get_time()
         old = context.get_discrete_state(0).get_value()
         new = old.copy()
-        L = self.layout
         if round(t / self.h) % self.ratio == 0:
             signals = _Signals(self, context, old)
-            xf = self.f_A @ old[L["filter"]] + self.f_B * signals.get("lateral_acc")[0]
-            new[L["filter"]] = xf
-            new[L["lateral_acc_filtered"]] = self.f_C @ xf
-            for name, block, memory_slice, outputs in self._block_slots:
-                memory = old[memory_slice]
-                if name == "knee_amplitude":
-                    memory, what = block.step(memory, t, signals,
-                                              lambda: signals.get("feet_position"))
-                else:
-                    memory, what = block.step(memory, t, signals)
-                if what != UNCHANGED:
-                    new[memory_slice] = memory
-                    if what == ALL:
-                        for out, fn in outputs:
-                            new[out] = fn(memory)
+            if self.reflex_on:
+                self._logic(t, old, new, signals)
+            else:
+                _filter_step(self.f_A, self.f_B, self.f_C, old, new, self._filter_at,
+                             signals.get("lateral_acc")[0])
         # The Hopf state over the next plant step, driven by the new mu and
         # lm_enable (Heun's RK2, as the block diagram's integrator).
         s = old[self._cpg]
@@ -257,6 +265,40 @@ class FusedController(LeafSystem):
         new[self._cpg] = s
         new[self._derivative] = derivative
         discrete_state.set_value(0, new)
+
+    def _logic(self, t, old, new, signals):
+        """The filter and the four blocks at a controller tick. The filter,
+        trigger, hip and knee rules run in one compiled call (the same
+        kernels their LeafSystems' steps run); the Eqs. 11-13 part of the
+        knee and the planner in Python, as in their steps."""
+        trigger = self.blocks["reflex_trigger"]
+        vel = signals.get("lateral_velocity")[0]
+        lateral_acc = signals.get("lateral_acc")[0]
+        roll = signals.get("roll")[0]
+        trigger_changed, hip_changed, knee_what = _logic_kernel(
+            old, new, self._offsets, self.f_A, self.f_B, self.f_C, t, lateral_acc, vel,
+            lateral_acc if trigger.uses_raw else 0.0, trigger.uses_raw,
+            roll if trigger.fast else 0.0, trigger.fast, trigger.fast,
+            self._trigger_params, self._hip_params[0], self._hip_params[1],
+            self._knee_a_k0)
+        for name, changed in (("reflex_trigger", trigger_changed),
+                              ("hip_amplitude", hip_changed),
+                              ("knee_amplitude", knee_what != KNEE_IDLE)):
+            if changed:
+                _, block, memory_slice, outputs = self._slots[name]
+                memory = new[memory_slice]
+                if name == "knee_amplitude" and knee_what == KNEE_LIFT:
+                    block.lift(memory, old[memory_slice], old[self._hip_y], signals,
+                               lambda: signals.get("feet_position"))
+                for out, fn in outputs:
+                    new[out] = fn(memory)
+        _, planner, memory_slice, outputs = self._slots["lateral_step_planner"]
+        memory, what = planner.step(old[memory_slice], t, signals)
+        if what != UNCHANGED:
+            new[memory_slice] = memory
+            if what == ALL:
+                for out, fn in outputs:
+                    new[out] = fn(memory)
 
     def _calc_desired(self, context, output):
         # joints.joint_targets' compiled kernel, called directly: every
@@ -282,6 +324,47 @@ class FusedController(LeafSystem):
             signals = _Signals(self, context, context.get_discrete_state(0).get_value())
             output.SetFromVector(signals.get(name))
         return calc
+
+
+@numba.njit(cache=True)
+def _filter_step(A, B, C, old, new, at, u):
+    """The lateral filter's ZOH step x+ = A x + B u and its output C x+, in
+    the state vector (``at``: filter start, order, output index)."""
+    start, order, out = at[0], at[1], at[2]
+    y = 0.0
+    for i in range(order):
+        v = 0.0
+        for j in range(order):
+            v += A[i, j] * old[start + j]
+        new[start + i] = v + B[i] * u          # numpy's order: A @ x + B u
+    for i in range(order):
+        y += C[i] * new[start + i]
+    new[out] = y
+
+
+@numba.njit(cache=True)
+def _logic_kernel(old, new, off, A, B, C, t, lateral_acc, vel, raw, has_raw, roll,
+                  has_roll, fast, trigger_params, mu0, mu_stepping, a_k0):
+    """The filter, trigger, hip and knee rules of one tick, reading the state
+    before it (``old``) and writing their memories into ``new`` (``off``:
+    offsets in the layout). Returns (trigger outputs changed, hip mu
+    changed, knee result): the caller writes the changed blocks' outputs."""
+    laf, trig, n_trig, cpg_y = off[2], off[3], off[4], off[5]
+    hip, n_hip, reflex, cpg_x, knee, n_knee = off[6], off[7], off[8], off[9], off[10], off[11]
+    _filter_step(A, B, C, old, new, off[:3], lateral_acc)
+    p = trigger_params
+    x, trigger_changed = _trigger_update_jit(
+        old[trig:trig + n_trig], t, old[laf], vel, raw, has_raw, roll, has_roll,
+        old[cpg_y:cpg_y + 4], fast, p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8])
+    new[trig:trig + n_trig] = x
+    active = old[reflex] > 0.5
+    s, hip_changed = _hip_update_jit(old[hip:hip + n_hip], active, old[cpg_x:cpg_x + 4],
+                                     mu0, mu_stepping)
+    new[hip:hip + n_hip] = s
+    k, knee_what = _knee_update_jit(old[knee:knee + n_knee], active, old[cpg_y:cpg_y + 4],
+                                    a_k0)
+    new[knee:knee + n_knee] = k
+    return trigger_changed, hip_changed, knee_what
 
 
 def fused_controller(scenario: Scenario, plant, model, geometry, index):

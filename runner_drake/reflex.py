@@ -60,6 +60,13 @@ class ReflexTrigger(LeafSystem):
         super().__init__()
         self.config = config
         self.period = period
+        self.fast = config.trigger == "fast"
+        self.uses_raw = self.fast and config.raw_acc_threshold > 0
+        #: trigger_update's thresholds, in its argument order.
+        self.params = (config.acc_threshold, config.speed_threshold,
+                       config.raw_acc_threshold, config.raw_acc_time,
+                       config.refractory_time, config.release_speed,
+                       config.release_roll_deg, config.min_active_time, period)
         self.acc_port = self.DeclareVectorInputPort("lateral_acc_filtered", 1)
         self.vel_port = self.DeclareVectorInputPort("lateral_velocity", 1)
         self.hip_y_port = self.DeclareVectorInputPort("hip_y", 4)
@@ -89,21 +96,16 @@ class ReflexTrigger(LeafSystem):
         (state_ports.LazyInputs with this system's input names). The
         LeafSystem and the fused controller both run this; the rules are
         :func:`trigger_update`."""
-        cfg = self.config
-        fast = cfg.trigger == "fast"
         vel = inputs.get("lateral_velocity")
-        raw = inputs.get("lateral_acc") if fast and cfg.raw_acc_threshold > 0 else None
-        roll = inputs.get("roll") if fast else None
+        raw = inputs.get("lateral_acc") if self.uses_raw else None
+        roll = inputs.get("roll") if self.fast else None
         x, changed = _trigger_update_jit(
             np.ascontiguousarray(memory, dtype=float), t,
             float(inputs.get("lateral_acc_filtered")[0]),
             float(vel[0]) if vel is not None else 0.0,
             float(raw[0]) if raw is not None else 0.0, raw is not None,
             float(roll[0]) if roll is not None else 0.0, roll is not None,
-            np.ascontiguousarray(inputs.get("hip_y"), dtype=float), fast,
-            cfg.acc_threshold, cfg.speed_threshold, cfg.raw_acc_threshold,
-            cfg.raw_acc_time, cfg.refractory_time, cfg.release_speed,
-            cfg.release_roll_deg, cfg.min_active_time, self.period)
+            np.ascontiguousarray(inputs.get("hip_y"), dtype=float), self.fast, *self.params)
         return x, ALL if changed else MEMORY
 
 
