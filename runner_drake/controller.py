@@ -6,10 +6,15 @@ ten Python callbacks at every 2 ms tick (one per block update and per
 Python output the others read), a symbolic evaluation of the Hopf network
 and the joint map at each RK2 stage, and the integrator's bookkeeping for
 the continuous CPG state; together about twice the plant's own cost
-(``benchmarks/``). ``FusedController`` runs the *same* block objects (their
-``step`` functions, cpg.network_derivatives, joints.joint_targets,
-sensing.imu_signals, the filter's matrices) inside one periodic discrete
-update and one output, so a tick costs two Python callbacks.
+(``benchmarks/``). ``FusedController`` runs the *same* rules inside one
+periodic discrete update and one output, so a tick costs two Python
+callbacks. The rules that run at every tick are scalar functions compiled
+by numba, each the one home of its block's logic and run by that block's
+LeafSystem too: the filter step (the discretised LinearSystem's matrices),
+reflex.trigger_update, amplitudes.hip_update and knee_update (here in one
+compiled call, ``_logic_kernel``), sensing.imu_signals, cpg.hopf_rates and
+heun_hopf_steps, and joints._targets_source; the planner's step and the
+knee's Eqs. 11-13 (KneeAmplitude.lift) run as Python, as in their blocks.
 
 Semantics are the block diagram's, exactly:
 

@@ -72,6 +72,15 @@ def test_diagram_dot_without_graphviz(tmp_path):
     assert bad.returncode == 2 and "suffix" in bad.stderr
 
 
+def test_diagram_draws_the_blocks_by_default_and_the_fused_system_on_request(tmp_path):
+    blocks, fused = tmp_path / "blocks.dot", tmp_path / "fused.dot"
+    assert _cli("diagram", "--out", str(blocks)).returncode == 0
+    assert _cli("diagram", "--fused", "--out", str(fused)).returncode == 0
+    blocks, fused = blocks.read_text(), fused.read_text()
+    assert "reflex_trigger" in blocks and "fused_controller" not in blocks
+    assert "fused_controller" in fused and "reflex_trigger" not in fused
+
+
 def test_replay_html_opens_offline(tmp_path):
     from runner_drake.visual import simulate_with_replay
     s = with_overrides(Scenario(), **{"push.enabled": True, "push.start": 0.3,
