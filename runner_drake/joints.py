@@ -36,26 +36,12 @@ def limit_pd_force(q_d, v_d, q, v, kp, kd, limit):
 
 
 class _FloatOps:
-    """Scalar operations on floats (the Python JointMapping)."""
-    sqrt = staticmethod(math.sqrt)
-    abs = staticmethod(abs)
-    acos = staticmethod(math.acos)
-
-    @staticmethod
-    def select(cond, a, b):
-        return a if cond else b
-
-    @staticmethod
-    def clip(v, lo, hi):
-        return min(max(v, lo), hi)
-
-    @staticmethod
-    def between(v, lo, hi):
-        return lo < v < hi
+    """Float arithmetic: joint_targets and crouch_angles run the source's
+    numba-compiled float variant (the operations are ``_FLOAT`` below)."""
 
 
 class _SymbolicOps:
-    """The same operations on pydrake.symbolic expressions
+    """The operations on pydrake.symbolic expressions
     (CompiledJointMapping traces joint_targets with them)."""
 
     @staticmethod
