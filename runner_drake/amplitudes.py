@@ -179,8 +179,9 @@ class KneeAmplitude(LeafSystem):
 
     def _feet(self, state):
         """(4, 3) foot centres in world (m) from the plant state."""
+        from .sensing import foot_positions
         self.plant.SetPositionsAndVelocities(self._ctx, state)
-        return np.array([f.EvalPoseInWorld(self._ctx).translation() for f in self.feet])
+        return foot_positions(self._ctx, self.feet)
 
     def step(self, memory, t: float, inputs, feet_position):
         """One update: (new memory, MEMORY or ALL); see ReflexTrigger.step.

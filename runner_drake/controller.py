@@ -83,7 +83,7 @@ from .cpg import (coupling_matrix, heun_hopf_steps, initial_oscillator_state,
                   network_derivatives)
 from .frames import LATERAL_AXIS, LEGS
 from .joints import JointMapping, _targets_float, joint_targets
-from .sensing import imu_signals
+from .sensing import foot_positions, imu_signals
 from .state_ports import ALL, UNCHANGED
 from .amplitudes import KNEE_IDLE, KNEE_LIFT, _hip_update_jit, _knee_update_jit
 from .reflex import _trigger_update_jit
@@ -175,11 +175,9 @@ class FusedController(LeafSystem):
         parts = [("cpg_x", s0[:n]), ("cpg_y", s0[n:]),
                  ("cpg_derivative", self._f(s0, self._mu0, False)),
                  ("filter", np.zeros(order)), ("lateral_acc_filtered", np.zeros(1))]
-        self.outputs = {}          # block -> [(output slice, fn)]
         for name in _BLOCKS if self.reflex_on else ():
             spec = self.blocks[name].outputs
             parts.append((_memory(name), spec.memory0))
-            self.outputs[name] = []
             for out, (size, fn) in spec.spec.items():
                 parts.append((out, np.asarray(fn(spec.memory0), float).reshape(size)))
         self.layout = {}
@@ -188,17 +186,21 @@ class FusedController(LeafSystem):
         for name, value in parts:
             self.layout[name] = slice(start, start + len(value))
             start += len(value)
-        for name in self.outputs:
-            self.outputs[name] = [(self.layout[out], fn) for out, (_, fn)
-                                  in self.blocks[name].outputs.spec.items()]
         x0 = np.concatenate([v for _, v in parts])
         L = self.layout
         self._cpg = slice(L["cpg_x"].start, L["cpg_y"].stop)
         self._mu = L.get("mu")
         self._enable = L.get("lm_enable")
         self._derivative = L["cpg_derivative"]
-        self._slots = {name: (name, self.blocks[name], L[_memory(name)], self.outputs[name])
-                       for name in self.outputs}
+        # The block outputs the joint map reads, in _targets_source's order.
+        self._mapping_inputs = tuple(L[k] for k in (
+            "mu", "knee_amplitude", "lm_slide_amplitude", "lm_foot_offset", "leg_hold",
+            "lm_gain", "lm_force_limit")) if self.reflex_on else ()
+        self._body_drop = L["body_drop"].start if self.reflex_on else None
+        # block -> (block, memory slice, [(output slice, fn)])
+        self._slots = {name: (block, L[_memory(name)],
+                              [(L[out], fn) for out, (_, fn) in block.outputs.spec.items()])
+                       for name, block in self.blocks.items()}
         self._filter_at = np.array([L["filter"].start, L["filter"].stop - L["filter"].start,
                                     L["lateral_acc_filtered"].start])
         self._hip_y = slice(L["cpg_y"].start, L["cpg_y"].start + 4)
@@ -290,14 +292,14 @@ class FusedController(LeafSystem):
                               ("hip_amplitude", hip_changed),
                               ("knee_amplitude", knee_what != KNEE_IDLE)):
             if changed:
-                _, block, memory_slice, outputs = self._slots[name]
+                block, memory_slice, outputs = self._slots[name]
                 memory = new[memory_slice]
                 if name == "knee_amplitude" and knee_what == KNEE_LIFT:
                     block.lift(memory, old[memory_slice], old[self._hip_y], signals,
                                lambda: signals.get("feet_position"))
                 for out, fn in outputs:
                     new[out] = fn(memory)
-        _, planner, memory_slice, outputs = self._slots["lateral_step_planner"]
+        planner, memory_slice, outputs = self._slots["lateral_step_planner"]
         memory, what = planner.step(old[memory_slice], t, signals)
         if what != UNCHANGED:
             new[memory_slice] = memory
@@ -308,17 +310,16 @@ class FusedController(LeafSystem):
     def _calc_desired(self, context, output):
         # joints.joint_targets' compiled kernel, called directly: every
         # argument is already a float64 view of the state vector.
-        n, L, m = self.n, self.layout, self.mapping
+        n, m = self.n, self.mapping
         x = context.get_discrete_state(0).get_value()
-        s, ds = x[self._cpg], x[L["cpg_derivative"]]
+        s, ds = x[self._cpg], x[self._derivative]
         if self.reflex_on:
             plant_state = self.state_port.Eval(context)
+            blocks = [x[sl] for sl in self._mapping_inputs]
             out = _targets_float(
                 m.kernel_constants, m.hip_scale, m.unit, s[:n], s[n:], ds[:n], ds[n:],
-                x[L["mu"]], x[L["knee_amplitude"]], x[L["lm_slide_amplitude"]],
-                x[L["lm_foot_offset"]], x[L["leg_hold"]], x[L["lm_gain"]],
-                x[L["lm_force_limit"]], plant_state[self._lm_rows],
-                float(x[L["body_drop"]][0]), True, True, True, True, False, self._out)
+                *blocks, plant_state[self._lm_rows], float(x[self._body_drop]), True, True,
+                True, True, False, self._out)
         else:
             out = joint_targets(m, s[:n], s[n:], ds[:n], ds[n:], m._mu0, m._a_k0,
                                 m._zero4, m._zero4, None, None, None, np.zeros(8))
@@ -405,8 +406,8 @@ def fused_controller(scenario: Scenario, plant, model, geometry, index):
 
 class _Signals:
     """The plant and controller signals of one tick, by the block ports'
-    names, each computed on first use (the state_ports.LazyInputs interface
-    the blocks' ``step`` functions read). Controller signals are the values
+    names, each computed on first use: the ``get(name)`` reader the blocks'
+    ``step`` functions take (state_ports.PortInputs is the LeafSystems' one). Controller signals are the values
     before the tick (``old``: the state vector then)."""
 
     __slots__ = ("_c", "_context", "_old", "_values", "_kinematics")
@@ -474,8 +475,7 @@ class _Signals:
         return self.get("com_lateral_velocity")
 
     def _feet_position(self):
-        ctx = self._plant_context()
-        return np.array([f.EvalPoseInWorld(ctx).translation() for f in self._c.feet])
+        return foot_positions(self._plant_context(), self._c.feet)
 
     def _feet_lateral(self):
         return self.get("feet_position") @ LATERAL_AXIS

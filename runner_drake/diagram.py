@@ -16,7 +16,7 @@ from pydrake.systems.framework import DiagramBuilder
 import numpy as np
 from pydrake.systems.primitives import LogVectorOutput, MatrixGain
 
-from .blocks import controller_period, lateral_filter, reflex_blocks  # noqa: F401
+from .blocks import lateral_filter, reflex_blocks
 from .config import Scenario
 from .controller import fused_controller
 from .cpg import CompiledHopfNetwork, HopfNetwork

@@ -252,20 +252,14 @@ def joint_targets(m, x, y, dx, dy, mu, knee_amplitude, lm_slide_amplitude,
             arr(mu), arr(knee_amplitude), arr(lm_slide_amplitude), arr(lm_foot_offset),
             *args, np.asarray(lm_joint_state), body_drop[0] if has_drop else 0.0,
             *flags, has_drop, True, np.empty(2 * m.na, dtype=object))
-    f = _as_floats
+    def f(v):
+        return np.ascontiguousarray(v, dtype=float)
     args = [f(a) if a is not None else z4 for a in args]
     return _targets_float(
         m.kernel_constants, m.hip_scale, m.unit, f(x), f(y), f(dx), f(dy), f(mu),
         f(knee_amplitude), f(lm_slide_amplitude), f(lm_foot_offset), *args,
         f(lm_joint_state), float(body_drop[0]) if has_drop else 0.0, *flags, has_drop,
         False, np.empty(2 * m.na))
-
-
-def _as_floats(v):
-    """A contiguous float64 array of v (no copy when it already is one)."""
-    if type(v) is np.ndarray and v.dtype == np.float64 and v.flags.c_contiguous:
-        return v
-    return np.ascontiguousarray(v, dtype=float)
 
 
 class JointMapping(LeafSystem):

@@ -93,7 +93,8 @@ class ReflexTrigger(LeafSystem):
     def step(self, memory, t: float, inputs):
         """One update: (new memory, MEMORY or ALL: ALL when an output
         changed) from the memory vector, the time (s) and ``inputs``
-        (state_ports.LazyInputs with this system's input names). The
+        (a ``get(name)`` reader by this system's input names:
+        state_ports.PortInputs). The
         LeafSystem and the fused controller both run this; the rules are
         :func:`trigger_update`."""
         vel = inputs.get("lateral_velocity")

@@ -70,33 +70,27 @@ class TorsoImu(LeafSystem):
         x = self.state_port.Eval(context)
         output.SetFromVector(x[self.nq + self.iv:self.nq + self.iv + 3])
 
-    def _heading_axes(self, context):
-        """(lateral, forward) unit vectors of the heading frame in world."""
-        return heading_axes(self._rpy(context)[2])
+    def _signals(self, context):
+        x = self.state_port.Eval(context)
+        acc = self._acc(context)
+        return imu_signals(x[self.iq:self.iq + 4], acc.rotational(), acc.translational())
 
     def _calc_lateral(self, context, output):
-        lateral_W, _ = self._heading_axes(context)
-        output.SetAtIndex(0, float(lateral_W @ self._acc(context).translational()))
+        output.SetAtIndex(0, self._signals(context)[0])
 
     def _calc_roll_acc(self, context, output):
-        _, forward_W = self._heading_axes(context)
-        output.SetAtIndex(0, float(forward_W @ self._acc(context).rotational()))
-
-
-def heading_axes(yaw: float):
-    """(lateral, forward) unit vectors (world) of the heading frame of yaw
-    (rad): R_WH @ LATERAL_AXIS and R_WH @ FORWARD_AXIS (frames.py: -y, +x)."""
-    c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([s, -c, 0.0]), np.array([c, s, 0.0])
+        output.SetAtIndex(0, self._signals(context)[1])
 
 
 def imu_signals(quaternion, alpha_W, a_W):
     """TorsoImu's (lateral_acc (m/s^2), roll_acc (rad/s^2), rpy (3, rad))
     from the torso quaternion (w, x, y, z) and its spatial acceleration in
     world: angular alpha_W and translational a_W of the torso origin (the
-    floating joint's generalized acceleration is exactly this). The
-    products with heading_axes(yaw) written out; compiled by numba (the
-    fused controller runs it at every tick)."""
+    floating joint's generalized acceleration is exactly this). The heading
+    frame's lateral and forward axes are R_WH @ LATERAL_AXIS = (sin yaw,
+    -cos yaw, 0) and R_WH @ FORWARD_AXIS = (cos yaw, sin yaw, 0) (frames.py);
+    their products with the accelerations are written out. Compiled by numba
+    (the fused controller runs it at every tick)."""
     lateral, roll_acc, roll, pitch, yaw = _imu_jit(
         np.ascontiguousarray(quaternion, dtype=float),
         np.ascontiguousarray(alpha_W, dtype=float), np.ascontiguousarray(a_W, dtype=float))
@@ -204,6 +198,12 @@ class CenterOfMass(LeafSystem):
         output.SetFromVector(self._com_velocity(context))
 
 
+def foot_positions(plant_context, feet) -> np.ndarray:
+    """(len(feet), 3) foot body origins in world (m) for the positions in
+    ``plant_context`` (a plant context)."""
+    return np.array([f.EvalPoseInWorld(plant_context).translation() for f in feet])
+
+
 class FootKinematics(LeafSystem):
     """Foot positions from the plant state.
 
@@ -227,8 +227,7 @@ class FootKinematics(LeafSystem):
     def _calc_feet(self, context, output):
         x = self.state_port.Eval(context)
         self.plant.SetPositions(self._ctx, x[:self.nq])
-        output.SetFromVector([LATERAL_AXIS @ f.EvalPoseInWorld(self._ctx).translation()
-                              for f in self.feet])
+        output.SetFromVector(foot_positions(self._ctx, self.feet) @ LATERAL_AXIS)
 
 
 def lm_joint_state_selector(plant, index):

@@ -53,34 +53,14 @@ class StateOutputs:
             self.write_memory(discrete_state, memory)
 
 
-class LazyInputs:
-    """Named inputs of one update, each computed on first use and kept.
+class PortInputs:
+    """A system's inputs in one update, by port name: ``get(name)`` evaluates
+    the port on first use and keeps the value, None when it is unconnected.
+    A system's ``step`` reads its inputs only through such a reader, so the
+    same step runs inside its own LeafSystem (with this one) and inside the
+    fused controller (controller.py, which computes the signals itself)."""
 
-    ``get(name)`` returns the value (a numpy vector), or None when ``name``
-    has no source (an unconnected optional port). A system's ``step`` reads
-    its inputs only through this, so the same step runs inside its own
-    LeafSystem (:class:`PortInputs`) and inside the fused controller
-    (controller.py), which computes the signals itself.
-    """
-
-    __slots__ = ("_sources", "_values")
-
-    def __init__(self, sources: dict):
-        self._sources = sources       # name -> () -> value or None
-        self._values = {}
-
-    def get(self, name):
-        if name in self._values:
-            return self._values[name]
-        source = self._sources.get(name)
-        value = self._values[name] = None if source is None else source()
-        return value
-
-
-class PortInputs(LazyInputs):
-    """LazyInputs read from a LeafSystem's input ports (by name) in ``context``."""
-
-    __slots__ = ("_system", "_context")
+    __slots__ = ("_system", "_context", "_values")
 
     def __init__(self, system, context):
         self._system = system

@@ -24,7 +24,7 @@ import time
 from dataclasses import dataclass
 
 from ..config import Scenario, with_overrides
-from ..diagram import controller_period
+from ..blocks import controller_period
 from .runs import make_pool, push_scenario, run_many
 
 #: Probe experiments: name -> scenario overrides on top of a push.
