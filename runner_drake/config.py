@@ -1,18 +1,20 @@
 """Typed configuration: the one home of every gain, gait and plant parameter.
 
-Every parameter lives in a dataclass field with its unit, its allowed range and
-the place in the paper it comes from. Geometry and mass do *not* live here:
-they live in ``models/runner.urdf`` and are read from the plant
-(:class:`runner_drake.model.RunnerGeometry`).
+A Scenario is dataclasses of this package's parameters, each field with its
+unit, its allowed range and where in the paper it comes from, and Drake's
+own MultibodyPlantConfig (``plant_config``) and SimulatorConfig
+(``simulator_config``), as RussTedrake/manipulation's scenarios embed them.
+Geometry and mass do *not* live here: they live in ``models/runner.urdf``
+and are read from the plant (:class:`runner_drake.systems.model.RunnerGeometry`).
 
-Configs load from YAML (parsed by :mod:`pydrake.common.yaml`). Unknown keys,
-wrong types, non-finite numbers and out-of-range values raise
-:class:`ConfigError` with the dotted name of the field and the allowed range,
+Scenarios load from YAML (parsed by :mod:`pydrake.common.yaml`): a file
+gives only the fields it changes. Loading checks keys and types;
+:func:`validate`, one explicit pass after loading, checks every range and
+the cross-field rules. Both raise :class:`ConfigError` naming the field,
 e.g. ``cpg.duty_ratio = 1.2 is out of range: must be in (0, 1)``.
 """
 
-
-
+import copy
 import dataclasses
 import math
 import typing
@@ -20,14 +22,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from xml.etree import ElementTree
+
 from pydrake.common.yaml import yaml_dump_typed, yaml_load
+from pydrake.multibody.plant import MultibodyPlantConfig
+from pydrake.systems.analysis import SimulatorConfig
+
+from .errors import ConfigError
 
 PACKAGE_ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_URDF = PACKAGE_ROOT / "models" / "runner.urdf"
-
-
-class ConfigError(ValueError):
-    """A configuration value is missing, of the wrong type or out of range."""
 
 
 def _param(default, *, lo=None, hi=None, lo_open=False, hi_open=False,
@@ -83,28 +87,12 @@ def _check_scalar(name: str, value, meta) -> None:
                           f"{_range_text(meta)}")
 
 
-class _Validated:
-    """Mixin: validates every field's range on construction."""
-
-    _prefix = ""
-
-    def __post_init__(self):
-        for f in dataclasses.fields(self):
-            value = getattr(self, f.name)
-            meta = f.metadata
-            name = f"{self._prefix}{f.name}"
-            if isinstance(value, list):
-                flat = value
-                if value and isinstance(value[0], list):
-                    flat = [v for row in value for v in row]
-                for v in flat:
-                    _check_scalar(name, v, meta)
-            else:
-                _check_scalar(name, value, meta)
-        self.check()
+class _Section:
+    """A config section: ``check()`` holds its cross-field rules, run by
+    :func:`validate` after every field's range."""
 
     def check(self) -> None:
-        """Cross-field checks; subclasses override."""
+        """Cross-field checks; sections override."""
 
 
 # --------------------------------------------------------------------------
@@ -117,7 +105,7 @@ PAPER_K_T = [[0.0, -1.0, 1.0, -1.0],
 
 
 @dataclass
-class CpgConfig(_Validated):
+class CpgConfig(_Section):
     """The Hopf oscillator network of Eq. 2 with the coupling of Eqs. 3-8.
 
     The oscillators run in normalised units: ``mu0 = 1`` gives a unit limit
@@ -128,7 +116,6 @@ class CpgConfig(_Validated):
     LM oscillators lock to their hip within a quarter cycle for lambda = 5
     and take several cycles for lambda = 1.
     """
-    _prefix = "cpg."
     a: float = _param(50.0, lo=0.0, lo_open=True,
                       doc="x convergence rate of Eq. 2 (1/s)")
     b: float = _param(50.0, lo=0.0, lo_open=True,
@@ -180,9 +167,8 @@ class CpgConfig(_Validated):
 
 
 @dataclass
-class GaitConfig(_Validated):
+class GaitConfig(_Section):
     """Gait amplitudes (paper Section III-B)."""
-    _prefix = "gait."
     forward_speed: float = _param(0.25, lo=0.0, hi=1.5, lo_open=True, doc=(
         "commanded forward speed v (m/s); hip amplitude A_h0 = arctan((s/2)/d), "
         "s = v T / 2 (Eq. 10)"))
@@ -194,26 +180,12 @@ class GaitConfig(_Validated):
 
 
 @dataclass
-class PlantConfig(_Validated):
-    """MultibodyPlant settings (see ../shared/drake/NOTES.md)."""
-    _prefix = "plant."
-    time_step: float = _param(2e-3, lo=1e-4, hi=1e-2, doc=(
-        "discrete plant step (s); the convergence study (README: Convergence) "
-        "finds 2 ms with SAP the fastest setting that agrees with 0.25 ms on "
-        "every probe and with 0.5 ms on the robust limit (within 5 N)"))
-    discrete_contact_approximation: str = _param(
-        "sap", choices=("sap", "similar", "lagged"),
-        doc="Drake discrete contact approximation")
-    contact_model: str = _param(
-        "hydroelastic_with_fallback",
-        choices=("hydroelastic_with_fallback", "hydroelastic", "point"),
-        doc="Drake contact model")
+class RobotConfig(_Section):
+    """The robot model file."""
+    urdf: str = _param("", doc="robot model (URDF); empty means models/runner.urdf")
     foot_mesh_resolution: float = _param(0.0, lo=0.0, hi=0.2, doc=(
         "override of the foot's drake:mesh_resolution_hint (m); 0 keeps the "
         "URDF's value"))
-    ground_friction: float = _param(0.8, lo=0.0, hi=3.0, lo_open=True,
-                                    doc="ground Coulomb friction (static = dynamic)")
-    urdf: str = _param("", doc="robot model; empty means models/runner.urdf")
 
     @property
     def urdf_path(self) -> Path:
@@ -221,9 +193,15 @@ class PlantConfig(_Validated):
 
 
 @dataclass
-class SensingConfig(_Validated):
+class GroundConfig(_Section):
+    """The flat, rigid hydroelastic ground."""
+    friction: float = _param(0.8, lo=0.0, hi=3.0, lo_open=True,
+                             doc="ground Coulomb friction (static = dynamic)")
+
+
+@dataclass
+class SensingConfig(_Section):
     """Body sensing (paper Section V-C)."""
-    _prefix = "sensing."
     lateral_filter_cutoff_hz: float = _param(1.67, lo=0.0, lo_open=True, doc=(
         "Butterworth low-pass cut-off (Hz); paper: the walking frequency 1.67 Hz"))
     lateral_filter_order: int = _param(2, choices=(1, 2, 3, 4), doc=(
@@ -231,26 +209,20 @@ class SensingConfig(_Validated):
 
 
 @dataclass
-class SimulationConfig(_Validated):
+class SimulationConfig(_Section):
     """Simulation length, integrator and what counts as a fall."""
-    _prefix = "simulation."
     sim_time: float = _param(10.0, lo=0.0, hi=3600.0, lo_open=True,
                              doc="simulated time (s)")
     controller_period: float = _param(0.002, lo=0.0, hi=0.02, doc=(
         "period of the discrete controller events: IMU filter, trigger, planner, "
         "amplitudes (s); 0 means the plant step. Part of the controller's design: "
-        "before the crouch, a 4 ms controller lowered the robust limit from 195 "
-        "to 165 N (README: Convergence)"))
-    implementation: str = _param("fused", choices=("fused", "compiled", "python"), doc=(
-        "how the controller runs: 'compiled' and 'python' are the block diagram "
-        "of the paper's modules, with the per-step blocks (Hopf network, joint "
-        "mapping) traced into C++ SymbolicVectorSystems ('compiled') or as the "
-        "readable LeafSystems ('python'); 'fused' runs the same blocks' functions "
-        "inside one discrete system (controller.py: two Python callbacks per "
-        "tick, the Hopf state integrated by RK2 in it). Same equations, same "
-        "results (tests/test_controller.py)"))
-    cpg_max_step: float = _param(0.0, lo=0.0, hi=0.01, doc=(
-        "fixed RK2 step for the continuous CPG state (s); 0 means the plant step"))
+        "a 4 ms controller lowers the default robust limit by 15 N "
+        "(docs/RESULTS.md: Convergence)"))
+    implementation: str = _param("fused", choices=("fused", "diagram"), doc=(
+        "how the controller runs: 'diagram', the block diagram of the paper's "
+        "modules (one LeafSystem per block), or 'fused', the same blocks in one "
+        "discrete system (systems/fused.py). The same run, signal by signal "
+        "(tests/test_controller.py)"))
     log_signals: str = _param("cheap", choices=("cheap", "all"), doc=(
         "which signals are logged: 'cheap' the ones served from C++ (plant "
         "state, targets, filter, CPG, reflex and planner state; roll, pitch and "
@@ -284,15 +256,101 @@ STRATEGIES = ("paper", "widen", "brace")
 
 
 @dataclass
-class ReflexConfig(_Validated):
+class FastTriggerConfig(_Section):
+    """The 'fast' trigger's extra conditions (reflex.trigger: fast): fire on
+    the lateral CoM speed or a lasting unfiltered acceleration too, and
+    release only once the body is calm."""
+    speed_threshold: float = _param(0.25, lo=0.0, doc=(
+        "also fire when |lateral CoM speed| exceeds this (m/s); 0 disables"))
+    raw_acc_threshold: float = _param(6.0, lo=0.0, doc=(
+        "also fire when the unfiltered lateral acceleration exceeds this "
+        "(m/s^2); 0 disables (the paper filters first). The normal trot stays "
+        "under about 3.5 m/s^2 unfiltered"))
+    raw_acc_time: float = _param(0.005, lo=0.0, hi=0.1, doc=(
+        "the unfiltered acceleration must stay over raw_acc_threshold, with "
+        "one sign, this long (s): a push lasts, a foot impact is a spike of a "
+        "few ms"))
+    release_speed: float = _param(0.25, lo=0.0, doc=(
+        "stepping ends only once |lateral CoM speed| is also below this (m/s)"))
+    release_roll_deg: float = _param(4.0, lo=0.0, hi=90.0, lo_open=True, doc=(
+        "stepping ends only once |roll| is also below this (deg)"))
+    refractory_time: float = _param(1.2, lo=0.0, doc=(
+        "after a release the speed and unfiltered-acceleration conditions "
+        "rest this long (s), so the rebound of a recovery does not re-fire "
+        "them; the filtered-acceleration condition always works"))
+
+
+@dataclass
+class WidenConfig(_Section):
+    """How the improved strategies ('widen' and 'brace') spread the
+    push-side feet."""
+    spread_speed: float = _param(4.0, lo=0.0, lo_open=True, doc=(
+        "foot speed (m/s) of the outward move"))
+    return_speed: float = _param(0.5, lo=0.0, lo_open=True, doc=(
+        "foot speed (m/s) at which spread feet return, during their swing only"))
+    fraction: float = _param(1.0, lo=0.0, hi=1.0, doc=(
+        "fraction of the foot reach the feet spread to"))
+    lm_gain_boost: float = _param(5.0, lo=1.0, hi=10.0, doc=(
+        "while the reflex is active the LM joints track this many times "
+        "stiffer than the trot's compliant in-plant PD"))
+
+
+@dataclass
+class BraceConfig(_Section):
+    """The 'brace' strategy's planted legs and yielding LM joints."""
+    yield_gain: float = _param(0.8, lo=0.0, hi=2.0, doc=(
+        "fraction of the roll-balance force limit m g r / z the LM joints may "
+        "brake with"))
+    hold_stance: bool = _param(True, doc=(
+        "a push-side leg in stance when the reflex fires stays planted (does "
+        "not lift to step out) until the reflex ends"))
+    hold_all: bool = _param(False, doc=(
+        "put all four feet down (the gait stops while the reflex is active), "
+        "not only the push-side ones"))
+    stiff_when_wide: bool = _param(True, doc="a planted wide push-side leg stops yielding")
+    hold_reach: float = _param(1.0, lo=0.0, hi=1.0, doc=(
+        "a swinging push-side foot is put down once it is this fraction of the "
+        "way out"))
+    hold_time: float = _param(0.02, lo=0.0, doc=(
+        "time (s) in which a push-side swing leg is put down and stopped"))
+
+
+@dataclass
+class CrouchConfig(_Section):
+    """The improved strategies' crouch: while stepping, lower the body with
+    the feet kept under the hips (two-link inverse kinematics of each leg).
+    A lower CoM shortens the push's roll lever and raises the energy needed
+    to tip over the spread feet. The 'paper' strategy never crouches."""
+    depth: float = _param(0.10, lo=0.0, hi=0.15, doc="how far (m); 0 disables")
+    speed: float = _param(2.0, lo=0.0, lo_open=True, doc=(
+        "how fast the body is lowered once the reflex fires (m/s)"))
+    rise_speed: float = _param(0.2, lo=0.0, lo_open=True, doc=(
+        "how fast it rises back after the stepping ends (m/s)"))
+
+
+@dataclass
+class AmplitudeConfig(_Section):
+    """How the improved strategies apply Eqs. 9-13 (the 'paper' strategy
+    always uses them as written)."""
+    adapt_hip: bool = _param(False, doc=(
+        "apply the hip amplitude minimum of Eqs. 9-10"))
+    max_knee_lift: float = _param(0.05, lo=0.0, hi=0.3, doc=(
+        "cap on the extra lift h_c of Eq. 11 (m), 0 = no cap; with a measured "
+        "roll acceleration Eq. 11 asks for tens of cm"))
+
+
+@dataclass
+class ReflexConfig(_Section):
     """The lateral-impact reflex (paper Sections III-IV).
 
-    ``enabled: false`` is the foundation's 4-oscillator trot network,
-    unchanged. The default strategy and trigger are this project's
-    improvement; ``strategy: paper`` with ``speed_threshold: 0`` is the paper's
-    controller as written (README: "Strategies").
+    ``enabled: false`` is the 4-oscillator trot network alone. The default
+    strategy and trigger are this package's improvement; ``strategy: paper``
+    with ``trigger: paper`` is the paper's controller as written
+    (docs/PAPER.md). The sections hold what belongs to one part: ``fast``
+    the fast trigger, ``widen`` the feet spreading of 'widen' and 'brace',
+    ``brace`` the planted legs and yield of 'brace', ``crouch`` and
+    ``amplitudes`` the improved strategies' crouch and Eqs. 9-13.
     """
-    _prefix = "reflex."
     enabled: bool = _param(True, doc="the lateral stepping reflex on or off")
     strategy: str = _param("brace", choices=STRATEGIES, doc=(
         "how the LM joints step: 'paper' (the swing legs step toward the push "
@@ -303,85 +361,27 @@ class ReflexConfig(_Validated):
     trigger: str = _param("fast", choices=("paper", "fast"), doc=(
         "'paper': fire on the filtered lateral acceleration alone (Section "
         "V-C); 'fast': also on the lateral CoM speed and the unfiltered "
-        "acceleration (speed_threshold, raw_acc_threshold, release_speed)"))
+        "acceleration (reflex.fast)"))
     acc_threshold: float = _param(2.5, lo=0.0, lo_open=True, doc=(
         "fire when |filtered lateral acceleration| exceeds this (m/s^2); "
         "paper: 2500 mm/s^2"))
-    speed_threshold: float = _param(0.25, lo=0.0, doc=(
-        "'fast' trigger: also fire when |lateral CoM speed| exceeds this "
-        "(m/s); 0 disables"))
-    raw_acc_threshold: float = _param(6.0, lo=0.0, doc=(
-        "'fast' trigger: also fire when the unfiltered lateral acceleration exceeds this "
-        "(m/s^2); 0 disables (the paper filters first). The normal trot stays "
-        "under about 3.5 m/s^2 unfiltered"))
-    raw_acc_time: float = _param(0.005, lo=0.0, hi=0.1, doc=(
-        "'fast' trigger: the unfiltered acceleration must stay over "
-        "raw_acc_threshold, with one sign, this long (s): a push lasts, a "
-        "foot impact is a spike of a few ms"))
-    release_roll_deg: float = _param(4.0, lo=0.0, hi=90.0, lo_open=True, doc=(
-        "'fast' trigger: stepping ends only once |roll| is also below this (deg)"))
-    refractory_time: float = _param(1.2, lo=0.0, doc=(
-        "'fast' trigger: after a release its speed and unfiltered-acceleration "
-        "conditions rest this long (s), so the rebound of a recovery does not "
-        "re-fire it; the filtered-acceleration condition always works"))
     min_active_time: float = _param(0.0, lo=0.0, doc=(
         "stepping lasts at least this long after firing (s); the paper: 0"))
-    release_speed: float = _param(0.25, lo=0.0, doc=(
-        "'fast' trigger: stepping ends only once |lateral CoM speed| "
-        "is also below this (m/s)"))
     slide_travel: float = _param(0.03, lo=0.0, hi=0.1, lo_open=True, doc=(
         "LM slide travel x_L limit (m); with Eq. 1 the foot reach is 5.5 x_L "
         "(fore) and 6.08 x_L (hind); checked against the URDF joint range"))
-    brace_speed: float = _param(4.0, lo=0.0, lo_open=True, doc=(
-        "foot speed (m/s) of the bracing strategies' outward move"))
-    return_speed: float = _param(0.5, lo=0.0, lo_open=True, doc=(
-        "foot speed (m/s) at which braced feet return, during their swing only"))
-    lm_gain_boost: float = _param(5.0, lo=1.0, hi=10.0, doc=(
-        "'widen'/'brace': while the reflex is active the LM joints track "
-        "this many times stiffer than the trot's compliant in-plant PD"))
-    yield_gain: float = _param(0.8, lo=0.0, hi=2.0, doc=(
-        "'brace': fraction of the roll-balance force limit m g r / z the LM "
-        "joints may brake with"))
-    hold_stance: bool = _param(True, doc=(
-        "'brace': a push-side leg in stance when the reflex fires stays "
-        "planted (does not lift to step out) until the reflex ends"))
-    hold_all: bool = _param(False, doc=(
-        "'brace': put all four feet down (the gait stops while the reflex is "
-        "active), not only the push-side ones"))
-    stiff_when_wide: bool = _param(True, doc=(
-        "'brace': a planted wide push-side leg stops yielding"))
-    hold_reach: float = _param(1.0, lo=0.0, hi=1.0, doc=(
-        "'brace': a swinging push-side foot is put down once it is this "
-        "fraction of the way out"))
-    hold_time: float = _param(0.02, lo=0.0, doc=(
-        "time (s) in which 'brace' puts a push-side swing leg down and stops it"))
-    brace_fraction: float = _param(1.0, lo=0.0, hi=1.0, doc=(
-        "fraction of the foot reach the bracing strategies spread to"))
-    adapt_hip: bool = _param(False, doc=(
-        "improved strategies: apply the hip amplitude minimum of Eqs. 9-10 "
-        "(the 'paper' strategy always does)"))
-    crouch_depth: float = _param(0.10, lo=0.0, hi=0.15, doc=(
-        "improved strategies: while stepping, lower the body by this much (m), "
-        "feet kept under the hips (two-link inverse kinematics of each leg): a "
-        "lower CoM shortens the push's roll lever and raises the energy needed "
-        "to tip over the spread feet. 0 disables; the 'paper' strategy never "
-        "crouches"))
-    crouch_speed: float = _param(2.0, lo=0.0, lo_open=True, doc=(
-        "how fast the body is lowered once the reflex fires (m/s)"))
-    rise_speed: float = _param(0.2, lo=0.0, lo_open=True, doc=(
-        "how fast it rises back after the stepping ends (m/s)"))
-    max_knee_lift: float = _param(0.05, lo=0.0, hi=0.3, doc=(
-        "improved strategies: cap on the extra lift h_c of Eq. 11 (m), 0 = no "
-        "cap; with a measured roll acceleration Eq. 11 asks for tens of cm. The "
-        "'paper' strategy never caps"))
     com_height: float = _param(0.0, lo=0.0, hi=2.0, doc=(
         "LIPM height z_g (m); 0 means the model's standing CoM height"))
+    fast: FastTriggerConfig = field(default_factory=FastTriggerConfig)
+    widen: WidenConfig = field(default_factory=WidenConfig)
+    brace: BraceConfig = field(default_factory=BraceConfig)
+    crouch: CrouchConfig = field(default_factory=CrouchConfig)
+    amplitudes: AmplitudeConfig = field(default_factory=AmplitudeConfig)
 
 
 @dataclass
-class PushConfig(_Validated):
+class PushConfig(_Section):
     """The lateral impact (paper Section V-C: 220 N at the CoG, t = 2.5 s, 0.2 s)."""
-    _prefix = "push."
     enabled: bool = _param(False, doc="apply the push")
     magnitude: float = _param(220.0, lo=0.0, hi=5000.0, doc="force (N)")
     start: float = _param(2.5, lo=0.0, doc="start time (s)")
@@ -400,11 +400,10 @@ class PushConfig(_Validated):
 
 
 @dataclass
-class SweepConfig(_Validated):
+class SweepConfig(_Section):
     """A grid of push experiments (``runner-drake sweep``, ``map``): the
     product of every list, ``replicas`` times. The base scenario is the rest
     of the file; each run overrides its push (and reflex) fields."""
-    _prefix = "sweep."
     forces: list[float] = _param(
         [50.0 + 29.0 * k for k in range(11)], lo=0.0, hi=5000.0, doc=(
             "push magnitudes (N); default the paper's Fig. 24 grid, 50..340 N "
@@ -438,54 +437,142 @@ class SweepConfig(_Validated):
                                   f"one of {', '.join(map(repr, STRATEGIES))}")
 
 
+def _default_plant_config() -> MultibodyPlantConfig:
+    return MultibodyPlantConfig(time_step=2e-3, discrete_contact_approximation="sap",
+                                contact_model="hydroelastic_with_fallback")
+
+
+def _default_simulator_config() -> SimulatorConfig:
+    return SimulatorConfig(integration_scheme="runge_kutta2", max_step_size=2e-3,
+                           use_error_control=False, target_realtime_rate=0.0,
+                           publish_every_time_step=False)
+
+
+#: The ranges this package allows in Drake's own configs (the other fields
+#: keep Drake's meaning and checks).
+DRAKE_FIELDS = {
+    "plant_config": {
+        "time_step": dict(lo=1e-4, hi=1e-2, doc=(
+            "discrete plant step (s); the convergence study (docs/RESULTS.md) "
+            "finds 2 ms with SAP the fastest setting that agrees with 0.25 ms on "
+            "every probe and with 0.5 ms on the robust limit (within 5 N)")),
+        "discrete_contact_approximation": dict(choices=("sap", "similar", "lagged")),
+        "contact_model": dict(choices=("hydroelastic_with_fallback", "hydroelastic",
+                                       "point")),
+    },
+    "simulator_config": {
+        "integration_scheme": dict(choices=("runge_kutta2",), doc=(
+            "the block diagram integrates the Hopf network's continuous state "
+            "with Drake's RK2, the fused controller with the same Heun steps")),
+        "max_step_size": dict(lo=0.0, hi=1e-2, lo_open=True, doc=(
+            "RK2 step of the Hopf network (s); steps never span a plant step")),
+        "use_error_control": dict(choices=(False,), doc=(
+            "fixed steps, so that both controller shells take the same ones")),
+        "target_realtime_rate": dict(lo=0.0),
+    },
+}
+
+
 @dataclass
-class Scenario(_Validated):
+class Scenario(_Section):
     """Everything one simulation needs."""
-    _prefix = ""
     cpg: CpgConfig = field(default_factory=CpgConfig)
     gait: GaitConfig = field(default_factory=GaitConfig)
-    plant: PlantConfig = field(default_factory=PlantConfig)
+    robot: RobotConfig = field(default_factory=RobotConfig)
+    ground: GroundConfig = field(default_factory=GroundConfig)
+    plant_config: MultibodyPlantConfig = field(default_factory=_default_plant_config)
+    simulator_config: SimulatorConfig = field(default_factory=_default_simulator_config)
     sensing: SensingConfig = field(default_factory=SensingConfig)
     reflex: ReflexConfig = field(default_factory=ReflexConfig)
     push: PushConfig = field(default_factory=PushConfig)
     simulation: SimulationConfig = field(default_factory=SimulationConfig)
     sweep: SweepConfig = field(default_factory=SweepConfig)
 
+    def check(self) -> None:
+        _check_model_file(self)
+        if self.push.enabled and self.push.start >= self.simulation.sim_time:
+            raise ConfigError(
+                f"push.start = {self.push.start:g} s is not within the simulated time "
+                f"(simulation.sim_time = {self.simulation.sim_time:g} s): the push "
+                "would never happen")
+        step = self.plant_config.time_step
+        period = self.simulation.controller_period or step
+        if common_step(step, period) < 1e-4 - 1e-12:
+            raise ConfigError(
+                f"simulation.controller_period = {period:g} s and "
+                f"plant_config.time_step = {step:g} s have no common step of at "
+                "least 0.1 ms: make the controller period a multiple of the plant step")
+
+    # Drake's config structs neither compare nor pickle: a scenario does both
+    # through its YAML, which round-trips exactly.
+    def __eq__(self, other) -> bool:
+        return isinstance(other, Scenario) and dump_scenario(self) == dump_scenario(other)
+
+    def __reduce__(self):
+        return (_scenario_from_yaml, (dump_scenario(self),))
+
+
+def _scenario_from_yaml(text: str) -> "Scenario":
+    return _convert(Scenario, yaml_load(data=text), "")
+
+
+def common_step(a: float, b: float) -> float:
+    """The largest step (s) that divides both a and b (to 1 us)."""
+    from fractions import Fraction
+    fa, fb = (Fraction(x).limit_denominator(10 ** 6) for x in (a, b))
+    return float(Fraction(math.gcd(fa.numerator * fb.denominator,
+                                   fb.numerator * fa.denominator),
+                          fa.denominator * fb.denominator))
+
+
+def _check_model_file(scenario: Scenario) -> None:
+    """robot.urdf exists, parses as XML, every joint names links it defines,
+    and push.body is one of them (Drake's own parse errors come later, as
+    ConfigErrors naming robot.urdf, from systems.model)."""
+    path = scenario.robot.urdf_path
+    if not path.is_file():
+        raise ConfigError(f"robot.urdf = {str(path)!r} does not exist")
+    try:
+        root = ElementTree.parse(str(path)).getroot()
+    except ElementTree.ParseError as e:
+        raise ConfigError(f"robot.urdf = {str(path)!r} does not parse: {e}") from None
+    links = {link.get("name") for link in root.findall("link")}
+    for joint in root.findall("joint"):
+        for end in ("parent", "child"):
+            node = joint.find(end)
+            name = node.get("link") if node is not None else None
+            if name not in links:
+                raise ConfigError(
+                    f"robot.urdf = {str(path)!r}: joint {joint.get('name')!r} names "
+                    f"an unknown {end} link {name!r}")
+    if scenario.push.body not in links:
+        raise ConfigError(
+            f"push.body = {scenario.push.body!r} is not a link of {path.name}: "
+            f"must be one of {', '.join(sorted(links))}")
+
 
 # --------------------------------------------------------------------------
-# Loading with field-named errors.
+# Loading with field-named errors, and the validation pass.
 
-def _convert(schema, data, path: str):
-    """Builds an instance of ``schema`` from untyped YAML data."""
-    if dataclasses.is_dataclass(schema):
-        if data is None:
-            data = {}
-        if not isinstance(data, dict):
-            raise ConfigError(f"{path or 'scenario'} must be a mapping, got "
-                              f"{type(data).__name__}")
-        hints = typing.get_type_hints(schema)
-        fields = {f.name: f for f in dataclasses.fields(schema)}
-        unknown = sorted(set(data) - set(fields))
-        if unknown:
-            where = path or "scenario"
-            raise ConfigError(
-                f"unknown key(s) {', '.join(repr(f'{path}{u}') for u in unknown)} "
-                f"in {where.rstrip('.')}: allowed keys are "
-                f"{', '.join(sorted(fields))}")
-        kwargs = {}
-        for name, value in data.items():
-            kwargs[name] = _convert(hints[name], value, f"{path}{name}.")
-        return schema(**kwargs)
-    name = path.rstrip(".")
+def _is_drake_config(schema) -> bool:
+    return schema in (MultibodyPlantConfig, SimulatorConfig)
+
+
+def _convert_scalar(schema, data, name: str):
     if schema is bool:
-        if not isinstance(value := data, bool):
-            raise ConfigError(f"{name} must be true or false, got {value!r}")
+        if not isinstance(data, bool):
+            raise ConfigError(f"{name} must be true or false, got {data!r}")
         return data
     if schema is int:
         if isinstance(data, bool) or not isinstance(data, int):
             raise ConfigError(f"{name} must be an integer, got {data!r}")
         return data
     if schema is float:
+        if isinstance(data, str):     # YAML 1.1 reads 1e3 as a string
+            try:
+                return float(data)
+            except ValueError:
+                pass
         if isinstance(data, bool) or not isinstance(data, (int, float)):
             raise ConfigError(f"{name} must be a number, got {data!r}")
         return float(data)
@@ -493,17 +580,92 @@ def _convert(schema, data, path: str):
         if not isinstance(data, str):
             raise ConfigError(f"{name} must be a string, got {data!r}")
         return data
-    if typing.get_origin(schema) is list:
-        if not isinstance(data, list):
-            raise ConfigError(f"{name} must be a list, got {data!r}")
-        (item,) = typing.get_args(schema)
-        return [_convert(item, v, path) for v in data]
     raise ConfigError(f"{name}: unsupported type {schema!r}")
 
 
+def _mapping(data, path: str, allowed) -> dict:
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path.rstrip('.') or 'scenario'} must be a mapping, got "
+                          f"{type(data).__name__}")
+    unknown = sorted(set(data) - set(allowed))
+    if unknown:
+        where = path.rstrip(".") or "scenario"
+        raise ConfigError(
+            f"unknown key(s) {', '.join(repr(f'{path}{u}') for u in unknown)} "
+            f"in {where}: allowed keys are {', '.join(sorted(allowed))}")
+    return data
+
+
+def _convert(schema, data, path: str, default=None):
+    """Builds an instance of ``schema`` from untyped YAML data; the fields
+    the data does not give keep ``default``'s (or the schema's) values."""
+    if dataclasses.is_dataclass(schema):
+        fields = {f.name: f for f in dataclasses.fields(schema)}
+        data = _mapping(data, path, fields)
+        hints = typing.get_type_hints(schema)
+        kwargs = {}
+        for name, value in data.items():
+            sub_default = None
+            if default is not None:
+                sub_default = getattr(default, name)
+            elif _is_drake_config(hints[name]):
+                sub_default = fields[name].default_factory()
+            if not (dataclasses.is_dataclass(hints[name]) or _is_drake_config(hints[name])):
+                sub_default = None
+            kwargs[name] = _convert(hints[name], value, f"{path}{name}.", sub_default)
+        if default is not None:
+            return dataclasses.replace(default, **kwargs)
+        return schema(**kwargs)
+    if _is_drake_config(schema):
+        types = {f.name: f.type for f in schema.__fields__}
+        data = _mapping(data, path, types)
+        out = copy.deepcopy(default) if default is not None else schema()
+        for name, value in data.items():
+            setattr(out, name, _convert_scalar(types[name], value, f"{path}{name}"))
+        return out
+    if typing.get_origin(schema) is list:
+        if not isinstance(data, list):
+            raise ConfigError(f"{path.rstrip('.')} must be a list, got {data!r}")
+        (item,) = typing.get_args(schema)
+        return [_convert(item, v, path) for v in data]
+    return _convert_scalar(schema, data, path.rstrip("."))
+
+
+def _check_value(name: str, value, meta) -> None:
+    if isinstance(value, list):
+        flat = [v for row in value for v in row] if value and isinstance(value[0], list) \
+            else value
+        for v in flat:
+            _check_scalar(name, v, meta)
+    else:
+        _check_scalar(name, value, meta)
+
+
+def validate(config, path: str = ""):
+    """The validation pass: every field's range or choices, then each
+    section's cross-field ``check``, depth first; returns ``config``.
+    Raises ConfigError naming the first field that is wrong."""
+    for f in dataclasses.fields(config):
+        value = getattr(config, f.name)
+        name = f"{path}{f.name}"
+        if dataclasses.is_dataclass(value):
+            validate(value, f"{name}.")
+        elif _is_drake_config(type(value)):
+            for key, meta in DRAKE_FIELDS.get(f.name, {}).items():
+                _check_value(f"{name}.{key}", getattr(value, key), meta)
+        else:
+            _check_value(name, value, f.metadata)
+    config.check()
+    return config
+
+
 def load_scenario(filename: str | Path | None = None, *, data: str | None = None,
-                  schema=Scenario):
-    """Loads a scenario from a YAML file or string (parsed by pydrake.common.yaml)."""
+                  schema=Scenario, base=None):
+    """Loads a scenario from a YAML file or string (parsed by
+    pydrake.common.yaml) and validates it. The fields the YAML does not give
+    keep ``base``'s values (default: the schema's defaults)."""
     if filename is not None:
         if not Path(filename).is_file():
             raise ConfigError(f"scenario file {str(filename)!r} does not exist")
@@ -517,12 +679,12 @@ def load_scenario(filename: str | Path | None = None, *, data: str | None = None
     except Exception as e:   # PyYAML's and pydrake's parse errors
         first = str(e).splitlines()[0] if str(e) else type(e).__name__
         raise ConfigError(f"{filename or 'scenario'}: not valid YAML: {first}") from e
-    return _convert(schema, raw, "")
+    return validate(_convert(schema, raw, "", base))
 
 
 def scenario_from_dict(raw: dict[str, Any], schema=Scenario):
     """Builds a scenario from a nested dict with the same checks as YAML."""
-    return _convert(schema, raw, "")
+    return validate(_convert(schema, raw, ""))
 
 
 def dump_scenario(scenario) -> str:
@@ -544,18 +706,22 @@ def parse_scalar(text: str):
     return text
 
 
-def with_overrides(scenario, **dotted: Any):
-    """A copy of ``scenario`` with fields replaced, e.g.
-    ``with_overrides(s, **{"simulation.sim_time": 2.0})``; validated."""
-    raw = dataclasses.asdict(scenario)
+def with_overrides(config, **dotted: Any):
+    """A copy of ``config`` (a Scenario or one of its sections) with fields
+    replaced, e.g. ``with_overrides(s, **{"simulation.sim_time": 2.0})``;
+    validated."""
+    raw: dict = {}
     for key, value in dotted.items():
         node = raw
         parts = key.split(".")
         for p in parts[:-1]:
-            if p not in node or not isinstance(node[p], dict):
+            node = node.setdefault(p, {})
+            if not isinstance(node, dict):
                 raise ConfigError(f"unknown key {key!r}")
-            node = node[p]
-        if parts[-1] not in node:
-            raise ConfigError(f"unknown key {key!r}")
         node[parts[-1]] = value
-    return _convert(type(scenario), raw, "")
+    try:
+        return validate(_convert(type(config), raw, "", config))
+    except ConfigError as e:
+        if "unknown key" in str(e) or "must be a mapping" in str(e):
+            raise ConfigError(f"{e} (in the override of {', '.join(dotted)})") from None
+        raise

@@ -113,7 +113,7 @@ def _save(fig, out: Path, key: str) -> Path:
 
 def fig05(out: Path, config: CpgConfig, quick=False) -> Path:
     """Oscillator outputs of the trot network (x drives the hips, y the knees)."""
-    from .cpg import simulate_network
+    from .systems.diagram import simulate_network
     plt = _pyplot()
     t, x, y = simulate_network(config, 3.0, n=4, dt=2e-3)
     fig, axes = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
@@ -132,7 +132,7 @@ def fig05(out: Path, config: CpgConfig, quick=False) -> Path:
 
 def fig07(out: Path, config: CpgConfig, quick=False) -> Path:
     """LM oscillator 5 locking to hip oscillator 1 for lambda = 1 and 5."""
-    from .cpg import simulate_network
+    from .systems.diagram import simulate_network
     plt = _pyplot()
     t_on = 1.0
     fig, axes = plt.subplots(2, 1, figsize=(8, 5), sharex=True)

@@ -18,6 +18,9 @@ expressed in the paper's sense: ``lateral_*`` is positive to the robot's right.
 
 import numpy as np
 
+#: Gravitational acceleration (m/s^2), the plant's and the LIPM's.
+GRAVITY = 9.81
+
 #: Unit vector of the paper's positive lateral direction (robot's right) in
 #: the Drake body / heading frame.
 LATERAL_AXIS = np.array([0.0, -1.0, 0.0])

@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 
-from .amplitudes import speed_from_hip_amplitude
-from .sensing import rpy_from_quaternion
+from .core.amplitudes import speed_from_hip_amplitude
+from .systems.sensing import rpy_from_quaternion
 
 
 def torso_lowest_point(quat_wxyz, position, half_size) -> float:
@@ -85,7 +85,7 @@ def summarize(built, logs, *, wall_time, end_time, fall, diverged) -> dict:
         heading = np.array([math.cos(yaw0), math.sin(yaw0)])
         forward_speed = float(heading @ (p[:2, -1] - p[:2, 0]) / (ts[-1] - ts[0]))
 
-    mapping = built.systems["joint_mapping"]
+    mapping = built.blocks["joint_mapping"]
     expected_speed = speed_from_hip_amplitude(
         mapping.hip_amplitude0, scenario.cpg.gait_period, built.geometry.hip_to_foot)
     yaw = np.unwrap(rpy[2])
@@ -111,8 +111,8 @@ def summarize(built, logs, *, wall_time, end_time, fall, diverged) -> dict:
         pitch_deg=_band(np.degrees(rpy[1, steady_r])),
         yaw_drift_deg=float(np.degrees(yaw[-1] - yaw[0])) if yaw.size else None,
         settle_time=sim.settle_time,
-        time_step=scenario.plant.time_step,
-        contact_approximation=scenario.plant.discrete_contact_approximation,
+        time_step=scenario.plant_config.time_step,
+        contact_approximation=scenario.plant_config.discrete_contact_approximation,
         reflex_enabled=scenario.reflex.enabled,
         strategy=scenario.reflex.strategy if scenario.reflex.enabled else None,
     )

@@ -92,9 +92,9 @@ def plot_map(rows, scenario: Scenario, path: str | Path, yardsticks: dict | None
 
 def make_map(base: Scenario, out: str | Path, *, resume=False, jobs=2, scheduler=None,
              progress=None) -> dict:
-    from .diagram import build_diagram
+    from .systems.diagram import build_diagram
     from .experiments.sweep import load_rows, run_sweep
-    from .lipm import yardsticks
+    from .core.lipm import yardsticks
     out = Path(out)
     result = run_sweep(base, out, resume=resume, jobs=jobs, scheduler=scheduler,
                        progress=progress)

@@ -7,15 +7,11 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.math import RigidTransform
-from pydrake.systems.analysis import (
-    ApplySimulatorConfig,
-    Simulator,
-    SimulatorConfig,
-)
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
 from .config import Scenario
-from .diagram import RunnerDiagram, build_diagram
 from .metrics import summarize
+from .systems.diagram import RunnerDiagram, build_diagram
 
 
 @dataclass
@@ -26,15 +22,10 @@ class RunResult:
 
 
 def make_simulator(built: RunnerDiagram):
-    """A Simulator with the fixed-step RK2 for the CPG state, the robot standing."""
-    scenario = built.scenario
+    """A Simulator set up by the scenario's ``simulator_config`` (fixed-step
+    RK2 for the block diagram's continuous CPG state), the robot standing."""
     simulator = Simulator(built.diagram)
-    step = scenario.simulation.cpg_max_step or scenario.plant.time_step
-    ApplySimulatorConfig(
-        SimulatorConfig(integration_scheme="runge_kutta2", max_step_size=step,
-                        use_error_control=False, target_realtime_rate=0.0,
-                        publish_every_time_step=False),
-        simulator)
+    ApplySimulatorConfig(built.scenario.simulator_config, simulator)
     context = simulator.get_mutable_context()
     plant = built.plant
     plant_context = plant.GetMyMutableContextFromRoot(context)
@@ -45,15 +36,18 @@ def make_simulator(built: RunnerDiagram):
     return simulator
 
 
-def simulate(scenario: Scenario, *, meshcat=None, progress=None) -> RunResult:
+def simulate(scenario: Scenario, *, meshcat=None, progress=None,
+             fused_class=None) -> RunResult:
     """Simulates ``scenario`` and returns the summary and the logs.
 
     A fall (|roll| or |pitch| over the limit, or the torso on the ground) is
     a result: the run stops there when ``simulation.stop_on_fall`` and the
     summary says ``fell: true``. A diverged simulation (non-finite state or
-    a solver failure) is reported as ``diverged: true``.
+    a solver failure) is reported as ``diverged: true``. ``fused_class``
+    replaces the fused controller's class (build_diagram).
     """
-    built = build_diagram(scenario, meshcat=meshcat, progress=progress)
+    built = build_diagram(scenario, meshcat=meshcat, progress=progress,
+                          fused_class=fused_class)
     simulator = make_simulator(built)
     context = simulator.get_mutable_context()
     plant = built.plant
@@ -67,7 +61,7 @@ def simulate(scenario: Scenario, *, meshcat=None, progress=None) -> RunResult:
     except RuntimeError as e:   # solver failure, non-finite state, ...
         diverged = str(e).splitlines()[0]
     wall = time.perf_counter() - wall0
-    fall = {"time": monitor.fall_time, "reason": monitor.fall_reason}
+    fall = monitor.fall(context)
     logs = built.logs(context)
     state = plant.GetPositionsAndVelocities(plant_context)
     if diverged is None and not np.all(np.isfinite(state)):

@@ -15,7 +15,7 @@ from .config import ConfigError, Scenario
 def diagram_dot(scenario: Scenario, max_depth: int = 3) -> str:
     """The Graphviz source of the whole diagram (plant, controller modules,
     push, logs), ``max_depth`` levels of sub-diagrams expanded."""
-    from .diagram import build_diagram
+    from .systems.diagram import build_diagram
     built = build_diagram(scenario)
     return built.diagram.GetGraphvizString(max_depth=max_depth)
 
@@ -57,7 +57,7 @@ def add_replay_markers(meshcat, built, logs, push) -> None:
     visible while it acts) to the recording, frame by frame from the logs."""
     from pydrake.geometry import Cylinder, MeshcatCone, Rgba, Sphere
     from pydrake.math import RigidTransform
-    from .push import push_direction_world
+    from .systems.push import push_direction_world
     meshcat.SetObject("/replay/com", Sphere(0.025), Rgba(0.85, 0.1, 0.1, 1.0))
     length = 0.25
     meshcat.SetObject("/replay/push/shaft", Cylinder(0.012, length), Rgba(1.0, 0.55, 0.0, 1.0))

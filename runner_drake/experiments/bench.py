@@ -20,14 +20,15 @@ from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from ..config import Scenario, with_overrides
-from ..model import make_runner
-from ..push import LateralPush
 from ..simulate import simulate
+from ..systems.fused import FusedController
+from ..systems.model import make_runner
+from ..systems.push import LateralPush
 
 
-#: The issue's yardstick: the same class of robot in MuJoCo with a Python
-#: controller runs at about 39x real time at 1 ms on this machine (quoted,
-#: not measured here).
+#: A yardstick: the same class of robot in MuJoCo with a Python controller
+#: at every 1 ms step runs at about 39x real time on a machine like this one
+#: (quoted, not measured here).
 MUJOCO_REFERENCE_RTF = 39.0
 
 
@@ -41,7 +42,7 @@ def plant_only_wall_time(scenario: Scenario, desired_log) -> float:
     """Wall time of the same plant, push and duration driven by a replay of
     ``desired_log`` (times, [q_d; v_d])."""
     builder = DiagramBuilder()
-    plant, sg, model, geometry, index = make_runner(builder, scenario.plant)
+    plant, sg, model, geometry, index = make_runner(builder, scenario)
     t, data = desired_log
     traj = PiecewisePolynomial.FirstOrderHold(t, data)
     source = builder.AddSystem(TrajectorySource(traj))
@@ -61,30 +62,35 @@ def plant_only_wall_time(scenario: Scenario, desired_log) -> float:
     return time.perf_counter() - wall0
 
 
+class IdleController(FusedController):
+    """The fused controller doing no work: its tick does nothing and its
+    targets are a replayed trajectory (``trajectory``, set before use)."""
+
+    trajectory = None
+
+    def _update(self, context, discrete_state):
+        pass
+
+    def _calc_desired(self, context, output):
+        output.SetFromVector(self.trajectory.value(context.get_time()).ravel())
+
+
 def idle_controller_wall_time(scenario: Scenario, desired_log) -> float | None:
     """Wall time of the closed-loop diagram (logs, fall check and all) with
-    the fused controller doing no work: its tick does nothing and its targets
-    are ``desired_log`` looked up per step. What the diagram and two Python
-    callbacks per tick cost before any controller arithmetic: the floor of
-    the overhead ratio. None for the block-diagram implementations."""
+    the fused controller doing no work (IdleController replaying
+    ``desired_log``): what the diagram and two Python callbacks per tick
+    cost before any controller arithmetic, the floor of the overhead ratio.
+    None for the block diagram."""
     if scenario.simulation.implementation != "fused":
         return None
-    from .. import controller as ctl
     t, data = desired_log
-    traj = PiecewisePolynomial.FirstOrderHold(t, data)
+    trajectory = PiecewisePolynomial.FirstOrderHold(t, data)
 
-    class IdleController(ctl.FusedController):
-        def _update(self, context, discrete_state):
-            pass
+    class Replay(IdleController):
+        pass
 
-        def _calc_desired(self, context, output):
-            output.SetFromVector(traj.value(context.get_time()).ravel())
-
-    real, ctl.FusedController = ctl.FusedController, IdleController
-    try:
-        return simulate(scenario).summary["wall_time"]
-    finally:
-        ctl.FusedController = real
+    Replay.trajectory = trajectory
+    return simulate(scenario, fused_class=Replay).summary["wall_time"]
 
 
 def benchmark(repeats: int = 3, sim_time: float = 8.0, base: Scenario | None = None) -> dict:
@@ -112,10 +118,10 @@ def benchmark(repeats: int = 3, sim_time: float = 8.0, base: Scenario | None = N
         # The same diagram with a controller that does no work (fused only).
         idle_controller_overhead_ratio=(
             med(idle_walls) / med(plant_walls) if idle_walls[0] is not None else None),
-        time_step=base.plant.time_step,
-        controller_period=base.simulation.controller_period or base.plant.time_step,
+        time_step=base.plant_config.time_step,
+        controller_period=base.simulation.controller_period or base.plant_config.time_step,
         implementation=base.simulation.implementation,
-        contact_approximation=base.plant.discrete_contact_approximation,
+        contact_approximation=base.plant_config.discrete_contact_approximation,
         mujoco_reference_rtf=MUJOCO_REFERENCE_RTF,
         push_rtf_over_mujoco=(push_sim_time / med(push_walls)) / MUJOCO_REFERENCE_RTF,
         sim_time=sim_time,

@@ -24,7 +24,7 @@ import time
 from dataclasses import dataclass
 
 from ..config import Scenario, with_overrides
-from ..blocks import controller_period
+from ..core.blocks import controller_period
 from .runs import make_pool, push_scenario, run_many
 
 #: Probe experiments: name -> scenario overrides on top of a push.
@@ -53,9 +53,9 @@ class Setting:
 
     def apply(self, base: Scenario) -> Scenario:
         return with_overrides(base, **{
-            "plant.time_step": self.time_step,
-            "plant.discrete_contact_approximation": self.contact_approximation,
-            "plant.foot_mesh_resolution": self.foot_mesh_resolution})
+            "plant_config.time_step": self.time_step,
+            "plant_config.discrete_contact_approximation": self.contact_approximation,
+            "robot.foot_mesh_resolution": self.foot_mesh_resolution})
 
 
 def settings(time_steps=(0.0005, 0.001, 0.002, 0.005),

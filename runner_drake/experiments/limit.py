@@ -76,8 +76,8 @@ def _search(base, timings, grid, resolution, max_force, run, results, wall0):
             per_timing_5[t] = cand if withstood(results[(cand, t)]) else g
         else:
             per_timing_5[t] = g
-    from ..diagram import build_diagram
-    from ..lipm import yardsticks
+    from ..systems.diagram import build_diagram
+    from ..core.lipm import yardsticks
     geometry = build_diagram(base).geometry
     return dict(
         max_force=float(max_withstood),

@@ -23,14 +23,10 @@ from pydrake.geometry import (
 )
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
-from pydrake.multibody.plant import (
-    AddMultibodyPlant,
-    CoulombFriction,
-    MultibodyPlantConfig,
-)
+from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction
 
-from .config import ConfigError, PlantConfig
-from .frames import LEGS
+from ..config import ConfigError, Scenario
+from ..frames import LEGS
 
 class _NoDeformableHalfSpaceWarning(logging.Filter):
     """Drake warns that a half-space takes no part in *deformable* contact.
@@ -46,29 +42,30 @@ logging.getLogger("drake").addFilter(_NoDeformableHalfSpaceWarning())
 JOINT_KINDS = ("lm", "hip", "knee")
 
 
-def add_runner(builder, plant_config: PlantConfig):
-    """Adds the MultibodyPlant (Runner + ground) and its SceneGraph.
+def add_runner(builder, scenario=None):
+    """Adds the MultibodyPlant (Runner + ground) and its SceneGraph, as the
+    scenario's ``plant_config``, ``robot`` and ``ground`` say (default: a
+    default Scenario).
 
-    Returns (plant, scene_graph, model_instance). The plant is finalized.
+    Returns (plant, scene_graph, model_instance). The plant is finalized. A
+    model file Drake cannot parse is a ConfigError naming robot.urdf.
     """
-    plant, scene_graph = AddMultibodyPlant(
-        MultibodyPlantConfig(
-            time_step=plant_config.time_step,
-            discrete_contact_approximation=(
-                plant_config.discrete_contact_approximation),
-            contact_model=plant_config.contact_model,
-        ),
-        builder,
-    )
-    path = plant_config.urdf_path
+    scenario = scenario if scenario is not None else Scenario()
+    plant, scene_graph = AddMultibodyPlant(scenario.plant_config, builder)
+    path = scenario.robot.urdf_path
     if not path.is_file():
-        raise ConfigError(f"plant.urdf = {str(path)!r} does not exist")
-    (model,) = Parser(plant).AddModels(str(path))
+        raise ConfigError(f"robot.urdf = {str(path)!r} does not exist")
+    try:
+        (model,) = Parser(plant).AddModels(str(path))
+    except (RuntimeError, ValueError) as e:
+        first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        raise ConfigError(f"robot.urdf = {str(path)!r}: Drake cannot load it: {first}") \
+            from None
     check_model(plant, model, path)
-    _add_ground(plant, plant_config.ground_friction)
-    if plant_config.foot_mesh_resolution > 0:
+    _add_ground(plant, scenario.ground.friction)
+    if scenario.robot.foot_mesh_resolution > 0:
         _set_foot_mesh_resolution(plant, scene_graph, model,
-                                  plant_config.foot_mesh_resolution)
+                                  scenario.robot.foot_mesh_resolution)
     plant.Finalize()
     return plant, scene_graph, model
 
@@ -278,9 +275,9 @@ class JointIndex:
         return JointIndex(pos, vel, act, len(actuated), gains)
 
 
-def make_runner(builder, plant_config: PlantConfig):
+def make_runner(builder, scenario=None):
     """:func:`add_runner` plus the geometry and joint index read from it."""
-    plant, scene_graph, model = add_runner(builder, plant_config)
+    plant, scene_graph, model = add_runner(builder, scenario)
     geometry = RunnerGeometry.from_plant(plant, scene_graph, model)
     index = JointIndex.from_plant(plant, model)
     return plant, scene_graph, model, geometry, index

@@ -1,4 +1,5 @@
-"""Body sensing: a torso IMU, the Butterworth filter and the centre of mass."""
+"""Body sensing (the state estimation module): a torso IMU, the centre of
+mass and the feet, from the plant."""
 
 from __future__ import annotations
 
@@ -8,11 +9,9 @@ import numba
 import numpy as np
 from pydrake.common.value import Value
 from pydrake.multibody.math import SpatialAcceleration
-from pydrake.systems.analysis import DiscreteTimeApproximation
 from pydrake.systems.framework import LeafSystem
-from pydrake.systems.primitives import LinearSystem
 
-from .frames import LATERAL_AXIS
+from ..frames import LATERAL_AXIS, LEGS
 
 
 class TorsoImu(LeafSystem):
@@ -30,7 +29,8 @@ class TorsoImu(LeafSystem):
     Inputs:
         state (nq + nv): the plant's state.
         body_spatial_accelerations (abstract list of SpatialAcceleration):
-            the plant's output of that name (one step old, see NOTES 4).
+            the plant's output of that name (one step old: Drake's sampled
+            output ports describe the last plant step).
 
     Outputs:
         lateral_acc (1, m/s^2), rpy (3, rad), angular_velocity (3, rad/s,
@@ -123,37 +123,6 @@ def rpy_from_quaternion(w, x, y, z) -> np.ndarray:
     return np.array(_rpy_tuple(float(w), float(x), float(y), float(z)))
 
 
-def butterworth_state_space(cutoff_hz: float, order: int):
-    """A continuous Butterworth low-pass (unit DC gain) as (A, B, C, D).
-
-    Poles p_k = wc exp(i pi (2k + n - 1) / (2n)), k = 1..n; controllable
-    canonical form. Order 2 gives A = [[0, 1], [-wc^2, -sqrt(2) wc]],
-    B = [0, 1]^T, C = [wc^2, 0] as in ../shared/drake/NOTES.md.
-    """
-    wc = 2.0 * np.pi * cutoff_hz
-    k = np.arange(1, order + 1)
-    poles = wc * np.exp(1j * np.pi * (2 * k + order - 1) / (2 * order))
-    den = np.real(np.poly(poles))          # s^n + a_{n-1} s^{n-1} + ... + a_0
-    A = np.zeros((order, order))
-    A[:-1, 1:] = np.eye(order - 1)
-    A[-1, :] = -den[::-1][:-1]
-    B = np.zeros((order, 1))
-    B[-1, 0] = 1.0
-    C = np.zeros((1, order))
-    C[0, 0] = den[-1]                       # = wc^n: unit DC gain
-    D = np.zeros((1, 1))
-    return A, B, C, D
-
-
-def butterworth_lowpass(cutoff_hz: float, order: int, period: float):
-    """The Butterworth filter as a Drake LinearSystem, zero-order-hold
-    discretised at ``period`` (s). Input and output: 1 signal, same units."""
-    A, B, C, D = butterworth_state_space(cutoff_hz, order)
-    system = DiscreteTimeApproximation(LinearSystem(A, B, C, D), period)
-    system.set_name("lateral_acc_filter")
-    return system
-
-
 class CenterOfMass(LeafSystem):
     """Whole-robot centre of mass from the plant state.
 
@@ -208,33 +177,40 @@ class FootKinematics(LeafSystem):
     """Foot positions from the plant state.
 
     Input: state (nq + nv).
-    Output:
-        feet_lateral (4, m): each foot centre's lateral position (the paper's
-            x, positive right, world), legs 1 LF, 2 RF, 3 RH, 4 LH.
+    Outputs:
+        feet_position (12, m): the four foot centres in world, [x, y, z] leg
+            by leg (legs 1 LF, 2 RF, 3 RH, 4 LH).
+        feet_lateral (4, m): each foot centre's lateral position (world,
+            positive right).
     """
 
     def __init__(self, plant, model):
         super().__init__()
-        from .frames import LEGS
         self.plant = plant
         self._ctx = plant.CreateDefaultContext()
         self.feet = [plant.GetBodyByName(f"{leg}_foot", model) for leg in LEGS]
         self.nq = plant.num_positions()
         n = plant.num_positions() + plant.num_velocities()
         self.state_port = self.DeclareVectorInputPort("state", n)
-        self.DeclareVectorOutputPort("feet_lateral", 4, self._calc_feet)
+        self.DeclareVectorOutputPort("feet_position", 12, self._calc_position)
+        self.DeclareVectorOutputPort("feet_lateral", 4, self._calc_lateral)
 
-    def _calc_feet(self, context, output):
+    def _feet(self, context):
         x = self.state_port.Eval(context)
         self.plant.SetPositions(self._ctx, x[:self.nq])
-        output.SetFromVector(foot_positions(self._ctx, self.feet) @ LATERAL_AXIS)
+        return foot_positions(self._ctx, self.feet)
+
+    def _calc_position(self, context, output):
+        output.SetFromVector(self._feet(context).reshape(-1))
+
+    def _calc_lateral(self, context, output):
+        output.SetFromVector(self._feet(context) @ LATERAL_AXIS)
 
 
 def lm_joint_state_selector(plant, index):
     """A compiled MatrixGain picking [q_lm (4, m, positive left); v_lm (4,
     m/s)] of legs 1-4 out of the plant state (no Python per read)."""
     from pydrake.systems.primitives import MatrixGain
-    from .frames import LEGS
     nq, n = plant.num_positions(), plant.num_positions() + plant.num_velocities()
     rows = ([index.position[(leg, "lm")] for leg in LEGS]
             + [nq + index.velocity[(leg, "lm")] for leg in LEGS])

@@ -10,8 +10,8 @@ from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.framework import LeafSystem
 
-from .config import PushConfig
-from .frames import FORWARD_AXIS, LATERAL_AXIS
+from ..config import PushConfig
+from ..frames import FORWARD_AXIS, LATERAL_AXIS
 
 
 def push_direction_world(direction_deg: float) -> np.ndarray:

@@ -8,9 +8,7 @@ from pydrake.multibody.math import SpatialAcceleration
 from pydrake.multibody.plant import ContactResults
 from pydrake.systems.framework import LeafSystem
 
-from .frames import LATERAL_AXIS
-
-GRAVITY = 9.81
+from ..frames import GRAVITY, LATERAL_AXIS
 
 
 def zmp_lateral(masses, positions, accelerations, g=GRAVITY):

@@ -1,0 +1,96 @@
+"""The Butterworth low-pass of the lateral acceleration (paper Section V-C:
+"the lateral acceleration signal is filtered by a Butterworth filter whose
+cut-off frequency is the walking frequency").
+
+The continuous filter is designed by scipy.signal.butter in zero-pole-gain
+form (the paper gives
+the cut-off, 1.67 Hz, and no order; order 2 by default) and discretised by
+a zero-order hold at the controller period (scipy.signal.cont2discrete):
+    x[k+1] = A_d x[k] + B_d u[k],   y[k] = C_d x[k].
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+from scipy import signal
+
+from ..errors import ConfigError
+from .block import ALL, Block, Output
+from .layout import Layout
+
+
+def butterworth_state_space(cutoff_hz: float, order: int):
+    """The continuous Butterworth low-pass (unit DC gain) at ``cutoff_hz``
+    (Hz) as (A, B, C, D), from scipy.signal.butter (zeros, poles, gain)
+    realised by scipy.signal.zpk2ss."""
+    if not cutoff_hz > 0 or order < 1:
+        raise ConfigError(f"a Butterworth filter needs a cut-off > 0 and order >= 1, "
+                          f"got {cutoff_hz!r} Hz, order {order!r}")
+    z, p, k = signal.butter(order, 2.0 * math.pi * cutoff_hz, btype="low",
+                            analog=True, output="zpk")
+    return signal.zpk2ss(z, p, k)
+
+
+def discrete_butterworth(cutoff_hz: float, order: int, period: float):
+    """(A_d, B_d, C_d, D_d): the filter zero-order-hold discretised at
+    ``period`` (s). D_d is 0 (the Butterworth low-pass is strictly proper)."""
+    A, B, C, D = butterworth_state_space(cutoff_hz, order)
+    Ad, Bd, Cd, Dd, _ = signal.cont2discrete((A, B, C, D), period, method="zoh")
+    return Ad, Bd, Cd, Dd
+
+
+@numba.njit(cache=True)
+def filter_step(A, B, C, x, u, x_next):
+    """One step x_next = A x + B u; returns y = C x_next (the output after
+    the update, as a discrete LinearSystem's output reads then)."""
+    n = x.shape[0]
+    for i in range(n):
+        v = 0.0
+        for j in range(n):
+            v += A[i, j] * x[j]
+        x_next[i] = v + B[i] * u
+    y = 0.0
+    for i in range(n):
+        y += C[i] * x_next[i]
+    return y
+
+
+class LateralFilter(Block):
+    """The discretised Butterworth filter as a discrete block.
+
+    Input: lateral_acc (1, m/s^2): the IMU's lateral acceleration, positive
+        to the robot's right.
+    Memory: ``state`` (order): the filter state (units of the input).
+    Output: lateral_acc_filtered (1, m/s^2): y = C_d x.
+    """
+
+    name = "lateral_acc_filter"
+    inputs = {"lateral_acc": 1}
+
+    def __init__(self, cutoff_hz: float, order: int, period: float):
+        Ad, Bd, Cd, Dd = discrete_butterworth(cutoff_hz, order, period)
+        if np.any(Dd != 0.0):
+            raise ConfigError("sensing: the lateral filter must be strictly proper (D = 0)")
+        self.A = np.ascontiguousarray(Ad)
+        self.B = np.ascontiguousarray(Bd[:, 0])
+        self.C = np.ascontiguousarray(Cd[0])
+        self.period = period
+        self.layout = Layout(state=order)
+        self.memory0 = np.zeros(order)
+        self.outputs = {"lateral_acc_filtered": Output(
+            1, lambda m: np.array([self.C @ m]), "filtered lateral acceleration (m/s^2)")}
+
+    def step(self, memory, t, inputs):
+        x_next = np.empty_like(memory)
+        filter_step(self.A, self.B, self.C, np.ascontiguousarray(memory, dtype=float),
+                    float(inputs.get("lateral_acc")[0]), x_next)
+        return x_next, ALL
+
+    def response(self, frequency_hz: float) -> complex:
+        """The discrete filter's frequency response at ``frequency_hz``."""
+        z = np.exp(1j * 2.0 * math.pi * frequency_hz * self.period)
+        n = len(self.B)
+        return complex(self.C @ np.linalg.solve(z * np.eye(n) - self.A, self.B))

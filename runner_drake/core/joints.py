@@ -1,0 +1,254 @@
+"""The joint map: oscillator outputs to the plant's desired joint state
+(Eqs. 1, 10, 14), the LM joints' tracking rules and the crouch's inverse
+kinematics."""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+
+import numba
+import numpy as np
+
+from ..frames import IS_FORE, KNEE_SIGN, LEGS
+from .amplitudes import hip_amplitude
+from .block import Block, Output
+
+#: Eq. 1: lateral foot displacement per unit slide travel x_L.
+FORE_LINKAGE_RATIO = 5.5
+HIND_LINKAGE_RATIO = 6.08
+#: The LM force limit that means "unlimited" (N).
+UNLIMITED = 1e9
+
+
+def linkage_ratio(leg: str) -> float:
+    """Eq. 1: foot = 5.5 x_L (fore legs), 6.08 x_L (hind legs)."""
+    return FORE_LINKAGE_RATIO if IS_FORE[leg] else HIND_LINKAGE_RATIO
+
+
+def limit_pd_force(q_d, v_d, q, v, kp, kd, limit):
+    """Targets whose PD force kp (q_d - q) + kd (v_d - v) stays within +-limit.
+
+    Where the force would exceed the limit, the target becomes
+    q_d' = q + F' / kp, v_d' = v with F' the force clipped to the limit
+    (the rule the joint map's kernel applies to each LM joint).
+    """
+    force = kp * (q_d - q) + kd * (v_d - v)
+    over = np.abs(force) > limit
+    clipped = np.clip(force, -limit, limit)
+    return (np.where(over, q + clipped / kp, q_d), np.where(over, v, v_d))
+
+
+#: The constants of the four legs (arrays of 4, legs 1 LF, 2 RF, 3 RH, 4 LH):
+#: where each joint sits in the desired state, the knee sign of Eq. 14, the
+#: linkage ratio of Eq. 1, the LM joint's range (m) and in-plant PD gains,
+#: and the leg's two-link geometry (m, rad) for the crouch.
+LegConstants = namedtuple("LegConstants", (
+    "i_hip", "i_knee", "i_lm", "knee_sign", "ratio", "lm_lo", "lm_hi", "lm_kp", "lm_kd",
+    "thigh_length", "shank_length", "hip_to_foot", "rest_thigh_angle",
+    "rest_shank_angle"))
+
+
+@numba.njit(cache=True)
+def crouch_offsets(l_h, l_k, d, rest_theta, rest_gamma, knee_sign, drop):
+    """(hip, knee) offsets (rad) that lower the hip by ``drop`` (m) with the
+    foot kept under it: two-link inverse kinematics of the leg (thigh l_h,
+    shank l_k, hip-foot distance d).
+
+    With h = d - drop the thigh's angle from the hip-foot line becomes
+    theta' = acos((l_h^2 + h^2 - l_k^2) / (2 l_h h)), the shank's gamma' =
+    acos((l_k^2 + h^2 - l_h^2) / (2 l_k h)); both fold further by dt = theta'
+    - theta and ds = gamma' - gamma (theta, gamma: the same formulas at
+    drop = 0, so no drop gives exactly 0). The hip turns by -sign dt and the
+    knee by -sign (dt + ds), sign = KNEE_SIGN (+1 elbow fore legs, -1 knee
+    hind legs), so that drop > 0 flexes every leg the way its swing does.
+    """
+    h = d - drop
+    theta = math.acos((l_h * l_h + h * h - l_k * l_k) / (2.0 * l_h * h))
+    gamma = math.acos((l_k * l_k + h * h - l_h * l_h) / (2.0 * l_k * h))
+    dt = theta - rest_theta
+    ds = gamma - rest_gamma
+    return -knee_sign * dt, -knee_sign * (dt + ds)
+
+
+@numba.njit(cache=True)
+def joint_targets(P, hip_scale, unit, x, y, dx, dy, mu, knee_amplitude,
+                  lm_slide_amplitude, lm_foot_offset, leg_hold, lm_gain, lm_force_limit,
+                  lm_joint_state, drop, out):
+    """[q_d; v_d] into ``out`` (2 na) for leg constants P (LegConstants):
+    the equations of the JointMap docstring, leg by leg."""
+    na = out.shape[0] // 2
+    for k in range(2 * na):
+        out[k] = 0.0
+    n8 = x.shape[0] == 8
+    for i in range(4):
+        i_hip, i_knee, i_lm = int(P.i_hip[i]), int(P.i_knee[i]), int(P.i_lm[i])
+        keep = 1.0 - min(max(leg_hold[i], 0.0), 1.0)
+        # Hip, Eq. 10 scaling.
+        q_hip = hip_scale * x[i] * keep
+        v_hip = hip_scale * dx[i] * keep
+        # Knee, Eq. 14 (second case read as 0 for y > 0, stance).
+        gain = P.knee_sign[i] * knee_amplitude[i] / math.sqrt(mu[i]) * keep
+        swing = y[i] <= 0.0
+        q_knee = gain * y[i] if swing else 0.0
+        v_knee = gain * dy[i] if swing else 0.0
+        if drop != 0.0:
+            hip_off, knee_off = crouch_offsets(
+                P.thigh_length[i], P.shank_length[i], P.hip_to_foot[i],
+                P.rest_thigh_angle[i], P.rest_shank_angle[i], P.knee_sign[i], drop)
+            q_hip = q_hip + hip_off
+            q_knee = q_knee + knee_off
+        # LM, Eq. 1: foot = ratio x_L, x_L = X_L x_{4+i} / sqrt(mu0).
+        foot = lm_foot_offset[i]
+        foot_rate = 0.0
+        if n8:
+            amp = lm_slide_amplitude[i] * P.ratio[i] * unit
+            foot = foot + amp * x[4 + i]
+            foot_rate = amp * dx[4 + i]
+        lo, hi = P.lm_lo[i], P.lm_hi[i]
+        q_lm = min(max(-foot, lo), hi)
+        v_lm = -foot_rate if lo < -foot < hi else 0.0
+        q_meas, v_meas = lm_joint_state[i], lm_joint_state[4 + i]
+        q_lm = q_meas + lm_gain[i] * (q_lm - q_meas)
+        v_lm = v_meas + lm_gain[i] * (v_lm - v_meas)
+        # limit_pd_force, one joint.
+        limit = lm_force_limit[i]
+        force = P.lm_kp[i] * (q_lm - q_meas) + P.lm_kd[i] * (v_lm - v_meas)
+        if abs(force) > limit:
+            q_lm = q_meas + min(max(force, -limit), limit) / P.lm_kp[i]
+            v_lm = v_meas
+        out[i_hip] = q_hip
+        out[na + i_hip] = v_hip
+        out[i_knee] = q_knee
+        out[na + i_knee] = v_knee
+        out[i_lm] = q_lm
+        out[na + i_lm] = v_lm
+    return out
+
+
+def _rest_angles(leg):
+    l_h, l_k, d = leg.thigh_length, leg.shank_length, leg.hip_to_foot
+    return (math.acos((l_h * l_h + d * d - l_k * l_k) / (2.0 * l_h * d)),
+            math.acos((l_k * l_k + d * d - l_h * l_h) / (2.0 * l_k * d)))
+
+
+def crouch_angles(leg, knee_sign: float, drop: float):
+    """crouch_offsets for one leg's geometry (a RunnerGeometry leg)."""
+    theta, gamma = _rest_angles(leg)
+    return crouch_offsets(leg.thigh_length, leg.shank_length, leg.hip_to_foot, theta,
+                          gamma, knee_sign, drop)
+
+
+def _f(v):
+    return np.ascontiguousarray(v, dtype=float)
+
+
+class JointMap(Block):
+    """Maps the CPG outputs to joint targets [q_d; v_d] for the in-plant PD
+    (a stateless block).
+
+    Per leg i (1 LF, 2 RF, 3 RH, 4 LH):
+
+    * hip (Eq. 10): q_hip = s_h x_i with s_h = A_h0 / sqrt(mu0) rad per
+      oscillator unit, A_h0 = arctan((s/2)/d), s = v T / 2. An adapted mu
+      (Eq. 10) scales the hip amplitude to A_h = s_h sqrt(mu).
+    * knee (Eq. 14, misprint read): q_knee = sign (A_k / A_h) s_h y_i for
+      y_i <= 0 (swing) and 0 for y_i > 0 (stance); sign = +1 for the elbow
+      fore legs, -1 for the knee hind legs. With y scaled like x this is
+      sign A_k y_i / sqrt(mu_i).
+    * LM (Eq. 1): slide x_L = X_L x_{4+i} / sqrt(mu0), where X_L is the slide
+      amplitude commanded for the leg; the foot moves laterally by
+      foot = ratio x_L (ratio 5.5 fore, 6.08 hind). The prismatic joint that
+      models the linkage moves the leg by the foot displacement itself:
+      q_lm = -(foot + offset) (positive foot = the paper's +lateral, the
+      robot's right; the joint's positive axis is the robot's left), limited
+      to the joint's travel. With X_L > 0 a swing foot moves to the right, in
+      phase with its hip (x rises in swing).
+    * LM tracking: q_d <- q + G (q_d - q), v_d <- v + G (v_d - v) (the
+      in-plant PD acts G times stiffer), then the PD force kp (q_d - q) +
+      kd (v_d - v) is kept within the force limit (limit_pd_force).
+    * crouch: body_drop lowers the hips with the feet under them
+      (crouch_offsets), added to every leg's hip and knee, held legs too.
+    * hold: leg_hold h in [0, 1] scales the leg's hip and knee swing by 1 - h.
+
+    Inputs (None takes the default in brackets):
+        cpg_x (n), cpg_y (n), state_derivative (2n, 1/s): the Hopf network's.
+        mu (n) [mu0]; knee_amplitude (4, rad) [gait.knee_amplitude];
+        lm_slide_amplitude (4, m) [0]; lm_foot_offset (4, m, positive right)
+        [0]; leg_hold (4) [0]; lm_gain (4) [1]; lm_force_limit (4, N)
+        [unlimited]; lm_joint_state (8: q_lm (m), v_lm (m/s)) [0];
+        body_drop (1, m) [0].
+
+    Output:
+        desired_state (2 na): [q_d; v_d] in the plant's actuator order
+        (rad, rad/s; m, m/s for the LM joints).
+    """
+
+    kind = "stateless"
+    name = "joint_mapping"
+
+    def __init__(self, cpg, gait, geometry, index, num_oscillators: int = 8):
+        n = self.n = num_oscillators
+        self.mu0 = cpg.mu0
+        self.hip_amplitude0 = hip_amplitude(
+            gait.forward_speed, cpg.gait_period, geometry.hip_to_foot)
+        self.hip_scale = self.hip_amplitude0 / math.sqrt(cpg.mu0)
+        self.unit = 1.0 / math.sqrt(self.mu0)
+        self.knee_amplitude0 = gait.knee_amplitude
+        self.na = na = index.num_actuators
+        legs = [geometry.legs[leg] for leg in LEGS]
+        rest = [_rest_angles(leg) for leg in legs]
+
+        def per_leg(values):
+            return np.array(values, dtype=float)
+
+        self.legs = LegConstants(
+            i_hip=per_leg([index.actuator[(leg, "hip")] for leg in LEGS]),
+            i_knee=per_leg([index.actuator[(leg, "knee")] for leg in LEGS]),
+            i_lm=per_leg([index.actuator[(leg, "lm")] for leg in LEGS]),
+            knee_sign=per_leg([KNEE_SIGN[leg] for leg in LEGS]),
+            ratio=per_leg([linkage_ratio(leg) for leg in LEGS]),
+            lm_lo=per_leg([g.lm_limits[0] for g in legs]),
+            lm_hi=per_leg([g.lm_limits[1] for g in legs]),
+            lm_kp=per_leg([index.gains[(leg, "lm")][0] for leg in LEGS]),
+            lm_kd=per_leg([index.gains[(leg, "lm")][1] for leg in LEGS]),
+            thigh_length=per_leg([g.thigh_length for g in legs]),
+            shank_length=per_leg([g.shank_length for g in legs]),
+            hip_to_foot=per_leg([g.hip_to_foot for g in legs]),
+            rest_thigh_angle=per_leg([r[0] for r in rest]),
+            rest_shank_angle=per_leg([r[1] for r in rest]))
+        self.defaults = {
+            "mu": np.full(n, self.mu0), "knee_amplitude": np.full(4, gait.knee_amplitude),
+            "lm_slide_amplitude": np.zeros(4), "lm_foot_offset": np.zeros(4),
+            "leg_hold": np.zeros(4), "lm_gain": np.ones(4),
+            "lm_force_limit": np.full(4, UNLIMITED), "lm_joint_state": np.zeros(8),
+            "body_drop": np.zeros(1)}
+        self.inputs = {"cpg_x": n, "cpg_y": n, "state_derivative": 2 * n,
+                       **{k: len(v) for k, v in self.defaults.items()}}
+        self.outputs = {"desired_state": Output(2 * na, self._desired,
+                                                "[q_d; v_d] (rad, rad/s; m, m/s)")}
+        self._out = np.empty(2 * na)
+
+    def _desired(self, inputs):
+        n = self.n
+        d = inputs.get("state_derivative")
+
+        def value(name):
+            v = inputs.get(name)
+            return self.defaults[name] if v is None else v
+
+        return self.targets(
+            inputs.get("cpg_x"), inputs.get("cpg_y"), d[:n], d[n:], value("mu"),
+            value("knee_amplitude"), value("lm_slide_amplitude"), value("lm_foot_offset"),
+            value("leg_hold"), value("lm_gain"), value("lm_force_limit"),
+            value("lm_joint_state"), value("body_drop")[0]).copy()
+
+    def targets(self, x, y, dx, dy, mu, knee_amplitude, lm_slide_amplitude,
+                lm_foot_offset, leg_hold, lm_gain, lm_force_limit, lm_joint_state,
+                body_drop: float):
+        """[q_d; v_d] (joint_targets) into a buffer the next call reuses."""
+        return joint_targets(
+            self.legs, self.hip_scale, self.unit, _f(x), _f(y), _f(dx), _f(dy), _f(mu),
+            _f(knee_amplitude), _f(lm_slide_amplitude), _f(lm_foot_offset), _f(leg_hold),
+            _f(lm_gain), _f(lm_force_limit), _f(lm_joint_state), float(body_drop),
+            self._out)

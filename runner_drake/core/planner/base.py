@@ -1,0 +1,133 @@
+"""What every step planner shares: its ports, its memory layout and the
+outer rule of a tick (zero-crossing memory, rest), so each strategy writes
+only its own plan."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ...frames import GRAVITY, LEGS, SIDE
+from ..block import ALL, MEMORY, UNCHANGED, Block, Output
+from ..joints import UNLIMITED, linkage_ratio
+from ..layout import Layout
+from ..lipm import foot_reach, lipm_frequency
+
+#: The planner's memory: per leg the LM slide amplitude X_L (m), the static
+#: foot offset (m, positive right), the LM oscillator's x at the last
+#: update, the leg hold (0..1) and the LM force limit (N); the plan
+#: [capture offset (m), step A (m), steps planned]; the crouch's body drop (m).
+PLANNER_LAYOUT = Layout(slide_amplitude=4, foot_offset=4, prev_lm_x=4, leg_hold=4,
+                        lm_force_limit=4, plan=3, body_drop=1)
+L = PLANNER_LAYOUT
+#: Parts of ``plan``.
+PLAN_OFFSET, PLAN_STEP, PLAN_STEPS = (L.plan.start + k for k in range(3))
+BODY_DROP = L.index("body_drop")
+
+
+def clip(v, lo, hi):
+    """np.clip for small arrays (the same values; np.clip's dispatch costs
+    more than the arithmetic here)."""
+    return np.minimum(np.maximum(v, lo), hi)
+
+
+class StepPlanner(Block):
+    """Chooses the lateral footholds and turns them into LM commands.
+
+    A discrete block at the controller period. Each tick: with the reflex
+    idle and nothing left from stepping, only the LM oscillators' zero
+    crossing memory moves; otherwise the strategy's ``plan`` writes the new
+    memory. A subclass sets ``strategy`` and implements ``plan``.
+
+    Inputs:
+        com_lateral (1, m), com_lateral_velocity (1, m/s), zmp_lateral (1, m):
+            lateral coordinates (world, positive right).
+        reflex_state (4): the trigger's [active, direction, t_on, t_off].
+        cpg_x (8), cpg_y (8): the oscillators' outputs.
+        feet_lateral (4, m): the feet's lateral positions.
+
+    Memory: PLANNER_LAYOUT.
+
+    Outputs:
+        lm_slide_amplitude (4, m): X_L per leg (the joint map's).
+        lm_foot_offset (4, m): static lateral foot offset per leg, positive right.
+        leg_hold (4): 0..1 per leg.
+        lm_force_limit (4, N): LM force limit per leg; 1e9 when unlimited.
+        lm_gain (4): LM tracking gain factor per leg: ``widen.lm_gain_boost``
+            while the improved strategies step, else 1.
+        plan (3): [capture offset xd/q (m), last step A (m), steps planned].
+        body_drop (1, m): how far the crouch lowers the body.
+    """
+
+    name = "lateral_step_planner"
+    strategy = ""
+    inputs = {"com_lateral": 1, "com_lateral_velocity": 1, "zmp_lateral": 1,
+              "reflex_state": 4, "cpg_x": 8, "cpg_y": 8, "feet_lateral": 4}
+    layout = PLANNER_LAYOUT
+    #: Idle with nothing to undo, the whole memory stays as it is (the
+    #: improved strategies keep no zero-crossing memory while idle).
+    idle_unchanged = False
+    #: The LM gain factor while stepping.
+    gain_boost = 1.0
+
+    def __init__(self, config, geometry, swing_time: float, period: float):
+        self.config = config
+        z = config.com_height or geometry.standing_com_height
+        self.weight = geometry.total_mass * GRAVITY
+        self.com_height = z
+        self.q = lipm_frequency(z)
+        self.swing_time = swing_time
+        self.w_sw = math.pi / swing_time
+        self.period = period
+        self.ratio = np.array([linkage_ratio(leg) for leg in LEGS])
+        self.reach = np.array([foot_reach(geometry, leg, config.slide_travel)
+                               for leg in LEGS])
+        # +1 for legs on the robot's right (the paper's +x side).
+        self.right = np.array([-SIDE[leg] for leg in LEGS])
+        self.memory0 = PLANNER_LAYOUT.pack(lm_force_limit=UNLIMITED)
+        boost = self.gain_boost
+        self.outputs = {
+            "lm_slide_amplitude": Output(4, lambda m: m[L.slide_amplitude], "X_L (m)"),
+            "lm_foot_offset": Output(4, lambda m: m[L.foot_offset], "m, positive right"),
+            "leg_hold": Output(4, lambda m: m[L.leg_hold], "0..1"),
+            "lm_force_limit": Output(4, lambda m: m[L.lm_force_limit], "N"),
+            "plan": Output(3, lambda m: m[L.plan], "[offset (m), step (m), steps]"),
+            "lm_gain": Output(4, lambda m: np.full(4, boost if m[PLAN_STEPS] > 0 else 1.0),
+                              "LM gain factor"),
+            "body_drop": Output(1, lambda m: m[L.body_drop], "m"),
+        }
+
+    @staticmethod
+    def at_rest(s) -> bool:
+        """No step, offset, hold, force limit, plan or crouch left from stepping."""
+        return (s[PLAN_STEPS] == 0.0 and s[BODY_DROP] == 0.0
+                and not s[L.slide_amplitude].any() and not s[L.foot_offset].any()
+                and not s[L.leg_hold].any()
+                and bool(np.all(s[L.lm_force_limit] == UNLIMITED)))
+
+    def step(self, memory, t: float, inputs):
+        active, direction = inputs.get("reflex_state")[:2].tolist()
+        active = active > 0.5
+        if not active and self.idle_unchanged and self.at_rest(memory):
+            return memory, UNCHANGED
+        s = np.array(memory, dtype=float)
+        x = inputs.get("cpg_x")
+        y = inputs.get("cpg_y")
+        x_lm = x[4:]
+        if not active and self.at_rest(s):
+            self._remember(s, x_lm)
+            return s, MEMORY
+        self.plan(s, inputs, active, direction, x, y)
+        self._remember(s, x_lm)
+        return s, ALL
+
+    @staticmethod
+    def _remember(s, x_lm) -> None:
+        """The LM oscillators' x for the next zero-crossing test (a zero
+        keeps the last sign)."""
+        s[L.prev_lm_x] = np.where(x_lm == 0.0, s[L.prev_lm_x], x_lm)
+
+    def plan(self, s, inputs, active: bool, direction: float, x, y) -> None:
+        """Writes this tick's plan into the memory ``s`` (in place)."""
+        raise NotImplementedError

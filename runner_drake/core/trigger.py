@@ -1,0 +1,174 @@
+"""The reflex trigger: when the lateral stepping starts and stops.
+
+The paper (Section V-C): "When the robot detects a lateral acceleration
+greater than 2500 mm/s^2 after filtering, the LM joints start to step
+laterally." ``trigger: paper`` is that rule alone; ``trigger: fast``
+(reflex.fast.*) adds two faster conditions and a calmer release.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+
+import numba
+import numpy as np
+
+from .block import ALL, MEMORY, Block, Output
+from .layout import Layout
+
+#: The trigger's memory: the reflex state (its first four parts, the
+#: ``reflex_state`` output), how many times it fired, the signed time the
+#: unfiltered acceleration has been over its threshold (s), and the hip
+#: oscillators' y at the last update.
+TRIGGER_LAYOUT = Layout(active=1, direction=1, t_on=1, t_off=1, firings=1, raw_time=1,
+                        prev_hip_y=4)
+_ACTIVE = TRIGGER_LAYOUT.index("active")
+_DIRECTION = TRIGGER_LAYOUT.index("direction")
+_T_ON = TRIGGER_LAYOUT.index("t_on")
+_T_OFF = TRIGGER_LAYOUT.index("t_off")
+_FIRINGS = TRIGGER_LAYOUT.index("firings")
+_RAW_TIME = TRIGGER_LAYOUT.index("raw_time")
+_PREV_Y = TRIGGER_LAYOUT.prev_hip_y.start
+#: reflex_state = [active, direction, t_on, t_off].
+REFLEX_STATE_SIZE = _T_OFF + 1
+
+#: The trigger's thresholds (ReflexConfig and its ``fast`` section) and the
+#: update period (s).
+TriggerParams = namedtuple("TriggerParams", (
+    "acc_threshold", "speed_threshold", "raw_acc_threshold", "raw_acc_time",
+    "refractory_time", "release_speed", "release_roll_deg", "min_active_time", "period"))
+
+
+@numba.njit(cache=True)
+def trigger_update(memory, t, acc, vel, raw, has_raw, roll, has_roll, hip_y, fast, p):
+    """The trigger's rules (ReflexTrigger's docstring), one update: (new
+    memory, whether reflex_state changed).
+
+    acc: filtered lateral acceleration (m/s^2); vel: CoM lateral velocity
+    (m/s); raw: unfiltered lateral acceleration (m/s^2), read when has_raw;
+    roll (rad), read when has_roll; hip_y: y of the 4 hip oscillators; fast:
+    ``trigger: fast``; p: TriggerParams.
+    """
+    x = memory.copy()
+    touchdown = False
+    for i in range(4):
+        if x[_PREV_Y + i] <= 0.0 < hip_y[i]:
+            touchdown = True
+    t_off = x[_T_OFF]
+    rested = t_off != t_off or t - t_off >= p.refractory_time   # NaN: never released
+    quick = fast and rested
+    if x[_ACTIVE] < 0.5:
+        fire_acc = abs(acc) > p.acc_threshold
+        fire_vel = quick and p.speed_threshold > 0.0 and abs(vel) > p.speed_threshold
+        use_raw = quick and p.raw_acc_threshold > 0.0 and has_raw
+        raw_time = x[_RAW_TIME]
+        if use_raw and abs(raw) > p.raw_acc_threshold:
+            sign = 1.0 if raw > 0.0 else -1.0
+            same = raw_time == 0.0 or (raw_time > 0.0) == (sign > 0.0)
+            raw_time = (raw_time if same else 0.0) + sign * p.period
+        else:
+            raw_time = 0.0
+        x[_RAW_TIME] = raw_time
+        fire_raw = use_raw and abs(raw_time) >= p.raw_acc_time - 1e-12
+        if fire_acc or fire_vel or fire_raw:
+            signal = acc if fire_acc else raw_time if fire_raw else vel
+            x[_ACTIVE] = 1.0
+            x[_DIRECTION] = math.copysign(1.0, signal) if signal != 0.0 else 0.0
+            x[_T_ON] = t
+            x[_T_OFF] = math.nan
+            x[_FIRINGS] += 1.0
+            x[_RAW_TIME] = 0.0
+    else:
+        calm = abs(acc) <= p.acc_threshold
+        if fast:
+            calm = calm and abs(vel) <= p.release_speed
+            if calm and has_roll:
+                calm = abs(math.degrees(roll)) <= p.release_roll_deg
+        long_enough = t - x[_T_ON] >= p.min_active_time
+        if calm and long_enough and touchdown:
+            x[_ACTIVE] = 0.0
+            x[_T_OFF] = t
+    for i in range(4):
+        x[_PREV_Y + i] = hip_y[i]
+    changed = False
+    for i in range(REFLEX_STATE_SIZE):
+        a, b = x[i], memory[i]
+        if a != b and not (a != a and b != b):              # NaN == NaN here
+            changed = True
+    return x, changed
+
+
+class ReflexTrigger(Block):
+    """Fires the lateral stepping and ends it (a discrete block at the
+    controller period: threshold crossings of a discrete plant's signals are
+    found by periodic updates, not witness functions).
+
+    * idle -> active when |lateral_acc_filtered| > acc_threshold (the
+      paper), or, with ``trigger: fast``, |com_lateral_velocity| >
+      fast.speed_threshold (when > 0) or |lateral_acc| (unfiltered) >
+      fast.raw_acc_threshold (when > 0) for fast.raw_acc_time with one sign
+      (a foot impact's spike does not fire it); these two rest for
+      fast.refractory_time after a release. The stepping direction is
+      latched as the sign of the signal that fired (the paper's condition i:
+      step in the direction of the push).
+    * active -> idle when |lateral_acc_filtered| <= acc_threshold (and, with
+      the fast trigger, |com_lateral_velocity| <= fast.release_speed and
+      |roll| <= fast.release_roll_deg), at least ``min_active_time`` after
+      firing, at a touchdown: a hip oscillator's y crossed from swing (<= 0)
+      to stance (> 0) in this update.
+
+    Inputs:
+        lateral_acc_filtered (1, m/s^2, positive right).
+        com_lateral_velocity (1, m/s, positive right).
+        lateral_acc (1, m/s^2): unfiltered (fast trigger only).
+        roll (1, rad): torso roll (fast trigger only).
+        hip_y (4): y of hip oscillators 1-4.
+
+    Memory: TRIGGER_LAYOUT; t_on / t_off are the last firing / release times
+        (NaN before).
+
+    Outputs:
+        lm_enable (1): 1 while stepping (HopfNetwork's lm_enable).
+        step_direction (1): +1 right, -1 left, 0 while idle.
+        reflex_state (4): [active, direction, t_on (s), t_off (s)].
+    """
+
+    name = "reflex_trigger"
+    inputs = {"lateral_acc_filtered": 1, "com_lateral_velocity": 1, "lateral_acc": 1,
+              "roll": 1, "hip_y": 4}
+    layout = TRIGGER_LAYOUT
+
+    def __init__(self, config, period: float):
+        self.config = config
+        self.period = period
+        self.fast = config.trigger == "fast"
+        fast = config.fast
+        self.uses_raw = self.fast and fast.raw_acc_threshold > 0
+        self.params = TriggerParams(
+            float(config.acc_threshold), float(fast.speed_threshold),
+            float(fast.raw_acc_threshold), float(fast.raw_acc_time),
+            float(fast.refractory_time), float(fast.release_speed),
+            float(fast.release_roll_deg), float(config.min_active_time), float(period))
+        self.memory0 = TRIGGER_LAYOUT.pack(t_on=np.nan, t_off=np.nan)
+        L = TRIGGER_LAYOUT
+        self.outputs = {
+            "lm_enable": Output(1, lambda m: m[L.active], "1 while stepping"),
+            "step_direction": Output(1, lambda m: m[L.direction] * m[L.active],
+                                     "+1 right, -1 left, 0 idle"),
+            "reflex_state": Output(REFLEX_STATE_SIZE, lambda m: m[:REFLEX_STATE_SIZE],
+                                   "[active, direction, t_on (s), t_off (s)]"),
+        }
+
+    def step(self, memory, t: float, inputs):
+        vel = inputs.get("com_lateral_velocity")
+        raw = inputs.get("lateral_acc") if self.uses_raw else None
+        roll = inputs.get("roll") if self.fast else None
+        x, changed = trigger_update(
+            np.ascontiguousarray(memory, dtype=float), t,
+            float(inputs.get("lateral_acc_filtered")[0]),
+            float(vel[0]) if vel is not None else 0.0,
+            float(raw[0]) if raw is not None else 0.0, raw is not None,
+            float(roll[0]) if roll is not None else 0.0, roll is not None,
+            np.ascontiguousarray(inputs.get("hip_y"), dtype=float), self.fast, self.params)
+        return x, ALL if changed else MEMORY

@@ -1,0 +1,379 @@
+"""The whole controller as one discrete LeafSystem (``implementation: fused``).
+
+The block diagram (systems.diagram with ``implementation: diagram``) runs
+each core block in a LeafSystem of its own, wired as the paper's Simulink
+modules. ``FusedController`` runs the *same* block objects
+(core.blocks) inside one periodic discrete update and one output, so a
+tick costs two Python callbacks and no integrator bookkeeping.
+
+Semantics are the block diagram's, exactly:
+
+* at a tick every block reads the other blocks' outputs as they were
+  before the tick (Drake updates simultaneous discrete events from the
+  same pre-update context), and the plant signals of this tick;
+* the Hopf state is integrated over the next plant step by explicit RK2
+  (Heun: k1 = f(s), k2 = f(s + h k1), s += h (k1 + k2) / 2, as Drake's
+  RungeKutta2Integrator; steps of ``simulator_config.max_step_size`` when
+  that is shorter than the plant step) with the mu and lm_enable of
+  *after* the tick, as the continuous state is in the block diagram;
+* desired_state at a plant step is the joint map of the Hopf state then,
+  its derivative, the block outputs and the measured LM joints.
+
+tests/test_controller.py checks the two shells give the same run. The
+fused system updates at the plant step (or, when the controller period is
+not a multiple of it, at the largest step dividing both); the discrete
+blocks at the controller period.
+
+Inputs:
+    state (nq + nv): the plant's state.
+    generalized_acceleration (nv): the plant's output (one step old); the
+        torso floating joint's entries are its spatial acceleration in
+        world, the IMU's signal.
+    body_spatial_accelerations (abstract): for the Eq. 15 ZMP (read by the
+        paper strategy's planner and the zmp_lateral log only).
+    contact_results (abstract): for the cop_lateral log only.
+
+State (discrete, one vector so a tick reads and writes it once;
+    ``FusedController.layout``, a core Layout): the Hopf state x, y and its
+    derivative, then each discrete block's memory (``<block>.memory``)
+    followed by its outputs.
+
+``fused_controller`` wraps it in the diagram "controller": a compiled
+Demultiplexer splits the state into the named signals, so reading them (the
+plant, the logs) runs no Python.
+
+Outputs (of the diagram): the block diagram's, by the same names and units:
+    desired_state (2 na), cpg_x, cpg_y (n), lateral_acc_filtered (1, m/s^2);
+    with the reflex reflex_state (4), mu (8), knee_amplitude (4, rad),
+    knee_lift (4, m), lm_slide_amplitude, lm_foot_offset (4, m), leg_hold
+    (4), lm_force_limit (4, N), plan (3), body_drop (1, m); computed in
+    Python when read (logged with log_signals: all): lateral_acc (1), rpy
+    (3), roll_acc (1), com, com_velocity (3), com_lateral,
+    com_lateral_velocity (1), and with the reflex zmp_lateral, cop_lateral
+    (1), feet_lateral (4).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydrake.common.value import Value
+from pydrake.multibody.math import SpatialAcceleration
+from pydrake.multibody.plant import ContactResults
+from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import Demultiplexer
+
+from ..config import Scenario, common_step
+from ..core.block import ALL, UNCHANGED
+from ..core.blocks import controller_period, lateral_filter, reflex_blocks, trot_blocks
+from ..core.layout import Layout
+from ..frames import LATERAL_AXIS, LEGS
+from .sensing import foot_positions, imu_signals
+from .zmp import ZmpEstimator, centre_of_pressure
+
+_MISSING = object()
+
+
+def memory_name(block: str) -> str:
+    """The layout name of a block's memory."""
+    return f"{block}.memory"
+
+
+#: Signals computed in Python from the plant's outputs when read (logs).
+PLANT_SIGNALS = {"lateral_acc": 1, "rpy": 3, "roll_acc": 1, "com": 3,
+                 "com_velocity": 3, "com_lateral": 1, "com_lateral_velocity": 1}
+REFLEX_PLANT_SIGNALS = {"zmp_lateral": 1, "cop_lateral": 1, "feet_lateral": 4}
+#: State parts the diagram does not export.
+INTERNAL = {"cpg_derivative", "lm_enable", "step_direction", "lm_gain"}
+
+
+def heun_substeps(tick: float, max_step: float) -> np.ndarray:
+    """The RK2 step lengths (s) that cover one tick with steps of at most
+    ``max_step``, as Drake's fixed-step integrator takes them."""
+    steps = []
+    left = tick
+    while left > 1e-12:
+        steps.append(min(max_step, left))
+        left -= steps[-1]
+    return np.array(steps)
+
+
+class FusedController(LeafSystem):
+    __doc__ = __doc__
+
+    def __init__(self, scenario: Scenario, plant, model, geometry, index):
+        super().__init__()
+        self.scenario = scenario
+        self.reflex_on = scenario.reflex.enabled
+        self.plant, self.model = plant, model
+        self._pctx = plant.CreateDefaultContext()
+        self.nq, nv = plant.num_positions(), plant.num_velocities()
+        torso = plant.GetBodyByName("torso", model)
+        self.iq = torso.floating_positions_start()
+        self.iv = torso.floating_velocities_start_in_v()
+        self.feet = [plant.GetBodyByName(f"{leg}_foot", model) for leg in LEGS]
+
+        # Ticks: the plant step, or the largest step that divides both it and
+        # the controller period (Scenario.check has refused a pair without
+        # one); the discrete blocks every `ratio` ticks.
+        period = controller_period(scenario)
+        self.h = common_step(scenario.plant_config.time_step, period)
+        self.ratio = int(round(period / self.h))
+        self._steps = heun_substeps(self.h, scenario.simulator_config.max_step_size)
+
+        # The blocks (core.blocks): this system runs their rules.
+        trot = trot_blocks(scenario, geometry, index)
+        self.network = trot["hopf_network"]
+        self.mapping = trot["joint_mapping"]
+        self.blocks = {"lateral_acc_filter": lateral_filter(scenario)}
+        if self.reflex_on:
+            self.blocks.update(reflex_blocks(scenario, geometry, self.mapping))
+        self.zmp = ZmpEstimator(plant, model) if self.reflex_on else None
+        self._lm_rows = np.array(
+            [index.position[(leg, "lm")] for leg in LEGS]
+            + [self.nq + index.velocity[(leg, "lm")] for leg in LEGS])
+
+        # The state vector.
+        n = self.network.n
+        s0 = self.network.state0
+        parts = {"cpg_x": s0[:n], "cpg_y": s0[n:],
+                 "cpg_derivative": self.network.derivatives(s0, _NoInputs())}
+        for name, block in self.blocks.items():
+            parts[memory_name(name)] = block.memory0
+            parts.update(block.initial_outputs())
+        self.layout = Layout(**{k: len(v) for k, v in parts.items()})
+        x0 = np.concatenate(list(parts.values()))
+        L = self.layout
+        self._cpg = slice(L.cpg_x.start, L.cpg_y.stop)
+        self._derivative = L.cpg_derivative
+        # block -> memory slice, [(output slice, fn)]
+        self._slots = [(block, L[memory_name(name)],
+                        [(L[out], spec.fn) for out, spec in block.outputs.items()])
+                       for name, block in self.blocks.items()]
+        # The joint map's inputs: a state slice, the plant's LM joints, or
+        # the map's default.
+        self._mapping_inputs = [
+            (name, L[name] if name in L else None)
+            for name in self.mapping.defaults]
+
+        # Ports.
+        self.state_port = self.DeclareVectorInputPort("state", self.nq + nv)
+        self.acc_port = self.DeclareVectorInputPort("generalized_acceleration", nv)
+        self.body_acc_port = self.DeclareAbstractInputPort(
+            "body_spatial_accelerations", Value([SpatialAcceleration()]))
+        self.contact_port = self.DeclareAbstractInputPort(
+            "contact_results", Value(ContactResults()))
+        self.DeclareStateOutputPort("controller_state",
+                                    self.DeclareDiscreteState(BasicVector(x0)))
+        self.DeclarePeriodicDiscreteUpdateEvent(self.h, 0.0, self._update)
+        self.DeclareVectorOutputPort(
+            "desired_state", 2 * self.mapping.na, self._calc_desired,
+            prerequisites_of_calc={self.xd_ticket(),
+                                   self.input_port_ticket(self.state_port.get_index())})
+        signals = dict(PLANT_SIGNALS)
+        if self.reflex_on:
+            signals.update(REFLEX_PLANT_SIGNALS)
+        for name, size in signals.items():
+            self.DeclareVectorOutputPort(
+                name, size, self._signal_calc(name),
+                prerequisites_of_calc={self.all_input_ports_ticket()})
+
+    # ------------------------------------------------------------------
+    def _drive(self, state):
+        """(mu, LM oscillators enabled) in a state vector."""
+        if not self.reflex_on:
+            return self.network.mu0, False
+        return state[self.layout.mu], state[self.layout.lm_enable][0] > 0.5
+
+    def _update(self, context, discrete_state):
+        t = context.get_time()
+        old = context.get_discrete_state(0).get_value()
+        new = old.copy()
+        if round(t / self.h) % self.ratio == 0:
+            signals = _Signals(self, context, old)
+            for block, memory_slice, outputs in self._slots:
+                memory, what = block.step(old[memory_slice], t, signals)
+                if what == UNCHANGED:
+                    continue
+                new[memory_slice] = memory
+                if what == ALL:
+                    for out, fn in outputs:
+                        new[out] = fn(memory)
+        # The Hopf state over the next plant step, driven by the new mu and
+        # lm_enable (Heun's RK2, as the block diagram's integrator).
+        mu, enabled = self._drive(new)
+        old_mu, old_enabled = self._drive(old)
+        same = enabled == old_enabled and mu.tobytes() == old_mu.tobytes()
+        s = old[self._cpg]
+        k1 = old[self._derivative] if same else self.network.derivatives(
+            s, _Drive(mu, enabled))
+        s, derivative = self.network.heun(s, k1, mu, enabled, self._steps)
+        new[self._cpg] = s
+        new[self._derivative] = derivative
+        discrete_state.set_value(0, new)
+
+    def _calc_desired(self, context, output):
+        x = context.get_discrete_state(0).get_value()
+        n = self.network.n
+        s, ds = x[self._cpg], x[self._derivative]
+        values = {}
+        for name, sl in self._mapping_inputs:
+            if sl is not None:
+                values[name] = x[sl]
+            elif name == "lm_joint_state" and self.reflex_on:
+                values[name] = self.state_port.Eval(context)[self._lm_rows]
+            else:
+                values[name] = self.mapping.defaults[name]
+        output.SetFromVector(self.mapping.targets(
+            s[:n], s[n:], ds[:n], ds[n:], values["mu"], values["knee_amplitude"],
+            values["lm_slide_amplitude"], values["lm_foot_offset"], values["leg_hold"],
+            values["lm_gain"], values["lm_force_limit"], values["lm_joint_state"],
+            values["body_drop"][0]))
+
+    def _signal_calc(self, name):
+        def calc(context, output):
+            signals = _Signals(self, context, context.get_discrete_state(0).get_value())
+            output.SetFromVector(signals.get(name))
+        return calc
+
+
+class _NoInputs:
+    def get(self, name):
+        return None
+
+
+class _Drive:
+    """The Hopf network's inputs mu and lm_enable as a reader."""
+
+    def __init__(self, mu, enabled):
+        self._values = {"mu": mu, "lm_enable": np.array([1.0 if enabled else 0.0])}
+
+    def get(self, name):
+        return self._values.get(name)
+
+
+def fused_controller(scenario: Scenario, plant, model, geometry, index, *,
+                     leaf_class=None):
+    """The diagram "controller": FusedController (or ``leaf_class``, a
+    subclass) and a compiled Demultiplexer that serves its state as the
+    named signals. Returns (diagram, the FusedController, names of the
+    exported signals)."""
+    builder = DiagramBuilder()
+    leaf = builder.AddNamedSystem("fused_controller", (leaf_class or FusedController)(
+        scenario, plant, model, geometry, index))
+    for i in range(leaf.num_input_ports()):
+        port = leaf.get_input_port(i)
+        builder.ExportInput(port, port.get_name())
+    builder.ExportOutput(leaf.GetOutputPort("desired_state"), "desired_state")
+    builder.ExportOutput(leaf.GetOutputPort("controller_state"), "controller_state")
+    names = leaf.layout.names
+    demux = builder.AddNamedSystem("signals", Demultiplexer(
+        [leaf.layout.width(k) for k in names]))
+    builder.Connect(leaf.GetOutputPort("controller_state"), demux.get_input_port())
+    internal = INTERNAL | {memory_name(name) for name in leaf.blocks}
+    exported = []
+    for i, name in enumerate(names):
+        if name not in internal:
+            builder.ExportOutput(demux.get_output_port(i), name)
+            exported.append(name)
+    for name in {**PLANT_SIGNALS, **(REFLEX_PLANT_SIGNALS if leaf.reflex_on else {})}:
+        builder.ExportOutput(leaf.GetOutputPort(name), name)
+        exported.append(name)
+    diagram = builder.Build()
+    diagram.set_name("controller")
+    return diagram, leaf, exported
+
+
+class _Signals:
+    """The plant and controller signals of one tick, by the block ports'
+    names, each computed on first use: the ``get(name)`` reader the blocks'
+    ``step`` functions take (adapter.PortInputs is the LeafSystems' one).
+    Controller signals are the values before the tick (``old``: the state
+    vector then)."""
+
+    __slots__ = ("_c", "_context", "_old", "_values", "_kinematics")
+
+    def __init__(self, controller: FusedController, context, old):
+        self._c = controller
+        self._context = context
+        self._old = old
+        self._values = {}
+        self._kinematics = False
+
+    def get(self, name):
+        value = self._values.get(name, _MISSING)
+        if value is _MISSING:
+            layout = self._c.layout
+            value = (self._old[layout[name]] if name in layout
+                     else getattr(self, "_" + name)())
+            self._values[name] = value
+        return value
+
+    # --- plant -----------------------------------------------------------
+    def _state(self):
+        return self._c.state_port.Eval(self._context)
+
+    def _plant_context(self):
+        c = self._c
+        if not self._kinematics:
+            c.plant.SetPositionsAndVelocities(c._pctx, self.get("state"))
+            self._kinematics = True
+        return c._pctx
+
+    def _imu(self):
+        c = self._c
+        x = self.get("state")
+        vd = c.acc_port.Eval(self._context)
+        return imu_signals(x[c.iq:c.iq + 4], vd[c.iv:c.iv + 3], vd[c.iv + 3:c.iv + 6])
+
+    def _lateral_acc(self):
+        return np.array([self.get("imu")[0]])
+
+    def _roll_acc(self):
+        return np.array([self.get("imu")[1]])
+
+    def _rpy(self):
+        return self.get("imu")[2]
+
+    def _roll(self):
+        return self.get("rpy")[:1]
+
+    def _com(self):
+        c = self._c
+        return c.plant.CalcCenterOfMassPositionInWorld(self._plant_context(), [c.model])
+
+    def _com_velocity(self):
+        c = self._c
+        return c.plant.CalcCenterOfMassTranslationalVelocityInWorld(
+            self._plant_context(), [c.model])
+
+    def _com_lateral(self):
+        return np.array([LATERAL_AXIS @ self.get("com")])
+
+    def _com_lateral_velocity(self):
+        return np.array([LATERAL_AXIS @ self.get("com_velocity")])
+
+    def _feet(self):
+        return foot_positions(self._plant_context(), self._c.feet)
+
+    def _feet_position(self):
+        return self.get("feet").reshape(-1)
+
+    def _feet_lateral(self):
+        return self.get("feet") @ LATERAL_AXIS
+
+    def _zmp_lateral(self):
+        c = self._c
+        accs = c.body_acc_port.Eval(self._context)
+        return np.array([c.zmp.lateral_zmp(self._plant_context(), accs)])
+
+    def _cop_lateral(self):
+        c = self._c
+        if not c.contact_port.HasValue(self._context):
+            return np.array([math.nan])
+        return np.array([centre_of_pressure(c.contact_port.Eval(self._context))[0]])
+
+    # --- controller (before the tick; the rest are layout slices) ----------
+    def _hip_y(self):
+        return self.get("cpg_y")[:4]
