@@ -1,17 +1,22 @@
 """The runner-drake command line."""
 
+import argparse
+import io
 import json
 import subprocess
 import sys
+import types
 
 import pytest
 
-from runner_drake.cli import main
+from runner_drake.cli import build_parser, main
+from runner_drake.cli.progress import Progress
+from runner_drake.cli.scenarios import _push_overrides, _push_scenario, _sweep_scenario
 
 
-def run_cli(*args):
+def run_cli(*args, timeout=300):
     return subprocess.run([sys.executable, "-m", "runner_drake.cli", *args],
-                          capture_output=True, text=True, timeout=300)
+                          capture_output=True, text=True, timeout=timeout)
 
 
 def test_trot_json_summary(tmp_path):
@@ -30,7 +35,7 @@ def test_trot_json_summary(tmp_path):
     (["trot", "--sim-time", "nan"], "must be a finite number > 0"),
     (["trot", "--bogus"], "unrecognized arguments: --bogus"),
     (["trot", "--set", "cpg.duty_ratio=1.5"], "cpg.duty_ratio = 1.5 is out of range"),
-    (["trot", "--set", "cpg.nope=1"], "unknown key 'cpg.nope'"),
+    (["trot", "--set", "cpg.nope=1"], ("unknown key", "'cpg.nope'")),
     (["trot", "--scenario", "/nonexistent.yaml"], "nonexistent.yaml"),
     (["fly"], "invalid choice"),
     (["push", "--direction", "up"], "is not a direction"),
@@ -51,7 +56,8 @@ def test_trot_json_summary(tmp_path):
 def test_bad_arguments_exit_2_with_a_message(args, message):
     r = run_cli(*args)
     assert r.returncode == 2, r.stderr
-    assert message in r.stderr
+    for part in (message,) if isinstance(message, str) else message:
+        assert part in r.stderr
 
 
 def test_push_without_reflex_reports_the_fall_as_a_result(tmp_path):
@@ -70,13 +76,9 @@ def test_push_without_reflex_reports_the_fall_as_a_result(tmp_path):
 
 def test_bench_reports_the_speed_keys(tmp_path):
     """The benchmark's JSON has its keys (timing itself is not tested)."""
-    import json
-    import subprocess
-    import sys
     out = tmp_path / "bench.json"
-    done = subprocess.run([sys.executable, "-m", "runner_drake.cli", "bench", "--repeats", "1",
-                           "--sim-time", "0.4", "--json", str(out)],
-                          capture_output=True, text=True, timeout=600)
+    done = run_cli("bench", "--repeats", "1", "--sim-time", "0.4", "--set", "push.start=0.2",
+                   "--json", str(out), timeout=600)
     assert done.returncode == 0, done.stderr
     result = json.loads(out.read_text())
     for key in ("trot_rtf", "push_rtf", "plant_only_rtf", "overhead_ratio", "time_step",
@@ -86,3 +88,144 @@ def test_bench_reports_the_speed_keys(tmp_path):
     # The floor: the diagram with a controller that does no work (fused).
     assert result["implementation"] == "fused"
     assert result["idle_controller_overhead_ratio"] > 0
+
+
+COMMON = {"--scenario", "--set", "--sim-time", "--json", "--quiet"}
+PUSH = {"--force", "--start", "--duration", "--direction"}
+GRID = {"--out", "--forces", "--directions", "--phases", "--durations", "--reflex",
+        "--strategies", "--replicas", "--jobs", "--scheduler", "--resume"}
+FLAGS = {
+    "trot": COMMON | {"--replay"},
+    "push": COMMON | PUSH | {"--no-reflex", "--strategy", "--replay"},
+    "compare": COMMON | PUSH | {"--jobs"},
+    "limit": COMMON | {"--no-reflex", "--strategy", "--duration", "--direction",
+                       "--timings", "--max-force", "--jobs"},
+    "sweep": COMMON | GRID,
+    "map": COMMON | GRID,
+    "figures": COMMON | {"--out", "--force", "--quick", "--jobs"},
+    "diagram": {"--scenario", "--set", "--out", "--max-depth", "--no-reflex", "--fused"},
+    "bench": COMMON | {"--repeats"},
+}
+
+
+def _subparsers() -> dict:
+    parser = build_parser()
+    action = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return action.choices
+
+
+def _args(*argv):
+    return build_parser().parse_args(list(argv))
+
+
+@pytest.mark.parametrize("command", sorted(FLAGS))
+def test_each_command_has_its_flags(command):
+    sub = _subparsers()
+    assert set(sub) == set(FLAGS)
+    flags = {o for a in sub[command]._actions for o in a.option_strings} - {"-h", "--help"}
+    assert flags == FLAGS[command]
+
+
+@pytest.mark.parametrize("argv", [[], *([c] for c in FLAGS)], ids=lambda a: " ".join(a) or "-")
+def test_every_help_exits_0(argv, capsys):
+    with pytest.raises(SystemExit) as e:
+        main([*argv, "--help"])
+    assert e.value.code == 0
+    assert capsys.readouterr().out.startswith("usage: runner-drake")
+
+
+@pytest.mark.parametrize("command", ["compare", "limit", "sweep", "map", "figures"])
+def test_jobs_defaults_to_2(command):
+    assert _args(command).jobs == 2
+    assert _args(command, "--jobs", "3").jobs == 3
+
+
+def test_diagram_help_lists_the_scenario_options(capsys):
+    with pytest.raises(SystemExit):
+        main(["diagram", "--help"])
+    out = capsys.readouterr().out
+    assert "--scenario FILE" in out and "--set KEY=VALUE" in out
+
+
+@pytest.mark.parametrize("command", sorted(FLAGS))
+def test_bad_set_value_exits_2_naming_the_key(command, capsys):
+    with pytest.raises(SystemExit) as e:
+        main([command, "--set", "cpg.duty_ratio=1.5"])
+    assert e.value.code == 2
+    err = capsys.readouterr().err
+    assert err.startswith("runner-drake: error: ") and "cpg.duty_ratio" in err
+
+
+def test_push_flags_write_the_push_and_reflex_fields():
+    s = _push_scenario(_args("push", "--force", "100", "--start", "1", "--duration", "0.3",
+                             "--direction", "left", "--strategy", "paper"))
+    assert s.push.enabled
+    assert (s.push.magnitude, s.push.start, s.push.duration, s.push.direction_deg) == (
+        100.0, 1.0, 0.3, 180.0)
+    assert (s.reflex.enabled, s.reflex.strategy, s.reflex.trigger) == (True, "paper", "paper")
+    assert s.simulation.sim_time == 8.0
+    assert _push_scenario(_args("push", "--sim-time", "3")).simulation.sim_time == 3.0
+    assert _push_scenario(_args("compare")).reflex.enabled is True
+
+
+def test_limit_takes_the_push_shape_and_the_reflex_flags():
+    over = _push_overrides(_args("limit", "--duration", "0.3", "--direction", "90",
+                                 "--no-reflex"))
+    assert over == {"push.duration": 0.3, "push.direction_deg": 90.0, "reflex.enabled": False}
+
+
+def test_grid_flags_write_the_sweep_fields():
+    s = _sweep_scenario(_args("map", "--forces", "60,200", "--directions", "left,0",
+                              "--phases", "2", "--durations", "0.1", "--reflex", "on",
+                              "--strategies", "widen", "--replicas", "2"))
+    w = s.sweep
+    assert (w.forces, w.directions_deg, w.phases, w.durations) == (
+        [60.0, 200.0], [180.0, 0.0], [0.0, 0.5], [0.1])
+    assert (w.reflex, w.strategies, w.replicas) == ([True], ["widen"], 2)
+
+
+@pytest.mark.parametrize("argv,implementation,reflex", [
+    ([], "diagram", True),
+    (["--fused"], "fused", True),
+    (["--no-reflex"], "diagram", False),
+])
+def test_diagram_draws_the_block_diagram_unless_fused(argv, implementation, reflex,
+                                                      monkeypatch, capsys):
+    drawn = []
+    visual = types.SimpleNamespace(
+        render_diagram=lambda scenario, out, max_depth: drawn.append(scenario) or out)
+    monkeypatch.setitem(sys.modules, "runner_drake.visual", visual)
+    assert main(["diagram", "--out", "d.svg", *argv]) == 0
+    assert capsys.readouterr().out == "d.svg\n"
+    assert drawn[0].simulation.implementation == implementation
+    assert drawn[0].reflex.enabled is reflex
+
+
+class _Terminal(io.StringIO):
+    def isatty(self):
+        return True
+
+
+@pytest.mark.parametrize("quiet,stderr", [(True, _Terminal), (False, io.StringIO)])
+def test_progress_is_a_no_op_when_quiet_or_not_on_a_terminal(quiet, stderr, monkeypatch):
+    import tqdm
+    monkeypatch.setattr(sys, "stderr", stderr())
+    monkeypatch.setattr(tqdm, "tqdm", None)          # a bar would fail to start
+    with Progress(types.SimpleNamespace(quiet=quiet), "sim s", total=1.0) as bar:
+        bar.reach(0.5)
+        bar.reach(3, total=4)
+        bar.add(2)
+    assert sys.stderr.getvalue() == ""
+
+
+def test_progress_counts_seconds_runs_and_simulations(monkeypatch):
+    def shown(unit, total=None, desc=None, *calls):
+        monkeypatch.setattr(sys, "stderr", _Terminal())
+        with Progress(types.SimpleNamespace(quiet=False), unit, total, desc) as bar:
+            for method, *values in calls:
+                getattr(bar, method)(*values)
+        return sys.stderr.getvalue()
+
+    assert "1.0/1.0 sim s" in shown("sim s", 1.0, None, ("reach", 0.45), ("reach", 1.0))
+    assert "4/5" in shown("run", None, "sweep", ("reach", 1, 4), ("reach", 4, 5))
+    assert "limit: 3sim" in shown("sim", None, "limit", ("add", 1), ("add", 2))

@@ -1,0 +1,21 @@
+"""The ``runner-drake`` command line.
+
+Exit codes: 0 for a finished simulation (a fall is a result, reported in the
+summary), 2 for a bad argument or configuration (with a message naming it).
+"""
+
+from __future__ import annotations
+
+from ..config import ConfigError
+from .parser import build_parser
+
+__all__ = ["build_parser", "main"]
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except ConfigError as e:
+        parser.exit(2, f"runner-drake: error: {e}\n")

@@ -1,0 +1,21 @@
+"""The diagram command: the simulated system drawn with Graphviz."""
+
+from __future__ import annotations
+
+from ..config import with_overrides
+from .scenarios import _reflex_overrides, _scenario
+
+
+def cmd_diagram(args) -> int:
+    from ..visual import render_diagram
+    scenario = _scenario(args)
+    over = _reflex_overrides(args)
+    if not args.fused and scenario.simulation.implementation == "fused":
+        # The drawing shows the paper's modules: the block diagram whose
+        # work the fused controller does inside one system.
+        over["simulation.implementation"] = "diagram"
+    if over:
+        scenario = with_overrides(scenario, **over)
+    path = render_diagram(scenario, args.out, max_depth=args.max_depth)
+    print(path)
+    return 0

@@ -1,0 +1,72 @@
+"""The commands that run many simulations: limit, sweep, map, figures, bench."""
+
+from __future__ import annotations
+
+from ..config import with_overrides
+from .progress import Progress
+from .scenarios import _push_overrides, _scenario, _sweep_scenario
+from .tables import BENCH_HEADLINE, LIMIT_HEADLINE, MAP_HEADLINE, SWEEP_HEADLINE, _emit, write_json
+
+# The recovery map's grid when --forces / --phases are not given.
+MAP_FORCES = "20:300:15"
+MAP_PHASES = "6"
+
+
+def cmd_limit(args) -> int:
+    from ..experiments.limit import push_timings, robust_limit
+    scenario = _scenario(args)
+    over = _push_overrides(args)
+    if over:
+        scenario = with_overrides(scenario, **over)
+    timings = push_timings(scenario, args.timings)
+    with Progress(args, "sim", desc="limit") as bar:
+        result = robust_limit(scenario, timings=timings, jobs=args.jobs,
+                              max_force=args.max_force, progress=bar.add)
+    _emit(result, args, LIMIT_HEADLINE)
+    return 0
+
+
+def cmd_bench(args) -> int:
+    from ..experiments.bench import benchmark
+    scenario = _scenario(args)
+    result = benchmark(repeats=args.repeats, sim_time=args.sim_time or 8.0, base=scenario)
+    _emit(result, args, BENCH_HEADLINE)
+    return 0
+
+
+def _run_grid(args, make, default_out: str, desc: str, headline) -> int:
+    """sweep and map: the grid scenario, a progress bar, ``make(scenario,
+    out, ...)`` on the chosen engine, the summary."""
+    scenario = _sweep_scenario(args)
+    with Progress(args, "run", desc=desc) as bar:
+        result = make(scenario, args.out or default_out, resume=args.resume,
+                      jobs=args.jobs, scheduler=args.scheduler, progress=bar.reach)
+    _emit(result, args, headline)
+    return 0
+
+
+def cmd_sweep(args) -> int:
+    from ..experiments.sweep import run_sweep
+    return _run_grid(args, run_sweep, "sweep", "sweep", SWEEP_HEADLINE)
+
+
+def cmd_map(args) -> int:
+    from ..experiments.sweep import parse_phases, parse_values
+    from ..recovery_map import make_map
+    if args.forces is None:
+        args.forces = parse_values(MAP_FORCES)
+    if args.phases is None:
+        args.phases = parse_phases(MAP_PHASES)
+    return _run_grid(args, make_map, "recovery_map", "map", MAP_HEADLINE)
+
+
+def cmd_figures(args) -> int:
+    from ..figures import make_figures
+    scenario = _scenario(args)
+    with Progress(args, "sim", desc="figure simulations") as bar:
+        result = make_figures(scenario, args.out, force=args.force, quick=args.quick,
+                              jobs=args.jobs, progress=bar.add)
+    write_json(result, args)
+    for name, path in result["figures"].items():
+        print(f"{name}  {path}")
+    return 0

@@ -1,0 +1,75 @@
+"""The runner-drake argument parser: one subcommand a command, each with a
+parent parser of the shared option groups of :mod:`.options` and its own."""
+
+from __future__ import annotations
+
+import argparse
+
+from . import options as opt
+from .diagram import cmd_diagram
+from .experiments import MAP_FORCES, cmd_bench, cmd_figures, cmd_limit, cmd_map, cmd_sweep
+from .simulate import cmd_compare, cmd_push, cmd_trot
+
+
+def _replay(drawn: str) -> list[opt.Option]:
+    return [("--replay", dict(metavar="FILE.html", help=(
+        f"write a Meshcat replay{drawn} that opens offline in a browser")))]
+
+
+LIMIT = [
+    ("--timings", dict(type=opt._positive_int, default=6, metavar="N", help=(
+        "push start times spread over one gait cycle (default 6)"))),
+    ("--max-force", dict(type=opt._positive_float, default=600.0, metavar="N",
+                         help="stop the search here (N)")),
+]
+FIGURES = [
+    ("--out", dict(metavar="DIR", default="figures",
+                   help="output directory (default ./figures)")),
+    ("--force", dict(type=opt._non_negative_float, default=220.0, metavar="N", help=(
+        "push magnitude of Figs. 9, 19-23 (default 220, the paper's)"))),
+    ("--quick", dict(action="store_true", help="short runs and 3 magnitudes (for tests)")),
+]
+DIAGRAM = [
+    ("--out", dict(metavar="FILE.svg", default="diagram.svg", help=(
+        "output file: .svg, .png, .pdf or .dot (default diagram.svg)"))),
+    ("--max-depth", dict(type=opt._positive_int, default=3, metavar="N",
+                         help="sub-diagram levels drawn expanded (default 3)")),
+    ("--fused", dict(action="store_true", help=(
+        "draw the fused controller (one system) instead of the block diagram "
+        "of the paper's modules that it runs"))),
+]
+BENCH = [("--repeats", dict(type=opt._positive_int, default=3, metavar="N", help=(
+    "runs per figure; medians are reported (default 3)")))]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="runner-drake",
+        description="The CPG lateral-impact controller of Luo et al. on a Drake "
+                    "model of the quadruped Runner.")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    def command(name, func, summary, *groups, **defaults):
+        p = sub.add_parser(name, help=summary, parents=[opt.parent(*groups)])
+        p.set_defaults(func=func, **defaults)
+
+    command("trot", cmd_trot, "simulate the steady CPG trot", opt.COMMON, _replay(""))
+    command("push", cmd_push, "the paper's lateral push experiment",
+            opt.COMMON, opt.PUSH, opt.REFLEX, _replay(" (push arrow and CoM drawn)"))
+    command("compare", cmd_compare,
+            "the paper's comparison: the push with and without the reflex",
+            opt.COMMON, opt.PUSH, opt.JOBS, no_reflex=False, strategy=None)
+    command("limit", cmd_limit, "the robust largest push withstood",
+            opt.COMMON, opt.REFLEX, opt.PUSH_SHAPE, LIMIT, opt.JOBS)
+    command("sweep", cmd_sweep, "a grid of push experiments into a results table (CSV)",
+            opt.COMMON, opt.grid("50:340:11 (the paper's Fig. 24)"))
+    command("map", cmd_map,
+            "recovery map: magnitude against gait phase, with and without the reflex",
+            opt.COMMON, opt.grid(MAP_FORCES))
+    command("figures", cmd_figures, "the paper's figures, from simulations (PNG)",
+            opt.COMMON, FIGURES, opt.JOBS)
+    command("diagram", cmd_diagram, "render the block diagram (Graphviz)",
+            opt.SCENARIO, opt.NO_REFLEX, DIAGRAM, sim_time=None, strategy=None)
+    command("bench", cmd_bench, "real-time factors (benchmark, not a test)",
+            opt.COMMON, BENCH)
+    return parser

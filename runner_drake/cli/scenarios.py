@@ -1,0 +1,75 @@
+"""The scenario a command runs: the --scenario file with --set and the
+command's flags written into its fields."""
+
+from __future__ import annotations
+
+from ..config import ConfigError, Scenario, load_scenario, parse_scalar, with_overrides
+
+# (argument, scenario key) of the flags that set one field when given.
+PUSH_FIELDS = (("force", "push.magnitude"), ("start", "push.start"),
+               ("duration", "push.duration"), ("direction", "push.direction_deg"))
+GRID_FIELDS = (("forces", "sweep.forces"), ("directions", "sweep.directions_deg"),
+               ("phases", "sweep.phases"), ("durations", "sweep.durations"),
+               ("reflex", "sweep.reflex"), ("strategies", "sweep.strategies"),
+               ("replicas", "sweep.replicas"))
+
+
+def _given(args, fields) -> dict:
+    """The fields whose flag the command has and was given."""
+    over = {}
+    for flag, key in fields:
+        value = getattr(args, flag, None)
+        if value is not None:
+            over[key] = value
+    return over
+
+
+def _scenario(args) -> Scenario:
+    """--scenario (or the defaults), then --set and --sim-time."""
+    scenario = load_scenario(args.scenario) if args.scenario else Scenario()
+    overrides = {}
+    for item in args.set:
+        if "=" not in item:
+            raise ConfigError(f"--set expects KEY=VALUE, got {item!r}")
+        key, value = item.split("=", 1)
+        overrides[key.strip()] = parse_scalar(value.strip())
+    if args.sim_time is not None:
+        overrides["simulation.sim_time"] = args.sim_time
+    return with_overrides(scenario, **overrides) if overrides else scenario
+
+
+def _reflex_overrides(args) -> dict:
+    """--no-reflex / --strategy as scenario fields (``paper`` brings the
+    paper's trigger too: the controller as written)."""
+    over = {}
+    if args.no_reflex:
+        over["reflex.enabled"] = False
+    if args.strategy:
+        over["reflex.strategy"] = args.strategy
+        if args.strategy == "paper":
+            over["reflex.trigger"] = "paper"
+    return over
+
+
+def _push_overrides(args) -> dict:
+    """The push flags the command has and the reflex flags, as fields."""
+    return {**_given(args, PUSH_FIELDS), **_reflex_overrides(args)}
+
+
+def _push_scenario(args) -> Scenario:
+    """The push experiment: the push on, 8 s simulated unless --sim-time or
+    a scenario file says otherwise."""
+    over = {"push.enabled": True, **_push_overrides(args)}
+    if args.sim_time is None and not args.scenario:
+        over["simulation.sim_time"] = 8.0
+    return with_overrides(_scenario(args), **over)
+
+
+def _sweep_scenario(args) -> Scenario:
+    """The scenario with the grid flags written into its ``sweep`` section."""
+    if args.sim_time is not None:
+        raise ConfigError("--sim-time does not apply to sweeps: each run ends "
+                          "sweep.after seconds after its push (--set sweep.after=S)")
+    scenario = _scenario(args)
+    over = _given(args, GRID_FIELDS)
+    return with_overrides(scenario, **over) if over else scenario

@@ -1,0 +1,72 @@
+"""What the commands print: the JSON summary, the headline (the summary keys
+a command shows on the terminal) and the comparison table."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+TROT_HEADLINE = ["fell", "fall_time", "sim_time", "wall_time", "real_time_factor",
+                 "gait_frequency_hz", "forward_speed", "expected_forward_speed",
+                 "max_filtered_lateral_acc", "roll_deg", "pitch_deg", "yaw_drift_deg"]
+PUSH_HEADLINE = ["fell", "fall_time", "recovered", "peak_filtered_lateral_acc",
+                 "reflex_on_time", "reflex_off_time", "lateral_steps", "roll_deg",
+                 "pitch_deg", "real_time_factor"]
+LIMIT_HEADLINE = ["max_force", "grid_limit", "simulations", "per_timing_limits",
+                  "reflex_enabled", "strategy", "wall_time"]
+BENCH_HEADLINE = ["trot_rtf", "push_rtf", "plant_only_rtf", "overhead_ratio",
+                  "idle_controller_overhead_ratio", "time_step",
+                  "contact_approximation", "repeats"]
+SWEEP_HEADLINE = ["results", "total", "done", "new_runs", "skipped"]
+MAP_HEADLINE = ["figure", "results", "robust_limits", "tipping_force_narrow",
+                "tipping_force_spread", "tipping_force_spread_crouched", "done"]
+
+COMPARE_COLUMNS = [("controller", "controller"), ("fell", "fell"), ("fall_time", "fall t (s)"),
+                   ("recovered", "recovered"),
+                   ("peak_filtered_lateral_acc", "peak acc (m/s^2)"),
+                   ("reflex_on_time", "reflex on (s)"), ("reflex_off_time", "reflex off (s)"),
+                   ("lateral_steps", "steps"), ("roll_deg", "roll (deg)"),
+                   ("pitch_deg", "pitch (deg)")]
+
+
+def _fmt(v) -> str:
+    """One table cell."""
+    if v is None:
+        return "-"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        return f"{v:.3g}" if abs(v) < 100 else f"{v:.0f}"
+    if isinstance(v, list):
+        return "[" + ", ".join(_fmt(u) for u in v) + "]"
+    return str(v)
+
+
+def print_table(rows: list[dict], columns: list[tuple[str, str]]) -> None:
+    """``rows`` in aligned ``columns`` of (key, heading)."""
+    widths = [max(len(h), *(len(_fmt(r.get(k))) for r in rows)) for k, h in columns]
+    print("  ".join(h.ljust(w) for (_, h), w in zip(columns, widths)))
+    print("  ".join("-" * w for w in widths))
+    for r in rows:
+        print("  ".join(_fmt(r.get(k)).ljust(w) for (k, _), w in zip(columns, widths)))
+
+
+def write_json(data, args) -> bool:
+    """``data`` as JSON to the --json file, or to stdout for a bare --json;
+    whether it went to stdout."""
+    if not args.json:
+        return False
+    text = json.dumps(data, indent=2)
+    if args.json == "-":
+        print(text)
+        return True
+    Path(args.json).write_text(text + "\n")
+    return False
+
+
+def _emit(summary: dict, args, headline: list[str]) -> None:
+    """The summary as --json asks, and its ``headline`` keys unless the JSON
+    went to stdout."""
+    if not write_json(summary, args):
+        for key in headline:
+            print(f"{key:28s} {summary.get(key)}")
