@@ -1,4 +1,4 @@
 import os
 
-# Deprecated Drake APIs fail the tests (../shared/drake/NOTES.md, pitfall 7).
+# Deprecated Drake APIs fail the tests.
 os.environ.setdefault("_DRAKE_DEPRECATION_IS_ERROR", "1")

@@ -1,13 +1,17 @@
-"""HopfNetwork (Eq. 2) and the coupling matrix (Eqs. 3-8) against numbers."""
+"""The Hopf network block (Eq. 2) and the coupling matrix (Eqs. 3-8)
+against numbers."""
 
 import math
 
 import numpy as np
 import pytest
 
-from runner_drake.config import ConfigError, CpgConfig, PAPER_K_T
-from runner_drake.cpg import (HopfNetwork, coupling_matrix, hopf_derivatives,
-                              simulate_network)
+from runner_drake.config import PAPER_K_T, ConfigError, CpgConfig, validate
+from runner_drake.core.block import Inputs
+from runner_drake.core.cpg import (HopfNetwork, coupling_matrix, heun_hopf_steps,
+                                   hopf_derivatives, network_derivatives)
+from runner_drake.systems.adapter import BlockSystem
+from runner_drake.systems.diagram import simulate_network
 
 
 run_network = simulate_network
@@ -70,7 +74,7 @@ def test_trot_phase_locking_from_perturbed_start():
     assert np.max(np.abs(phase_diff_deg(p[1], p[3]))) < 5
     anti = np.abs(phase_diff_deg(p[0], p[1]))
     assert np.min(anti) > 175
-    # The coupling raises the limit cycle (NOTES: r^2 ~ mu + 3/b), but the x
+    # The coupling raises the limit cycle (r^2 ~ mu + 3/b), but the x
     # amplitude that drives the hips stays sqrt(mu0) within 1%.
     assert x[:, late].max() == pytest.approx(1.0, rel=0.01)
     r = np.hypot(x[:, late], y[:, late])
@@ -133,7 +137,7 @@ def test_non_square_coupling_is_rejected_naming_the_field():
     with pytest.raises(ConfigError, match="cpg.coupling_trot"):
         coupling_matrix([[0, 1, 1], [1, 0, 1]], 4.0)
     with pytest.raises(ConfigError, match="cpg.coupling_trot"):
-        CpgConfig(coupling_trot=[[0, 1, 1], [1, 0, 1], [1, 1, 0]])
+        validate(CpgConfig(coupling_trot=[[0, 1, 1], [1, 0, 1], [1, 1, 0]]))
 
 
 def test_derivatives_match_eq2_by_hand():
@@ -151,49 +155,34 @@ def test_derivatives_match_eq2_by_hand():
 
 
 def test_four_oscillator_network_has_no_lm_input():
-    net = HopfNetwork(CpgConfig(), 4)
+    net = BlockSystem(HopfNetwork(CpgConfig(), 4))
     assert net.num_continuous_states() == 8
     assert not net.HasInputPort("lm_enable")
-    net8 = HopfNetwork(CpgConfig())
+    net8 = BlockSystem(HopfNetwork(CpgConfig()))
     assert net8.num_continuous_states() == 16
     assert net8.HasInputPort("lm_enable")
 
 
-@pytest.mark.parametrize("n", [4, 8])
-@pytest.mark.parametrize("enabled", [0.0, 1.0])
-def test_compiled_network_equals_the_python_system(n, enabled):
-    """The C++ network traced from network_derivatives gives the Python
-    system's derivatives and outputs (to rounding) at random states."""
-    from runner_drake.cpg import CompiledHopfNetwork
+def test_the_block_gives_eq2_with_its_inputs_and_defaults():
+    """The block's derivatives are network_derivatives of its inputs; no mu
+    means mu0 and no lm_enable means the LM oscillators relax."""
     cfg = CpgConfig()
-    py, cc = HopfNetwork(cfg, n), CompiledHopfNetwork(cfg, n)
-    rng = np.random.default_rng(3)
-    cp, cc_ctx = py.CreateDefaultContext(), cc.CreateDefaultContext()
-    cc.GetInputPort("mu").FixValue(cc_ctx, np.ones(n))
-    if n == 8:
-        cc.GetInputPort("lm_enable").FixValue(cc_ctx, [enabled])
-    np.testing.assert_allclose(cc.GetOutputPort("oscillator_state").Eval(cc_ctx),
-                               cp.get_continuous_state_vector().CopyToVector())
-    for _ in range(5):
-        s = rng.normal(scale=0.8, size=2 * n)
-        mu = rng.uniform(0.5, 2.0, size=n)
-        cp.SetContinuousState(s)
-        cc_ctx.SetContinuousState(s - cc.initial_state)
-        for system, ctx in ((py, cp), (cc, cc_ctx)):
-            system.GetInputPort("mu").FixValue(ctx, mu)
-            if n == 8:
-                system.GetInputPort("lm_enable").FixValue(ctx, [enabled])
-        want = py.EvalTimeDerivatives(cp).CopyToVector()
-        np.testing.assert_allclose(cc.EvalTimeDerivatives(cc_ctx).CopyToVector(), want,
-                                   rtol=1e-12, atol=1e-12)
-        np.testing.assert_allclose(cc.GetOutputPort("state_derivative").Eval(cc_ctx), want,
-                                   rtol=1e-12, atol=1e-12)
-        np.testing.assert_allclose(cc.GetOutputPort("x").Eval(cc_ctx), s[:n])
-        np.testing.assert_allclose(cc.GetOutputPort("y").Eval(cc_ctx), s[n:])
+    block = HopfNetwork(cfg, 8)
+    rng = np.random.default_rng(1)
+    s = rng.normal(scale=0.5, size=16)
+    mu = rng.uniform(0.5, 2.0, size=8)
+    np.testing.assert_array_equal(
+        block.derivatives(s, Inputs(mu=mu, lm_enable=[1.0])),
+        network_derivatives(s[:8], s[8:], mu, True, cfg, block.K))
+    np.testing.assert_array_equal(
+        block.derivatives(s, Inputs()),
+        network_derivatives(s[:8], s[8:], np.full(8, cfg.mu0), False, cfg, block.K))
+    # lm_enable is a threshold at 0.5.
+    np.testing.assert_array_equal(block.derivatives(s, Inputs(lm_enable=[0.4])),
+                                  block.derivatives(s, Inputs(lm_enable=[0.0])))
 
 
 def test_disabled_lm_oscillators_relax_exactly_and_hips_are_unchanged():
-    from runner_drake.cpg import network_derivatives
     cfg = CpgConfig()
     K = coupling_matrix(cfg.coupling_trot, cfg.coupling_lambda, 8)
     rng = np.random.default_rng(0)
@@ -208,11 +197,10 @@ def test_disabled_lm_oscillators_relax_exactly_and_hips_are_unchanged():
 
 def test_heun_steps_are_drakes_rk2():
     """cpg.heun_hopf_steps (the fused controller's integrator) against
-    Drake's RungeKutta2Integrator on the Python network, one 2 ms step."""
+    Drake's RungeKutta2Integrator on the block diagram's network, one 2 ms step."""
     from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
-    from runner_drake.cpg import heun_hopf_steps, network_derivatives
     cfg = CpgConfig()
-    net = HopfNetwork(cfg, 4)
+    net = BlockSystem(HopfNetwork(cfg, 4))
     sim = Simulator(net)
     ApplySimulatorConfig(SimulatorConfig(integration_scheme="runge_kutta2",
                                          max_step_size=0.002, use_error_control=False), sim)

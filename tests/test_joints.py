@@ -1,4 +1,5 @@
-"""JointMapping (Eqs. 1, 10, 14) against hand-computed values."""
+"""The joint map block (Eqs. 1, 10, 14, the LM tracking rules and the
+crouch) against hand-computed values."""
 
 import math
 
@@ -6,26 +7,24 @@ import numpy as np
 import pytest
 from pydrake.systems.framework import DiagramBuilder
 
-from runner_drake.config import CpgConfig, GaitConfig, PlantConfig
-from runner_drake.frames import LEGS
-from runner_drake.joints import JointMapping, linkage_ratio
-from runner_drake.model import make_runner
+from runner_drake.config import CpgConfig, GaitConfig
+from runner_drake.core.block import Inputs
+from runner_drake.core.joints import JointMap as JointMapping
+from runner_drake.core.joints import crouch_angles, limit_pd_force, linkage_ratio
+from runner_drake.frames import KNEE_SIGN, LEGS
+from runner_drake.systems.adapter import BlockSystem
+from runner_drake.systems.model import make_runner
 
 
 @pytest.fixture(scope="module")
 def parts():
-    _, _, _, geo, index = make_runner(DiagramBuilder(), PlantConfig())
+    _, _, _, geo, index = make_runner(DiagramBuilder())
     return geo, index
 
 
 def evaluate(mapping, x, y, dxy, **optional):
-    ctx = mapping.CreateDefaultContext()
-    mapping.GetInputPort("x").FixValue(ctx, x)
-    mapping.GetInputPort("y").FixValue(ctx, y)
-    mapping.GetInputPort("state_derivative").FixValue(ctx, dxy)
-    for name, value in optional.items():
-        mapping.GetInputPort(name).FixValue(ctx, value)
-    out = mapping.GetOutputPort("desired_state").Eval(ctx)
+    out = mapping.outputs["desired_state"].fn(
+        Inputs(cpg_x=x, cpg_y=y, state_derivative=dxy, **optional))
     na = len(out) // 2
     return out[:na], out[na:]
 
@@ -98,7 +97,6 @@ def test_four_oscillator_mapping_holds_lm_at_zero(parts):
 
 
 def test_lm_gain_and_force_limit(parts):
-    from runner_drake.joints import limit_pd_force
     geo, index = parts
     m = JointMapping(CpgConfig(), GaitConfig(), geo, index)
     kp, kd = index.gains[("lf", "lm")]
@@ -121,35 +119,47 @@ def test_lm_gain_and_force_limit(parts):
 
 
 @pytest.mark.parametrize("n", [4, 8])
-@pytest.mark.parametrize("optional", [(), "all"])
-def test_compiled_mapping_equals_the_python_system(parts, n, optional):
-    """CompiledJointMapping (joint_targets traced to C++) gives the Python
-    system's targets at random inputs, with and without the reflex inputs,
-    including clipped LM travel and force-limited legs."""
-    from runner_drake.joints import CompiledJointMapping
+def test_the_leaf_system_gives_the_blocks_targets(parts, n):
+    """The block diagram's JointMapping system (the adapter over the block)
+    gives the block's own targets at random inputs, with every reflex input
+    wired, including clipped LM travel and force-limited legs."""
     geo, index = parts
-    cpg, gait = CpgConfig(), GaitConfig()
-    names = CompiledJointMapping.OPTIONAL if optional == "all" else ()
-    cc = CompiledJointMapping(cpg, gait, geo, index, n, optional_inputs=names)
-    py = JointMapping(cpg, gait, geo, index, n)
+    block = JointMapping(CpgConfig(), GaitConfig(), geo, index, n)
+    system = BlockSystem(block)
     rng = np.random.default_rng(7)
-    for _ in range(20):
-        x, y = rng.normal(size=n), rng.normal(size=n)
-        dxy = rng.normal(scale=10, size=2 * n)
-        inputs = {}
-        if names:
-            inputs.update(
-                mu=rng.uniform(0.5, 2, n), knee_amplitude=rng.uniform(0.2, 0.6, 4),
-                lm_slide_amplitude=rng.normal(scale=0.05, size=4),
-                lm_foot_offset=rng.normal(scale=0.1, size=4),
-                leg_hold=rng.uniform(-0.2, 1.2, 4), lm_gain=rng.uniform(1, 5, 4),
-                lm_force_limit=rng.uniform(10, 400, 4),
-                lm_joint_state=rng.normal(scale=0.1, size=8),
-                body_drop=rng.uniform(0.0, 0.12, 1))
-        want = evaluate(py, x, y, dxy, **inputs)
-        got = evaluate(cc, x, y, dxy, **inputs)
-        np.testing.assert_allclose(got[0], want[0], rtol=1e-12, atol=1e-12)
-        np.testing.assert_allclose(got[1], want[1], rtol=1e-12, atol=1e-12)
+    for _ in range(10):
+        inputs = dict(
+            cpg_x=rng.normal(size=n), cpg_y=rng.normal(size=n),
+            state_derivative=rng.normal(scale=10, size=2 * n),
+            mu=rng.uniform(0.5, 2, n), knee_amplitude=rng.uniform(0.2, 0.6, 4),
+            lm_slide_amplitude=rng.normal(scale=0.05, size=4),
+            lm_foot_offset=rng.normal(scale=0.1, size=4),
+            leg_hold=rng.uniform(-0.2, 1.2, 4), lm_gain=rng.uniform(1, 5, 4),
+            lm_force_limit=rng.uniform(10, 400, 4),
+            lm_joint_state=rng.normal(scale=0.1, size=8),
+            body_drop=rng.uniform(0.0, 0.12, 1))
+        ctx = system.CreateDefaultContext()
+        for name, value in inputs.items():
+            system.GetInputPort(name).FixValue(ctx, value)
+        want = block.outputs["desired_state"].fn(Inputs(**inputs))
+        np.testing.assert_array_equal(system.GetOutputPort("desired_state").Eval(ctx), want)
+
+
+def test_leg_hold_stops_hip_and_knee_and_keeps_lm(parts):
+    geo, index = parts
+    m = JointMapping(CpgConfig(), GaitConfig(), geo, index)
+    x = np.full(8, 0.8)
+    y = np.full(8, -0.5)
+    offset = np.array([0.02, 0.0, 0.0, 0.0])
+    free, _ = evaluate(m, x, y, np.ones(16), lm_foot_offset=offset)
+    half, _ = evaluate(m, x, y, np.ones(16), lm_foot_offset=offset,
+                       leg_hold=np.array([0.5, 1.0, 0.0, 2.0]))
+    for i, leg in enumerate(LEGS):
+        keep = 1.0 - min(max([0.5, 1.0, 0.0, 2.0][i], 0.0), 1.0)
+        for kind in ("hip", "knee"):
+            k = index.actuator[(leg, kind)]
+            assert half[k] == pytest.approx(keep * free[k])
+        assert half[index.actuator[(leg, "lm")]] == free[index.actuator[(leg, "lm")]]
 
 
 def test_crouch_lowers_the_hips_with_the_feet_under_them(parts):
@@ -157,16 +167,14 @@ def test_crouch_lowers_the_hips_with_the_feet_under_them(parts):
     lower by the drop (forward kinematics of the plant), and bend every leg
     the way its swing does (elbows back on the fore legs, knees forward on the
     hind legs)."""
-    from runner_drake.joints import _CrouchLeg, crouch_angles
-    from runner_drake.frames import KNEE_SIGN
     builder = DiagramBuilder()
-    plant, _, model, geo, index = make_runner(builder, PlantConfig())
+    plant, _, model, geo, index = make_runner(builder)
     ctx = plant.CreateDefaultContext()
     q = plant.GetPositions(ctx)
     for drop in (0.0, 0.05, 0.10):
         for leg in LEGS:
             g = geo.legs[leg]
-            hip, knee = crouch_angles(_CrouchLeg(g, KNEE_SIGN[leg]), drop)
+            hip, knee = crouch_angles(g, KNEE_SIGN[leg], drop)
             q[index.position[(leg, "hip")]] = hip
             q[index.position[(leg, "knee")]] = knee
             if drop > 0:

@@ -1,13 +1,13 @@
-"""ReflexTrigger on synthetic signals: fire and release times."""
+"""The reflex trigger block on synthetic signals: fire and release times."""
 
 import math
 
 import numpy as np
 import pytest
 
-from helpers import step_discrete
-from runner_drake.config import ReflexConfig
-from runner_drake.reflex import ReflexTrigger
+from helpers import Stepper
+from runner_drake.config import ReflexConfig, with_overrides
+from runner_drake.core.trigger import ReflexTrigger
 
 DT = 1e-3
 T = 0.6
@@ -19,16 +19,19 @@ def hip_y(t):
     return [s, -s, s, -s]
 
 
+def reflex(**fields):
+    """A ReflexConfig with fields replaced by dotted name (``fast.x``)."""
+    return with_overrides(ReflexConfig(), **fields)
+
+
 def run(config, acc, vel=lambda t: 0.0, t_end=3.0):
-    trig = ReflexTrigger(config, DT)
-    ctx = trig.CreateDefaultContext()
+    trig = Stepper(ReflexTrigger(config, DT))
     log = []
     for k in range(int(round(t_end / DT)) + 1):
         t = k * DT
-        step_discrete(trig, ctx, t, lateral_acc_filtered=acc(t),
-                      lateral_velocity=vel(t), hip_y=hip_y(t))
-        log.append((t, *trig.GetOutputPort("reflex_state").Eval(ctx),
-                    trig.GetOutputPort("step_direction").Eval(ctx)[0]))
+        trig.step(t, lateral_acc_filtered=acc(t), com_lateral_velocity=vel(t),
+                  hip_y=hip_y(t))
+        log.append((t, *trig.output("reflex_state"), trig.output("step_direction")[0]))
     return np.array(log)
 
 
@@ -45,7 +48,7 @@ def pulse(t0, t1, value):
 
 
 def test_fires_above_threshold_and_releases_at_the_next_touchdown():
-    cfg = ReflexConfig(trigger="paper")
+    cfg = reflex(trigger="paper")
     log = run(cfg, pulse(1.0, 1.3, 3.0))
     on, off = fire_and_release(log)
     assert on == pytest.approx(1.0)
@@ -59,13 +62,13 @@ def test_fires_above_threshold_and_releases_at_the_next_touchdown():
 
 
 def test_below_threshold_never_fires():
-    log = run(ReflexConfig(trigger="paper"), pulse(1.0, 1.3, 2.49))
+    log = run(reflex(trigger="paper"), pulse(1.0, 1.3, 2.49))
     assert not (log[:, 1] > 0.5).any()
     assert math.isnan(log[-1, 3])
 
 
 def test_push_from_the_left_latches_negative_direction():
-    log = run(ReflexConfig(trigger="paper"), pulse(1.0, 1.3, -4.0))
+    log = run(reflex(trigger="paper"), pulse(1.0, 1.3, -4.0))
     on, off = fire_and_release(log)
     assert on == pytest.approx(1.0)
     during = log[(log[:, 0] > 1.0) & (log[:, 0] < off)]
@@ -76,13 +79,14 @@ def test_push_from_the_left_latches_negative_direction():
 def test_speed_trigger_fires_only_when_enabled():
     vel = lambda t: 0.5 if 1.0 <= t < 1.1 else 0.0
     calm = lambda t: 0.0
-    on, _ = fire_and_release(run(ReflexConfig(speed_threshold=0.25), calm, vel))
+    on, _ = fire_and_release(run(reflex(**{"fast.speed_threshold": 0.25}), calm, vel))
     assert on == pytest.approx(1.0)
-    assert fire_and_release(run(ReflexConfig(trigger="paper"), calm, vel))[0] is None
+    assert fire_and_release(run(reflex(trigger="paper"), calm, vel))[0] is None
 
 
 def test_release_waits_for_speed_and_min_active_time():
-    cfg = ReflexConfig(speed_threshold=0.25, release_speed=0.2, min_active_time=0.8)
+    cfg = reflex(**{"fast.speed_threshold": 0.25, "fast.release_speed": 0.2,
+                    "min_active_time": 0.8})
     vel = lambda t: 0.5 if 1.0 <= t < 1.1 else 0.0
     on, off = fire_and_release(run(cfg, lambda t: 0.0, vel))
     # Calm at 1.1 s, but stepping lasts 0.8 s: the touchdown of legs 1, 3 at
@@ -92,38 +96,50 @@ def test_release_waits_for_speed_and_min_active_time():
 
 
 def test_stays_active_while_acceleration_is_high():
-    log = run(ReflexConfig(trigger="paper"), pulse(1.0, 2.65, 3.0))
+    log = run(reflex(trigger="paper"), pulse(1.0, 2.65, 3.0))
     on, off = fire_and_release(log)
     assert off == pytest.approx(2.7, abs=2 * DT)
 
 
 def test_fast_trigger_fires_on_a_lasting_unfiltered_acceleration():
-    trig = ReflexTrigger(ReflexConfig(trigger="fast", raw_acc_threshold=6.0,
-                                      raw_acc_time=0.005), DT)
-    ctx = trig.CreateDefaultContext()
+    trig = Stepper(ReflexTrigger(reflex(**{"trigger": "fast", "fast.raw_acc_threshold": 6.0,
+                                           "fast.raw_acc_time": 0.005}), DT))
     fired = []
     for k in range(8):
-        step_discrete(trig, ctx, k * DT, lateral_acc_filtered=0.5, lateral_velocity=0.0,
-                      hip_y=hip_y(0.0), lateral_acc=-7.0)
-        fired.append(trig.GetOutputPort("lm_enable").Eval(ctx)[0])
+        trig.step(k * DT, lateral_acc_filtered=0.5, com_lateral_velocity=0.0,
+                  hip_y=hip_y(0.0), lateral_acc=-7.0, roll=0.0)
+        fired.append(trig.output("lm_enable")[0])
     assert fired == [0, 0, 0, 0, 1, 1, 1, 1]       # after 5 samples of 1 ms
-    assert trig.GetOutputPort("step_direction").Eval(ctx)[0] == -1.0
+    assert trig.output("step_direction")[0] == -1.0
     # A 3 ms impact spike, or one that changes sign, does not fire it.
-    spike = ReflexTrigger(ReflexConfig(trigger="fast"), DT)
-    ctx = spike.CreateDefaultContext()
+    spike = Stepper(ReflexTrigger(reflex(trigger="fast"), DT))
     for k, a in enumerate([20, -25, 18, 1, 30, 30, 30, 0, 0]):
-        step_discrete(spike, ctx, k * DT, lateral_acc_filtered=0.5, lateral_velocity=0.0,
-                      hip_y=hip_y(0.0), lateral_acc=a)
-        assert spike.GetOutputPort("lm_enable").Eval(ctx)[0] == 0.0
-    paper = ReflexTrigger(ReflexConfig(trigger="paper"), DT)
-    ctx = paper.CreateDefaultContext()
-    step_discrete(paper, ctx, 0.0, lateral_acc_filtered=0.5, lateral_velocity=1.0,
-                  hip_y=hip_y(0.0), lateral_acc=-7.0)
-    assert paper.GetOutputPort("lm_enable").Eval(ctx)[0] == 0.0
+        spike.step(k * DT, lateral_acc_filtered=0.5, com_lateral_velocity=0.0,
+                   hip_y=hip_y(0.0), lateral_acc=a, roll=0.0)
+        assert spike.output("lm_enable")[0] == 0.0
+    paper = Stepper(ReflexTrigger(reflex(trigger="paper"), DT))
+    paper.step(0.0, lateral_acc_filtered=0.5, com_lateral_velocity=1.0,
+               hip_y=hip_y(0.0), lateral_acc=-7.0, roll=0.0)
+    assert paper.output("lm_enable")[0] == 0.0
+
+
+def test_fast_release_waits_for_the_roll_to_settle():
+    cfg = reflex(**{"fast.speed_threshold": 0.25, "fast.release_roll_deg": 4.0})
+    trig = Stepper(ReflexTrigger(cfg, DT))
+    for k in range(int(round(2.0 / DT)) + 1):
+        t = k * DT
+        roll = math.radians(6.0) if t < 1.4 else 0.0       # tilted until 1.4 s
+        trig.step(t, lateral_acc_filtered=0.0, com_lateral_velocity=0.5 if t < 1.05 else 0.0,
+                  hip_y=hip_y(t), roll=roll)
+        if k * DT == pytest.approx(1.2):
+            assert trig.output("lm_enable")[0] == 1.0   # touchdown, still tilted
+    # Calm and level from 1.4 s: released at the next touchdown, 1.5 s.
+    assert trig.output("reflex_state")[3] == pytest.approx(1.5, abs=2 * DT)
 
 
 def test_fast_trigger_rests_after_a_release():
-    cfg = ReflexConfig(trigger="fast", speed_threshold=0.25, refractory_time=0.6)
+    cfg = reflex(**{"trigger": "fast", "fast.speed_threshold": 0.25,
+                    "fast.refractory_time": 0.6})
     # A push, calm from 1.1 s (release at the 1.2 s touchdown), then a rebound
     # of 0.4 m/s at 1.5 s (inside the refractory time) and again at 2.5 s.
     vel = lambda t: 0.5 if 1.0 <= t < 1.1 else (-0.4 if 1.5 <= t < 1.6 or 2.5 <= t < 2.6 else 0.0)

@@ -1,0 +1,180 @@
+"""The step planner strategies (paper, widen, brace) and the crouch, on
+synthetic signals."""
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.systems.framework import DiagramBuilder
+
+from helpers import Stepper
+from runner_drake.config import CpgConfig, ReflexConfig, with_overrides
+from runner_drake.core.joints import linkage_ratio
+from runner_drake.core.lipm import lipm_propagate
+from runner_drake.core.planner import PLANNERS, make_planner
+from runner_drake.core.planner.crouch import crouch_step
+from runner_drake.systems.model import make_runner
+
+
+@pytest.fixture(scope="module")
+def geometry():
+    return make_runner(DiagramBuilder())[3]
+
+
+def planner(geometry, strategy, **fields):
+    """(planner block, its stepper) of ``strategy`` with ReflexConfig fields
+    replaced (``widen__spread_speed=2.0`` sets reflex.widen.spread_speed)."""
+    cfg = with_overrides(ReflexConfig(), strategy=strategy,
+                         **{k.replace("__", "."): v for k, v in fields.items()})
+    block = make_planner(cfg, geometry, CpgConfig().swing_time, 1e-3)
+    return block, Stepper(block)
+
+
+def inputs(active, direction, x, y, com=0.0, vel=0.0, zmp=0.0, feet=(0.15, -0.15, -0.15, 0.15)):
+    return dict(reflex_state=[active, direction, 0.0, np.nan], cpg_x=x, cpg_y=y,
+                com_lateral=com, com_lateral_velocity=vel, zmp_lateral=zmp,
+                feet_lateral=feet)
+
+
+def test_paper_strategy_steps_by_the_capture_point_at_zero_crossings(geometry):
+    p, p_run = planner(geometry, "paper")
+    q = p.q
+    # Legs 1, 3 mid-swing (x crossing up at y = -1), legs 2, 4 mid-stance.
+    before = [-0.01, 0.01, -0.01, 0.01, -0.01, 0.01, -0.01, 0.01]
+    after = [0.01, -0.01, 0.01, -0.01, 0.01, -0.01, 0.01, -0.01]
+    y = [-1, 1, -1, 1, -1, 1, -1, 1]
+    assert p.swing_time_left(0.0, -1.0) == pytest.approx(0.15)
+    p_run.step(0.0, **inputs(1.0, 1.0, before, y, vel=0.4))
+    p_run.step(0.001, **inputs(1.0, 1.0, after, y, vel=0.4))
+    amp = p_run.output("lm_slide_amplitude")
+    # Swing legs: a quarter of the swing left (0.15 s), stance legs: half a swing.
+    for i in range(4):
+        # Swing legs (y < 0): the phase atan2(y, x) runs to 0 at w_sw = pi / 0.3.
+        t_left = (-math.atan2(y[i], after[i]) / (math.pi / 0.3) if y[i] < 0 else 0.15)
+        x_td, xd_td = lipm_propagate(0.0, 0.4, 0.0, t_left, q)
+        expected = min(xd_td / q, 5.5 * 0.03 if i < 2 else 6.08 * 0.03)
+        assert amp[i] * linkage_ratio(["lf", "rf", "rh", "lh"][i]) == pytest.approx(
+            expected, rel=1e-3)
+    # A step against the push is never taken (condition i).
+    p2, p2_run = planner(geometry, "paper")
+    p2_run.step(0.0, **inputs(1.0, 1.0, before, y, vel=-0.4))
+    p2_run.step(0.001, **inputs(1.0, 1.0, after, y, vel=-0.4))
+    np.testing.assert_allclose(p2_run.output("lm_slide_amplitude"), 0.0)
+
+
+def test_paper_strategy_limits_the_slide_travel(geometry):
+    p, p_run = planner(geometry, "paper")
+    before = [-0.01] * 8
+    after = [0.01] * 8
+    y = [-1] * 8
+    p_run.step(0.0, **inputs(1.0, 1.0, before, y, vel=5.0))
+    p_run.step(0.001, **inputs(1.0, 1.0, after, y, vel=5.0))
+    np.testing.assert_allclose(p_run.output("lm_slide_amplitude"), 0.03)
+
+
+def test_no_amplitude_change_between_zero_crossings(geometry):
+    p, p_run = planner(geometry, "paper")
+    x = [0.5] * 8
+    y = [-0.5] * 8
+    p_run.step(0.0, **inputs(0.0, 1.0, x, y, vel=1.0))
+    for k in range(1, 5):
+        p_run.step(k * 1e-3, **inputs(1.0, 1.0, x, y, vel=1.0))
+    np.testing.assert_allclose(p_run.output("lm_slide_amplitude"), 0.0)
+
+
+def test_widen_moves_only_swinging_push_side_feet_out(geometry):
+    p, p_run = planner(geometry, "widen", widen__spread_speed=2.0)
+    # Push to the right: RF (2) and RH (3) are on the push side; RF swings.
+    y = [1.0, -1.0, 1.0, -1.0, 0, 0, 0, 0]
+    for k in range(200):
+        p_run.step(k * 1e-3, **inputs(1.0, 1.0, [0.0] * 8, y))
+    off = p_run.output("lm_foot_offset")
+    assert off[1] == pytest.approx(5.5 * 0.03)        # RF out to its reach
+    assert off[2] == 0.0                              # RH loaded: not moved
+    assert off[0] == 0.0 and off[3] == 0.0            # far side untouched
+    # 2 m/s: 0.165 m take 83 steps of 1 ms.
+    p, p_run = planner(geometry, "widen", widen__spread_speed=2.0)
+    for k in range(40):
+        p_run.step(k * 1e-3, **inputs(1.0, 1.0, [0.0] * 8, y))
+    assert p_run.output("lm_foot_offset")[1] == pytest.approx(0.08)
+
+
+def test_brace_puts_the_foot_down_and_limits_lateral_force(geometry):
+    p, p_run = planner(geometry, "brace", widen__spread_speed=4.0, brace__hold_time=0.03,
+                     brace__yield_gain=1.0, brace__stiff_when_wide=False, brace__hold_stance=False,
+                     widen__lm_gain_boost=5.0)
+    y = [1.0, -1.0, 1.0, -1.0, 0, 0, 0, 0]
+    feet = (-0.15, 0.15, 0.15, -0.15)    # paper lateral: right is positive
+    for k in range(100):
+        p_run.step(k * 1e-3, **inputs(1.0, 1.0, [0.0] * 8, y, feet=feet))
+    hold = p_run.output("leg_hold")
+    assert hold[1] == pytest.approx(1.0) and hold[0] == hold[2] == hold[3] == 0.0
+    limit = p_run.output("lm_force_limit")
+    # Loaded: LF, RH (stance) and RF (held). F_max = m g r / z with the
+    # outermost loaded push-side foot at r = 0.15 m, shared by three legs.
+    f_max = geometry.total_mass * 9.81 * 0.15 / geometry.standing_com_height
+    np.testing.assert_allclose(limit[[0, 1, 2]], f_max / 3, rtol=1e-6)
+    assert limit[3] > 1e8                                 # LH swings: unlimited
+    # Released: the limits go, the hold ramps out.
+    for k in range(100, 140):
+        p_run.step(k * 1e-3, **inputs(0.0, 1.0, [0.0] * 8, y, feet=feet))
+    assert np.all(p_run.output("lm_force_limit") > 1e8)
+    assert np.all(p_run.output("leg_hold") == 0.0)
+
+
+def test_brace_keeps_the_push_side_stance_foot_planted_and_stiffens_lm(geometry):
+    p, p_run = planner(geometry, "brace", brace__hold_stance=True, widen__lm_gain_boost=5.0)
+    y = [1.0, -1.0, 1.0, -1.0, 0, 0, 0, 0]
+    feet = (-0.15, 0.15, 0.15, -0.15)
+    p_run.step(0.0, **inputs(0.0, 1.0, [0.0] * 8, y, feet=feet))
+    np.testing.assert_allclose(p_run.output("lm_gain"), 1.0)
+    for k in range(1, 100):
+        p_run.step(k * 1e-3, **inputs(1.0, 1.0, [0.0] * 8, y, feet=feet))
+    hold = p_run.output("leg_hold")
+    assert hold[2] == pytest.approx(1.0)            # RH, in stance: stays down
+    assert hold[1] == pytest.approx(1.0)            # RF: out, then down
+    assert hold[0] == 0.0 and hold[3] == 0.0        # far side trots on
+    np.testing.assert_allclose(p_run.output("lm_gain"), 5.0)
+
+
+def test_brace_crouches_at_its_speed_and_rises_after(geometry):
+    """body_drop ramps to crouch_depth at crouch_speed while active (1 ms
+    period: 2 m/s is 2 mm a step) and back at rise_speed; 'paper' never."""
+    p, p_run = planner(geometry, "brace", crouch__depth=0.1, crouch__speed=2.0,
+                     crouch__rise_speed=0.2)
+    y = [1.0, -1.0, 1.0, -1.0, 0, 0, 0, 0]
+    feet = (-0.15, 0.15, 0.15, -0.15)
+    drop = []
+    for k in range(80):
+        p_run.step(k * 1e-3, **inputs(1.0, 1.0, [0.0] * 8, y, feet=feet))
+        drop.append(p_run.output("body_drop")[0])
+    assert drop[9] == pytest.approx(0.02)          # 10 steps x 2 mm
+    assert drop[-1] == pytest.approx(0.1)          # held at the depth
+    for k in range(80, 180):
+        p_run.step(k * 1e-3, **inputs(0.0, 1.0, [0.0] * 8, y, feet=feet))
+    assert p_run.output("body_drop")[0] == pytest.approx(0.1 - 100 * 0.2e-3)
+    for k in range(180, 600):
+        p_run.step(k * 1e-3, **inputs(0.0, 1.0, [0.0] * 8, y, feet=feet))
+    assert p_run.output("body_drop")[0] == 0.0
+    paper, paper_run = planner(geometry, "paper", crouch__depth=0.1)
+    for k in range(50):
+        paper_run.step(k * 1e-3, **inputs(1.0, 1.0, [0.0] * 8, y, feet=feet))
+    assert paper_run.output("body_drop")[0] == 0.0
+
+
+def test_one_planner_per_strategy_behind_one_interface(geometry):
+    for name, cls in PLANNERS.items():
+        block, _ = planner(geometry, name)
+        assert type(block) is cls and block.strategy == name
+        assert block.name == "lateral_step_planner"
+        assert set(block.outputs) == {"lm_slide_amplitude", "lm_foot_offset", "leg_hold",
+                                      "lm_force_limit", "plan", "lm_gain", "body_drop"}
+
+
+def test_crouch_rule_by_hand():
+    cfg = with_overrides(ReflexConfig(), **{"crouch.depth": 0.1, "crouch.speed": 2.0,
+                                            "crouch.rise_speed": 0.2}).crouch
+    assert crouch_step(0.0, True, cfg, 0.002) == pytest.approx(0.004)
+    assert crouch_step(0.099, True, cfg, 0.002) == pytest.approx(0.1)       # no overshoot
+    assert crouch_step(0.1, False, cfg, 0.002) == pytest.approx(0.1 - 0.0004)
+    assert crouch_step(1e-13, False, cfg, 0.002) == 0.0
