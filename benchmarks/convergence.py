@@ -34,7 +34,7 @@ def main(argv=None):
     base = Scenario()
     chosen = settings(args.time_steps, args.approximations.split(","), args.meshes)
     limit_settings = ([st for st in chosen
-                       if st.contact_approximation == base.plant.discrete_contact_approximation
+                       if st.contact_approximation == base.plant_config.discrete_contact_approximation
                        and st.foot_mesh_resolution == 0.0] if args.limits else [])
     bar = tqdm(total=len(chosen) * 5, desc="convergence", unit="run")
     study = run_study(base, chosen, jobs=args.jobs, limit_settings=limit_settings,

@@ -5,8 +5,8 @@
 
 The second form prints the share of samples under the plant's step, the
 controller (fused: its tick and its joint-target output; block diagram: the
-compiled blocks and each Python block), the integrator and the logs.
-Extra arguments are scenario overrides, e.g. simulation.implementation=compiled.
+block systems), the integrator and the logs. Extra arguments are scenario
+overrides, e.g. simulation.implementation=diagram.
 """
 
 import re
@@ -17,7 +17,7 @@ GROUPS = {
     "plant step (SAP)": "SapDriver",
     "fused controller tick (FusedController._update)": "FusedController._update",
     "joint targets (FusedController._calc_desired)": "FusedController._calc_desired",
-    "compiled blocks (SymbolicVectorSystem)": "SymbolicVectorSystem",
+    "block systems (BlockSystem)": "BlockSystem",
     "integrator": "IntegratorBase",
     "logging": "VectorLogSink",
     "fall check": "FallMonitor._check",
@@ -44,6 +44,9 @@ def summarise(path: str) -> None:
 
 
 def main(argv) -> int:
+    if argv and argv[0] in ("-h", "--help"):
+        print(__doc__)
+        return 0
     if len(argv) == 2 and argv[0] == "--summarise":
         summarise(argv[1])
         return 0

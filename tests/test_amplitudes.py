@@ -1,4 +1,4 @@
-"""Amplitude calculators (Eqs. 9-13) against hand-computed values."""
+"""The amplitude blocks (Eqs. 9-13) against hand-computed values."""
 
 import math
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from pydrake.systems.framework import DiagramBuilder
 
-from helpers import step_discrete
-from runner_drake.amplitudes import (
+from helpers import Stepper
+from runner_drake.core.amplitudes import (
     HipAmplitude,
     KneeAmplitude,
     adapted_mu,
@@ -16,8 +16,8 @@ from runner_drake.amplitudes import (
     min_knee_amplitude,
     speed_from_hip_amplitude,
 )
-from runner_drake.config import PlantConfig
-from runner_drake.model import make_runner
+from runner_drake.frames import LEGS
+from runner_drake.systems.model import make_runner
 
 
 def test_eq10_hip_amplitude_by_hand():
@@ -44,43 +44,48 @@ def test_eq11_and_eq13_by_hand():
 
 
 def test_hip_amplitude_changes_mu_only_at_zero_crossings():
-    hip = HipAmplitude(1.0, 0.1, 0.174, 1e-3)
-    ctx = hip.CreateDefaultContext()
+    hip = Stepper(HipAmplitude(1.0, 0.1, 0.174, 1e-3))
     x = np.array([0.5, -0.5, 0.5, -0.5, 0, 0, 0, 0])
-    step_discrete(hip, ctx, 0.0, reflex_state=[0, 0, 0, 0], cpg_x=x)
-    step_discrete(hip, ctx, 0.001, reflex_state=[1, 1, 0, 0], cpg_x=x)
-    np.testing.assert_allclose(hip.GetOutputPort("mu").Eval(ctx), 1.0)
+    hip.step(0.0, reflex_state=[0, 0, 0, 0], cpg_x=x)
+    hip.step(0.001, reflex_state=[1, 1, 0, 0], cpg_x=x)
+    np.testing.assert_allclose(hip.output("mu"), 1.0)
     # Leg 1 crosses zero: only its mu changes, to mu0 (A_hmin / A_h0)^2.
     x2 = x.copy()
     x2[0] = -0.01
-    step_discrete(hip, ctx, 0.002, reflex_state=[1, 1, 0, 0], cpg_x=x2)
-    mu = hip.GetOutputPort("mu").Eval(ctx)
+    hip.step(0.002, reflex_state=[1, 1, 0, 0], cpg_x=x2)
+    mu = hip.output("mu")
     assert mu[0] == pytest.approx((0.174 / 0.1) ** 2)
     np.testing.assert_allclose(mu[1:], 1.0)
+    # The reflex ends: mu returns to mu0 at the next zero crossing only.
+    hip.step(0.003, reflex_state=[0, 1, 0, 0], cpg_x=x2)
+    assert hip.output("mu")[0] == pytest.approx((0.174 / 0.1) ** 2)
+    hip.step(0.004, reflex_state=[0, 1, 0, 0], cpg_x=x)
+    np.testing.assert_allclose(hip.output("mu"), 1.0)
 
 
 @pytest.fixture(scope="module")
 def runner():
     builder = DiagramBuilder()
-    return make_runner(builder, PlantConfig())
+    return make_runner(builder)
 
 
 def test_knee_amplitude_at_lift_off_by_hand(runner):
     plant, sg, model, geo, index = runner
     hip_scale = 0.1134
-    knee = KneeAmplitude(plant, model, geo, 0.35, hip_scale, 0.3, 1e-3)
-    ctx = knee.CreateDefaultContext()
+    knee = Stepper(KneeAmplitude(geo, 0.35, hip_scale, 0.3, 1e-3))
     pctx = plant.CreateDefaultContext()
     from pydrake.math import RigidTransform
     plant.SetFreeBodyPose(pctx, plant.GetBodyByName("torso", model),
                           RigidTransform([0, 0, geo.standing_height]))
-    state = plant.GetPositionsAndVelocities(pctx)
-    common = dict(reflex_state=[1, 1, 0, 0], roll_acc=5.0, mu=np.ones(8), state=state)
+    feet = np.array([plant.GetBodyByName(f"{leg}_foot", model).EvalPoseInWorld(pctx)
+                     .translation() for leg in LEGS]).reshape(-1)
+    common = dict(reflex_state=[1, 1, 0, 0], roll_acc=5.0, mu=np.ones(8),
+                  feet_position=feet)
     y_before = np.array([0.01, -0.5, 0.01, -0.5, 0, 0, 0, 0])
     y_after = np.array([0.01, -0.5, -0.01, -0.5, 0, 0, 0, 0])     # leg 3 (RH) lifts
-    step_discrete(knee, ctx, 0.0, cpg_y=y_before, **common)
-    step_discrete(knee, ctx, 0.001, cpg_y=y_after, **common)
-    a_k = knee.GetOutputPort("knee_amplitude").Eval(ctx)
+    knee.step(0.0, cpg_y=y_before, **common)
+    knee.step(0.001, cpg_y=y_after, **common)
+    a_k = knee.output("knee_amplitude")
     # RH: distance to the support line RF-LH through the body centre, at the
     # standing posture: |cross(u, w)| / |u| with hips at (+-0.24, +-0.15).
     u = np.array([-0.48, 0.30])
@@ -92,20 +97,25 @@ def test_knee_amplitude_at_lift_off_by_hand(runner):
                                   g.shank_length, g.shank_angle, h_c)
     assert expected > 0.35
     assert a_k[2] == pytest.approx(expected, rel=1e-6)
-    assert knee.GetOutputPort("knee_lift").Eval(ctx)[2] == pytest.approx(h_c, rel=1e-6)
+    assert knee.output("knee_lift")[2] == pytest.approx(h_c, rel=1e-6)
     np.testing.assert_allclose(a_k[[0, 1, 3]], 0.35)      # no lift-off: unchanged
     # A left foot lifting while the body rolls right rises: no extra lift.
-    knee2 = KneeAmplitude(plant, model, geo, 0.35, hip_scale, 0.3, 1e-3)
-    c2 = knee2.CreateDefaultContext()
+    knee2 = Stepper(KneeAmplitude(geo, 0.35, hip_scale, 0.3, 1e-3))
     yb = np.array([0.01, 0.5, 0.5, 0.5, 0, 0, 0, 0])
     ya = np.array([-0.01, 0.5, 0.5, 0.5, 0, 0, 0, 0])    # leg 1 (LF) lifts
-    step_discrete(knee2, c2, 0.0, cpg_y=yb, **common)
-    step_discrete(knee2, c2, 0.001, cpg_y=ya, **common)
-    assert knee2.GetOutputPort("knee_amplitude").Eval(c2)[0] == pytest.approx(0.35)
+    knee2.step(0.0, cpg_y=yb, **common)
+    knee2.step(0.001, cpg_y=ya, **common)
+    assert knee2.output("knee_amplitude")[0] == pytest.approx(0.35)
+    # The reflex ends: A_k0 and no lift come back as the leg next lifts.
+    knee.step(0.002, cpg_y=y_before, **{**common, "reflex_state": [0, 1, 0, 0]})
+    assert knee.output("knee_amplitude")[2] == pytest.approx(expected, rel=1e-6)
+    knee.step(0.003, cpg_y=y_after, **{**common, "reflex_state": [0, 1, 0, 0]})
+    np.testing.assert_allclose(knee.output("knee_amplitude"), 0.35)
+    np.testing.assert_allclose(knee.output("knee_lift"), 0.0)
 
 
 def test_knee_lift_cap(runner):
     plant, sg, model, geo, index = runner
-    knee = KneeAmplitude(plant, model, geo, 0.35, 0.1134, 0.3, 1e-3, max_lift=0.05)
+    knee = KneeAmplitude(geo, 0.35, 0.1134, 0.3, 1e-3, max_lift=0.05)
     _, h_c = knee.amplitude_for(2, 200.0, 0.25, 1.0)
     assert h_c == pytest.approx(0.05)

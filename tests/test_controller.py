@@ -1,12 +1,14 @@
-"""FusedController: the whole controller in one system gives the block
-diagram's run, signal for signal."""
+"""The two shells over the same core blocks: the fused controller gives the
+block diagram's run, signal for signal; a built diagram simulates twice the
+same."""
 
 import numpy as np
 import pytest
 
-from runner_drake.config import ConfigError, Scenario, with_overrides
-from runner_drake.diagram import build_diagram
-from runner_drake.simulate import simulate
+from runner_drake.config import ConfigError, Scenario, common_step, with_overrides
+from runner_drake.simulate import make_simulator, simulate
+from runner_drake.systems.adapter import BlockSystem
+from runner_drake.systems.diagram import build_diagram
 
 PUSH = {"push.enabled": True, "push.magnitude": 220.0, "push.start": 2.5,
         "push.duration": 0.2}
@@ -17,7 +19,7 @@ def _runs(**overrides):
     step (the block diagram's RK2 steps split at publish times that fall
     between plant steps, so only then are the two integrations the same)."""
     base = with_overrides(Scenario(), **{"simulation.log_period": 0.0, **overrides})
-    block = simulate(with_overrides(base, **{"simulation.implementation": "compiled"}))
+    block = simulate(with_overrides(base, **{"simulation.implementation": "diagram"}))
     fused = simulate(with_overrides(base, **{"simulation.implementation": "fused"}))
     return block, fused
 
@@ -76,23 +78,59 @@ def test_fused_serves_every_signal_of_the_block_controller():
     for signals in ("cheap", "all"):
         runs = [simulate(with_overrides(Scenario(), **{
             "simulation.implementation": impl, "simulation.log_signals": signals,
-            "simulation.sim_time": 0.02})) for impl in ("compiled", "fused")]
+            "simulation.sim_time": 0.02})) for impl in ("diagram", "fused")]
         assert set(runs[0].logs) == set(runs[1].logs)
 
 
 def test_a_controller_period_that_is_no_multiple_of_the_plant_step_ticks_finer():
-    from runner_drake.controller import _common_step
-    assert _common_step(0.005, 0.002) == pytest.approx(0.001)
-    assert _common_step(0.002, 0.002) == 0.002
-    assert _common_step(0.0005, 0.002) == pytest.approx(0.0005)
+    assert common_step(0.005, 0.002) == pytest.approx(0.001)
+    assert common_step(0.002, 0.002) == 0.002
+    assert common_step(0.0005, 0.002) == pytest.approx(0.0005)
     # 5 ms plant, 2 ms controller: ticks of 1 ms, the logic every 2.
-    built = build_diagram(with_overrides(Scenario(), **{"plant.time_step": 0.005}))
+    built = build_diagram(with_overrides(Scenario(), **{"plant_config.time_step": 0.005}))
     leaf = built.systems["fused_controller"]
     assert (leaf.h, leaf.ratio) == (pytest.approx(0.001), 2)
 
 
 def test_controller_period_and_plant_step_need_a_common_step():
-    bad = with_overrides(Scenario(), **{"plant.time_step": 0.00201,
-                                        "simulation.controller_period": 0.002})
-    with pytest.raises(ConfigError, match="simulation.controller_period"):
-        build_diagram(bad)
+    with pytest.raises(ConfigError, match="simulation.controller_period.*plant_config.time_step"):
+        with_overrides(Scenario(), **{"plant_config.time_step": 0.00201,
+                                      "simulation.controller_period": 0.002})
+
+
+def test_both_shells_run_the_same_block_objects():
+    """The block diagram has one BlockSystem per core block, named after it;
+    the fused controller holds blocks of the same classes and names."""
+    push = with_overrides(Scenario(), **PUSH)
+    diagram = build_diagram(with_overrides(push, **{"simulation.implementation": "diagram"}))
+    fused = build_diagram(push)
+    names = {"hopf_network", "joint_mapping", "lateral_acc_filter", "reflex_trigger",
+             "lateral_step_planner", "hip_amplitude", "knee_amplitude"}
+    assert set(diagram.blocks) == set(fused.blocks) == names
+    for name in names:
+        assert type(diagram.blocks[name]) is type(fused.blocks[name])
+        assert isinstance(diagram.systems[name], BlockSystem)
+        assert diagram.systems[name].get_name() == name
+    assert "fused_controller" not in diagram.systems
+
+
+@pytest.mark.parametrize("implementation", ["fused", "diagram"])
+def test_a_built_diagram_simulated_twice_gives_the_same_run(implementation):
+    """Every piece of a run's memory (controller, fall record) lives in the
+    Context: two simulations of one built diagram from its default state agree,
+    and the second reports the first's fall."""
+    scenario = with_overrides(Scenario(), **{
+        **PUSH, "push.magnitude": 600.0, "simulation.sim_time": 3.2,
+        "simulation.implementation": implementation})
+    built = build_diagram(scenario)
+    runs = []
+    for _ in range(2):
+        simulator = make_simulator(built)
+        simulator.Initialize()
+        simulator.AdvanceTo(scenario.simulation.sim_time)
+        context = simulator.get_context()
+        runs.append((built.systems["fall_monitor"].fall(context), built.logs(context)))
+    (fall_a, logs_a), (fall_b, logs_b) = runs
+    assert fall_a == fall_b and fall_a["time"] is not None
+    for name in logs_a:
+        np.testing.assert_array_equal(logs_a[name][1], logs_b[name][1], err_msg=name)

@@ -55,5 +55,6 @@ def test_settings_grid():
     grid = settings((0.0005, 0.002), ("sap", "lagged"), (0.0, 0.01))
     assert len(grid) == 8 and Setting(0.002, "sap", 0.01) in grid
     s = Setting(0.002, "lagged", 0.01).apply(Scenario())
-    assert s.plant.time_step == 0.002 and s.plant.discrete_contact_approximation == "lagged"
-    assert s.plant.foot_mesh_resolution == 0.01
+    assert s.plant_config.time_step == 0.002
+    assert s.plant_config.discrete_contact_approximation == "lagged"
+    assert s.robot.foot_mesh_resolution == 0.01

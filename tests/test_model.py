@@ -7,15 +7,15 @@ import pytest
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from runner_drake.config import DEFAULT_URDF, ConfigError, PlantConfig
+from runner_drake.config import DEFAULT_URDF, ConfigError, Scenario, with_overrides
 from runner_drake.frames import LEGS
-from runner_drake.model import JOINT_KINDS, make_runner
+from runner_drake.systems.model import JOINT_KINDS, make_runner
 
 
 @pytest.fixture(scope="module")
 def runner():
     builder = DiagramBuilder()
-    plant, sg, model, geo, index = make_runner(builder, PlantConfig())
+    plant, sg, model, geo, index = make_runner(builder)
     return builder, plant, sg, model, geo, index
 
 
@@ -58,7 +58,7 @@ def test_feet_are_compliant_hydroelastic_and_touch_with_contact_surfaces():
     """Compliant feet on a rigid ground give hydroelastic contact surfaces
     (compliant on compliant would silently fall back to point contact)."""
     builder = DiagramBuilder()
-    plant, sg, model, geo, index = make_runner(builder, PlantConfig())
+    plant, sg, model, geo, index = make_runner(builder)
     plant.get_desired_state_input_port(model)  # exists: in-plant PD
     from pydrake.systems.primitives import ConstantVectorSource
     src = builder.AddSystem(ConstantVectorSource(np.zeros(24)))
@@ -107,10 +107,19 @@ def _variant(tmp_path, pattern, replacement):
     return str(path)
 
 
+def robot(urdf: str, check: bool = True) -> Scenario:
+    """A scenario with robot.urdf set (validated unless ``check`` is off)."""
+    if check:
+        return with_overrides(Scenario(), **{"robot.urdf": urdf})
+    scenario = Scenario()
+    scenario.robot.urdf = urdf
+    return scenario
+
+
 def test_negative_mass_is_an_error_naming_the_link(tmp_path):
     urdf = _variant(tmp_path, r'<mass value="14.0"/>', '<mass value="-14.0"/>')
     with pytest.raises(ConfigError, match="torso.*mass -14"):
-        make_runner(DiagramBuilder(), PlantConfig(urdf=urdf))
+        make_runner(DiagramBuilder(), robot(urdf))
 
 
 def test_missing_actuator_is_an_error(tmp_path):
@@ -120,9 +129,32 @@ def test_missing_actuator_is_an_error(tmp_path):
     urdf = _variant(tmp_path, r'(name="lf_hip_joint" type="revolute">(?:.|\n)*?effort=")40',
                     r'\g<1>0')
     with pytest.raises(ConfigError, match="lf_hip_actuator"):
-        make_runner(DiagramBuilder(), PlantConfig(urdf=urdf))
+        make_runner(DiagramBuilder(), robot(urdf))
 
 
 def test_missing_urdf_is_an_error():
-    with pytest.raises(ConfigError, match="plant.urdf"):
-        make_runner(DiagramBuilder(), PlantConfig(urdf="/nonexistent/runner.urdf"))
+    with pytest.raises(ConfigError, match="robot.urdf"):
+        make_runner(DiagramBuilder(), robot("/nonexistent/runner.urdf", check=False))
+    with pytest.raises(ConfigError, match="robot.urdf.*does not exist"):
+        robot("/nonexistent/runner.urdf")
+
+
+def test_a_model_file_that_does_not_parse_is_an_error_naming_the_field(tmp_path):
+    broken = tmp_path / "broken.urdf"
+    broken.write_text(DEFAULT_URDF.read_text()[:5000])      # cut off mid-file
+    with pytest.raises(ConfigError, match="robot.urdf.*does not parse"):
+        robot(str(broken))
+    # Past the validation pass, Drake's own parse error is one too.
+    with pytest.raises(ConfigError, match="robot.urdf.*Drake cannot load it"):
+        make_runner(DiagramBuilder(), robot(str(broken), check=False))
+
+
+def test_a_joint_naming_an_unknown_link_is_an_error(tmp_path):
+    urdf = _variant(tmp_path, r'<child link="lf_thigh"/>', '<child link="lf_tigh"/>')
+    with pytest.raises(ConfigError, match="lf_hip_joint.*unknown child link 'lf_tigh'"):
+        robot(urdf)
+
+
+def test_a_push_on_an_unknown_link_is_an_error():
+    with pytest.raises(ConfigError, match="push.body = 'tail'"):
+        with_overrides(Scenario(), **{"push.body": "tail"})

@@ -5,14 +5,14 @@ import pytest
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from runner_drake.config import PlantConfig, PushConfig
-from runner_drake.model import make_runner
-from runner_drake.push import LateralPush, push_direction_world
+from runner_drake.config import PushConfig
+from runner_drake.systems.model import make_runner
+from runner_drake.systems.push import LateralPush, push_direction_world
 
 
 @pytest.fixture(scope="module")
 def plant():
-    return make_runner(DiagramBuilder(), PlantConfig())[0]
+    return make_runner(DiagramBuilder())[0]
 
 
 def force(push, t):
@@ -64,7 +64,7 @@ def test_switches_only_at_the_window_edges(plant):
             super()._switch(context, state)
 
     builder = DiagramBuilder()
-    plant2, _, _, _, _ = make_runner(builder, PlantConfig())
+    plant2, _, _, _, _ = make_runner(builder)
     push = builder.AddSystem(Counted(plant2, PushConfig(enabled=True, start=0.2,
                                                        duration=0.2)))
     builder.Connect(push.GetOutputPort("spatial_forces"),

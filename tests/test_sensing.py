@@ -1,4 +1,4 @@
-"""Sensing: the Butterworth filter, the torso IMU and the CoM."""
+"""Sensing: the torso IMU, the CoM and the feet."""
 
 import math
 
@@ -8,46 +8,15 @@ from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.math import SpatialAcceleration
 from pydrake.systems.framework import DiagramBuilder
 
-from runner_drake.config import PlantConfig
-from runner_drake.model import make_runner
-from runner_drake.sensing import (
-    CenterOfMass,
-    TorsoImu,
-    butterworth_lowpass,
-    butterworth_state_space,
-)
-
-
-def discrete_gain(system, f_hz, dt):
-    """|H(e^{j w dt})| of a discrete LinearSystem."""
-    A, B, C, D = system.A(), system.B(), system.C(), system.D()
-    z = np.exp(1j * 2 * math.pi * f_hz * dt)
-    H = C @ np.linalg.solve(z * np.eye(A.shape[0]) - A, B) + D
-    return abs(H[0, 0])
-
-
-@pytest.mark.parametrize("order", [1, 2, 3, 4])
-def test_butterworth_minus_3db_at_cutoff(order):
-    dt = 1e-3
-    f = butterworth_lowpass(1.67, order, dt)
-    assert discrete_gain(f, 1e-4, dt) == pytest.approx(1.0, abs=1e-6)
-    assert 20 * math.log10(discrete_gain(f, 1.67, dt)) == pytest.approx(-3.01, abs=0.05)
-    # Roll-off of 20 n dB per decade well above cut-off.
-    g = discrete_gain(f, 16.7, dt)
-    assert 20 * math.log10(g) == pytest.approx(-20 * order, abs=1.0)
-
-
-def test_butterworth_order_2_matches_notes_formula():
-    A, B, C, D = butterworth_state_space(1.67, 2)
-    wc = 2 * math.pi * 1.67
-    np.testing.assert_allclose(A, [[0, 1], [-wc ** 2, -math.sqrt(2) * wc]])
-    np.testing.assert_allclose(C, [[wc ** 2, 0]])
+from runner_drake.frames import LATERAL_AXIS, LEGS
+from runner_drake.systems.model import make_runner
+from runner_drake.systems.sensing import CenterOfMass, FootKinematics, TorsoImu
 
 
 @pytest.fixture(scope="module")
 def plant_parts():
     builder = DiagramBuilder()
-    plant, sg, model, geo, index = make_runner(builder, PlantConfig())
+    plant, sg, model, geo, index = make_runner(builder)
     return plant, model, geo
 
 
@@ -97,3 +66,21 @@ def test_center_of_mass_standing(plant_parts):
     np.testing.assert_allclose(com.GetOutputPort("com").Eval(ctx),
                                [0.1, -0.2, geo.standing_com_height], atol=1e-9)
     np.testing.assert_allclose(com.GetOutputPort("com_velocity").Eval(ctx), 0, atol=1e-12)
+
+
+def test_foot_kinematics_positions_and_lateral(plant_parts):
+    plant, model, geo = plant_parts
+    feet = FootKinematics(plant, model)
+    ctx = feet.CreateDefaultContext()
+    pctx = plant.CreateDefaultContext()
+    plant.SetFreeBodyPose(pctx, plant.GetBodyByName("torso", model),
+                          RigidTransform([0.3, 0.1, geo.standing_height]))
+    feet.GetInputPort("state").FixValue(ctx, plant.GetPositionsAndVelocities(pctx))
+    p = feet.GetOutputPort("feet_position").Eval(ctx).reshape(4, 3)
+    for i, leg in enumerate(LEGS):
+        want = plant.GetBodyByName(f"{leg}_foot", model).EvalPoseInWorld(pctx).translation()
+        np.testing.assert_allclose(p[i], want, atol=1e-12)
+    np.testing.assert_allclose(feet.GetOutputPort("feet_lateral").Eval(ctx), p @ LATERAL_AXIS)
+    # Left feet (1 LF, 4 LH) are left of the body: negative lateral.
+    lateral = p @ LATERAL_AXIS + 0.1
+    assert lateral[0] < 0 < lateral[1] and lateral[3] < 0 < lateral[2]

@@ -7,10 +7,9 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from runner_drake.config import PlantConfig
 from runner_drake.frames import LATERAL_AXIS
-from runner_drake.model import make_runner
-from runner_drake.zmp import ZmpEstimator, zmp_lateral
+from runner_drake.systems.model import make_runner
+from runner_drake.systems.zmp import ZmpEstimator, zmp_lateral
 
 
 def test_bodies_at_rest_give_the_com():
@@ -39,7 +38,7 @@ def test_eq15_by_hand():
 
 def test_estimator_on_the_robot_at_rest_and_the_measured_cop():
     builder = DiagramBuilder()
-    plant, sg, model, geo, index = make_runner(builder, PlantConfig())
+    plant, sg, model, geo, index = make_runner(builder)
     src = builder.AddSystem(ConstantVectorSource(np.zeros(24)))
     builder.Connect(src.get_output_port(), plant.get_desired_state_input_port(model))
     zmp = builder.AddSystem(ZmpEstimator(plant, model))

@@ -1,0 +1,52 @@
+"""The lateral Butterworth filter block: designed by scipy, checked against
+the textbook filter and against Drake's own discretisation."""
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import DiscreteTimeApproximation
+from pydrake.systems.primitives import LinearSystem
+
+from helpers import Stepper
+from runner_drake.core.filter import LateralFilter, butterworth_state_space
+
+
+@pytest.mark.parametrize("order", [1, 2, 3, 4])
+def test_butterworth_minus_3db_at_cutoff(order):
+    f = LateralFilter(1.67, order, 1e-3)
+    assert abs(f.response(1e-4)) == pytest.approx(1.0, abs=1e-6)
+    assert 20 * math.log10(abs(f.response(1.67))) == pytest.approx(-3.01, abs=0.05)
+    # Roll-off of 20 n dB per decade well above cut-off.
+    assert 20 * math.log10(abs(f.response(16.7))) == pytest.approx(-20 * order, abs=1.0)
+
+
+def test_order_2_is_the_textbook_butterworth():
+    """H(s) = wc^2 / (s^2 + sqrt(2) wc s + wc^2): the same poles and DC gain
+    whatever the realisation."""
+    A, B, C, D = butterworth_state_space(1.67, 2)
+    wc = 2 * math.pi * 1.67
+    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(A)),
+                               np.sort_complex(np.roots([1, math.sqrt(2) * wc, wc ** 2])))
+    assert (-C @ np.linalg.solve(A, B) + D)[0, 0] == pytest.approx(1.0)
+
+
+def test_step_response_equals_drakes_zero_order_hold_of_the_textbook_filter():
+    """The block's steps against Drake's DiscreteTimeApproximation of the
+    controllable canonical form A = [[0, 1], [-wc^2, -sqrt(2) wc]], B = [0, 1],
+    C = [wc^2, 0]: the same filter, realised and discretised independently."""
+    dt = 2e-3
+    wc = 2 * math.pi * 1.67
+    drake = DiscreteTimeApproximation(LinearSystem(
+        [[0, 1], [-wc ** 2, -math.sqrt(2) * wc]], [[0], [1]], [[wc ** 2, 0]], [[0]]), dt)
+    Ad, Bd, Cd = drake.A(), drake.B(), drake.C()
+    x = np.zeros(2)
+    block = Stepper(LateralFilter(1.67, 2, dt))
+    for k in range(600):
+        u = 1.0 if k >= 10 else 0.0
+        x = Ad @ x + Bd[:, 0] * u
+        block.step(k * dt, lateral_acc=u)
+        assert block.output("lateral_acc_filtered")[0] == pytest.approx(
+            (Cd @ x)[0], abs=1e-12)
+    # A step settles to 1 with the 2nd-order Butterworth's 4.3 % overshoot.
+    assert block.output("lateral_acc_filtered")[0] == pytest.approx(1.0, abs=1e-3)
