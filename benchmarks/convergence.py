@@ -3,7 +3,7 @@
 [--approximations sap,similar,lagged] [--jobs N]
 
 Runs the probe experiments of runner_drake.experiments.convergence at every
-setting and prints the Markdown table the README quotes. ``--limits`` also
+setting and prints the Markdown table docs/RESULTS.md quotes. ``--limits`` also
 measures the robust limit at the finest setting and at every setting with
 the default approximation (about a hundred simulations each).
 """

@@ -354,8 +354,9 @@ class ReflexConfig(_Section):
     enabled: bool = _param(True, doc="the lateral stepping reflex on or off")
     strategy: str = _param("brace", choices=STRATEGIES, doc=(
         "how the LM joints step: 'paper' (the swing legs step toward the push "
-        "in phase with the trot, by the LIPM planner's step), 'widen' (the "
-        "push-side feet spread outward at once, no stepping), 'brace' (widen, "
+        "in phase with the trot, by the LIPM planner's step), 'widen' (each "
+        "push-side foot spreads outward while it swings, no LM oscillation), "
+        "'brace' (widen, "
         "and the push-side legs stop swinging: both push-side feet down, the "
         "far-side legs trot on)"))
     trigger: str = _param("fast", choices=("paper", "fast"), doc=(
@@ -643,10 +644,25 @@ def _check_value(name: str, value, meta) -> None:
         _check_scalar(name, value, meta)
 
 
-def validate(config, path: str = ""):
+def _section_paths(schema=None, path: str = "", out=None) -> dict:
+    """section class -> its dotted prefix in a Scenario ("cpg.", "reflex.fast.")."""
+    out = {} if out is None else out
+    schema = schema or Scenario
+    hints = typing.get_type_hints(schema)
+    for f in dataclasses.fields(schema):
+        if dataclasses.is_dataclass(hints[f.name]):
+            out[hints[f.name]] = f"{path}{f.name}."
+            _section_paths(hints[f.name], f"{path}{f.name}.", out)
+    return out
+
+
+def validate(config, path: str | None = None):
     """The validation pass: every field's range or choices, then each
     section's cross-field ``check``, depth first; returns ``config``.
-    Raises ConfigError naming the first field that is wrong."""
+    Raises ConfigError naming the first field that is wrong (by its dotted
+    name in a Scenario, also when ``config`` is one section of it)."""
+    if path is None:
+        path = _section_paths().get(type(config), "")
     for f in dataclasses.fields(config):
         value = getattr(config, f.name)
         name = f"{path}{f.name}"

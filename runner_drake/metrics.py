@@ -57,7 +57,7 @@ def _band(values_deg):
 
 
 def summarize(built, logs, *, wall_time, end_time, fall, diverged) -> dict:
-    """The run's JSON summary (see the README for every key)."""
+    """The run's JSON summary (docs/USAGE.md lists every key)."""
     scenario = built.scenario
     sim = scenario.simulation
     t, x = logs["plant_state"]
@@ -138,7 +138,7 @@ def _first_finite(values):
 
 
 def reflex_summary(built, logs, summary) -> dict:
-    """Push and reflex keys of the summary (see README): peak filtered
+    """Push and reflex keys of the summary (see docs/USAGE.md): peak filtered
     lateral acceleration, reflex on/off times, lateral steps, whole-run
     attitude ranges and ``recovered``."""
     scenario = built.scenario

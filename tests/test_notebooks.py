@@ -29,7 +29,7 @@ def run_notebook(name: str, *, figures: int, tmp_path: Path, monkeypatch) -> Non
     monkeypatch.setenv(TEST_ENVIRONMENT_VARIABLE, "1")
     monkeypatch.setenv("MPLBACKEND", "Agg")
     book = nbformat.read(NOTEBOOK_DIR / f"{name}.ipynb", as_version=4)
-    # The stored widget state holds the last interactive session's images:
+    # The stored widget state holds the images of the last interactive run:
     # drop it so only this run's images are counted.
     book.metadata.pop("widgets", None)
     client = nbclient.NotebookClient(book, timeout=600, kernel_name="python3",

@@ -45,7 +45,7 @@ def test_220N_with_the_reflex_recovers_from_either_side(direction):
 
 
 def test_220N_with_the_paper_controller_as_written_falls():
-    """The faithful strategy and trigger (README: Strategies) do not save it."""
+    """The faithful strategy and trigger (docs/PAPER.md) do not save it."""
     s = simulate(paper_push(**{"reflex.strategy": "paper", "reflex.trigger": "paper",
                                "simulation.sim_time": 4.0})).summary
     assert s["fell"] is True

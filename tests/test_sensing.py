@@ -55,14 +55,21 @@ def test_roll_acc_about_forward_axis(plant_parts):
     assert imu.GetOutputPort("roll_acc").Eval(ctx)[0] == pytest.approx(4.0)
 
 
+def _standing_at(system, plant, model, geo, x, y):
+    """(system context, plant context) with the robot standing with its torso
+    at (x, y) and the system's state input fixed to that state."""
+    ctx = system.CreateDefaultContext()
+    pctx = plant.CreateDefaultContext()
+    plant.SetFreeBodyPose(pctx, plant.GetBodyByName("torso", model),
+                          RigidTransform([x, y, geo.standing_height]))
+    system.GetInputPort("state").FixValue(ctx, plant.GetPositionsAndVelocities(pctx))
+    return ctx, pctx
+
+
 def test_center_of_mass_standing(plant_parts):
     plant, model, geo = plant_parts
     com = CenterOfMass(plant, model)
-    ctx = com.CreateDefaultContext()
-    pctx = plant.CreateDefaultContext()
-    plant.SetFreeBodyPose(pctx, plant.GetBodyByName("torso", model),
-                          RigidTransform([0.1, -0.2, geo.standing_height]))
-    com.GetInputPort("state").FixValue(ctx, plant.GetPositionsAndVelocities(pctx))
+    ctx, _ = _standing_at(com, plant, model, geo, 0.1, -0.2)
     np.testing.assert_allclose(com.GetOutputPort("com").Eval(ctx),
                                [0.1, -0.2, geo.standing_com_height], atol=1e-9)
     np.testing.assert_allclose(com.GetOutputPort("com_velocity").Eval(ctx), 0, atol=1e-12)
@@ -71,11 +78,7 @@ def test_center_of_mass_standing(plant_parts):
 def test_foot_kinematics_positions_and_lateral(plant_parts):
     plant, model, geo = plant_parts
     feet = FootKinematics(plant, model)
-    ctx = feet.CreateDefaultContext()
-    pctx = plant.CreateDefaultContext()
-    plant.SetFreeBodyPose(pctx, plant.GetBodyByName("torso", model),
-                          RigidTransform([0.3, 0.1, geo.standing_height]))
-    feet.GetInputPort("state").FixValue(ctx, plant.GetPositionsAndVelocities(pctx))
+    ctx, pctx = _standing_at(feet, plant, model, geo, 0.3, 0.1)
     p = feet.GetOutputPort("feet_position").Eval(ctx).reshape(4, 3)
     for i, leg in enumerate(LEGS):
         want = plant.GetBodyByName(f"{leg}_foot", model).EvalPoseInWorld(pctx).translation()

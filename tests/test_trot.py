@@ -1,4 +1,4 @@
-"""Diagram-level: Runner trots for 10 s under the CPG (issue: the foundation)."""
+"""Diagram-level: Runner trots for 10 s under the CPG."""
 
 
 import numpy as np

@@ -238,17 +238,20 @@ class JointMap(Block):
             return self.defaults[name] if v is None else v
 
         return self.targets(
-            inputs.get("cpg_x"), inputs.get("cpg_y"), d[:n], d[n:], value("mu"),
-            value("knee_amplitude"), value("lm_slide_amplitude"), value("lm_foot_offset"),
-            value("leg_hold"), value("lm_gain"), value("lm_force_limit"),
-            value("lm_joint_state"), value("body_drop")[0]).copy()
+            _f(inputs.get("cpg_x")), _f(inputs.get("cpg_y")), _f(d[:n]), _f(d[n:]),
+            *(_f(value(name)) for name in self.MAPPED), float(value("body_drop")[0])).copy()
+
+    #: The inputs ``targets`` takes after x, y, dx, dy, in its order.
+    MAPPED = ("mu", "knee_amplitude", "lm_slide_amplitude", "lm_foot_offset", "leg_hold",
+              "lm_gain", "lm_force_limit", "lm_joint_state")
 
     def targets(self, x, y, dx, dy, mu, knee_amplitude, lm_slide_amplitude,
                 lm_foot_offset, leg_hold, lm_gain, lm_force_limit, lm_joint_state,
                 body_drop: float):
-        """[q_d; v_d] (joint_targets) into a buffer the next call reuses."""
+        """[q_d; v_d] (joint_targets) into a buffer the next call reuses.
+        The arrays must be contiguous float64 (the fused controller's state
+        slices are); body_drop is a float (m)."""
         return joint_targets(
-            self.legs, self.hip_scale, self.unit, _f(x), _f(y), _f(dx), _f(dy), _f(mu),
-            _f(knee_amplitude), _f(lm_slide_amplitude), _f(lm_foot_offset), _f(leg_hold),
-            _f(lm_gain), _f(lm_force_limit), _f(lm_joint_state), float(body_drop),
-            self._out)
+            self.legs, self.hip_scale, self.unit, x, y, dx, dy, mu, knee_amplitude,
+            lm_slide_amplitude, lm_foot_offset, leg_hold, lm_gain, lm_force_limit,
+            lm_joint_state, body_drop, self._out)

@@ -24,16 +24,14 @@ class Layout:
             self._slices[name] = slice(start, start + int(size))
             start += int(size)
         self.size = start
-
-    @property
-    def names(self) -> tuple[str, ...]:
-        return tuple(self._slices)
-
-    def __getattr__(self, name: str) -> slice:
-        try:
-            return self.__dict__["_slices"][name]
-        except KeyError:
-            raise AttributeError(f"layout has no part {name!r}") from None
+        self.names = tuple(self._slices)
+        # Each part is also a plain attribute (read in every tick, so no
+        # __getattr__ call); a name that would hide the class's own is refused.
+        for name, part in self._slices.items():
+            if name.isidentifier():
+                if hasattr(type(self), name) or name in self.__dict__:
+                    raise ValueError(f"layout part name {name!r} is reserved")
+                setattr(self, name, part)
 
     def __getitem__(self, name: str) -> slice:
         return self._slices[name]

@@ -14,7 +14,7 @@ outcomes, max |roll| within 1 deg (for runs that stay up: a fallen run's max
 roll is only where the fall check caught it), reflex on and off times within
 one controller period; and, where both limits were measured, the limit
 within 5 N. The fastest agreeing setting is the one to use by default
-(README: "Convergence").
+(docs/RESULTS.md: "Convergence").
 """
 
 from __future__ import annotations
@@ -162,7 +162,7 @@ def compare(ref: dict, row: dict, period: float) -> dict:
 
 
 def table(study: dict) -> str:
-    """A Markdown table of the study for the README."""
+    """A Markdown table of the study for docs/RESULTS.md."""
     head = ("| setting | RTF | trot roll | 220 N reflex | 220 N no reflex | 150 N | "
             "120 N left | limit | agrees |")
     lines = [head, "|" + "---|" * 9]

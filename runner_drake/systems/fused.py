@@ -65,7 +65,7 @@ from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import Demultiplexer
 
 from ..config import Scenario, common_step
-from ..core.block import ALL, UNCHANGED
+from ..core.block import ALL, UNCHANGED, Inputs
 from ..core.blocks import controller_period, lateral_filter, reflex_blocks, trot_blocks
 from ..core.layout import Layout
 from ..frames import LATERAL_AXIS, LEGS
@@ -138,7 +138,7 @@ class FusedController(LeafSystem):
         n = self.network.n
         s0 = self.network.state0
         parts = {"cpg_x": s0[:n], "cpg_y": s0[n:],
-                 "cpg_derivative": self.network.derivatives(s0, _NoInputs())}
+                 "cpg_derivative": self.network.derivatives(s0, Inputs())}
         for name, block in self.blocks.items():
             parts[memory_name(name)] = block.memory0
             parts.update(block.initial_outputs())
@@ -151,11 +151,13 @@ class FusedController(LeafSystem):
         self._slots = [(block, L[memory_name(name)],
                         [(L[out], spec.fn) for out, spec in block.outputs.items()])
                        for name, block in self.blocks.items()]
-        # The joint map's inputs: a state slice, the plant's LM joints, or
-        # the map's default.
+        # The joint map's inputs (JointMap.MAPPED, then the drop): a state
+        # slice, the plant's LM joints (with the reflex), or the map's default.
         self._mapping_inputs = [
-            (name, L[name] if name in L else None)
-            for name in self.mapping.defaults]
+            L[name] if name in L else self.mapping.defaults[name]
+            for name in self.mapping.MAPPED]
+        self._lm_input = self.mapping.MAPPED.index("lm_joint_state")
+        self._drop = L.body_drop.start if "body_drop" in L else None
 
         # Ports.
         self.state_port = self.DeclareVectorInputPort("state", self.nq + nv)
@@ -207,7 +209,7 @@ class FusedController(LeafSystem):
         same = enabled == old_enabled and mu.tobytes() == old_mu.tobytes()
         s = old[self._cpg]
         k1 = old[self._derivative] if same else self.network.derivatives(
-            s, _Drive(mu, enabled))
+            s, Inputs(mu=mu, lm_enable=1.0 if enabled else 0.0))
         s, derivative = self.network.heun(s, k1, mu, enabled, self._steps)
         new[self._cpg] = s
         new[self._derivative] = derivative
@@ -217,40 +219,17 @@ class FusedController(LeafSystem):
         x = context.get_discrete_state(0).get_value()
         n = self.network.n
         s, ds = x[self._cpg], x[self._derivative]
-        values = {}
-        for name, sl in self._mapping_inputs:
-            if sl is not None:
-                values[name] = x[sl]
-            elif name == "lm_joint_state" and self.reflex_on:
-                values[name] = self.state_port.Eval(context)[self._lm_rows]
-            else:
-                values[name] = self.mapping.defaults[name]
-        output.SetFromVector(self.mapping.targets(
-            s[:n], s[n:], ds[:n], ds[n:], values["mu"], values["knee_amplitude"],
-            values["lm_slide_amplitude"], values["lm_foot_offset"], values["leg_hold"],
-            values["lm_gain"], values["lm_force_limit"], values["lm_joint_state"],
-            values["body_drop"][0]))
+        args = [x[a] if isinstance(a, slice) else a for a in self._mapping_inputs]
+        if self.reflex_on:
+            args[self._lm_input] = self.state_port.Eval(context)[self._lm_rows]
+        drop = float(x[self._drop]) if self._drop is not None else 0.0
+        output.SetFromVector(self.mapping.targets(s[:n], s[n:], ds[:n], ds[n:], *args, drop))
 
     def _signal_calc(self, name):
         def calc(context, output):
             signals = _Signals(self, context, context.get_discrete_state(0).get_value())
             output.SetFromVector(signals.get(name))
         return calc
-
-
-class _NoInputs:
-    def get(self, name):
-        return None
-
-
-class _Drive:
-    """The Hopf network's inputs mu and lm_enable as a reader."""
-
-    def __init__(self, mu, enabled):
-        self._values = {"mu": mu, "lm_enable": np.array([1.0 if enabled else 0.0])}
-
-    def get(self, name):
-        return self._values.get(name)
 
 
 def fused_controller(scenario: Scenario, plant, model, geometry, index, *,

@@ -11,14 +11,20 @@ from ..metrics import fall_check
 
 class FallMonitor(LeafSystem):
     """Checks for a fall every ``period`` seconds of simulated time (a
-    periodic discrete update: no Python at the plant's other steps).
+    periodic unrestricted update: no Python at the plant's other steps).
 
     A fall is |roll| or |pitch| over ``angle_deg`` or the torso's lowest
     corner below ``clearance`` (metrics.fall_check). The first one is
     recorded in the monitor's state and, with ``stop``, ends the simulation
     (EventStatus.ReachedTermination, so AdvanceTo returns there). The record
     lives in the Context, so a diagram simulated twice from the same initial
-    state reports the same fall: read it with :meth:`fall`.
+    state reports the same fall: read it with :meth:`fall`. The check at time
+    t reads the plant state the logs record at t: Drake computes the
+    unrestricted updates of one time, the plant's step among them, from the
+    same context (a discrete update would run after the plant's step and
+    see the next state). Like every update, a check at t runs at the start
+    of the step from t, so a run that ends at T was last checked at the
+    period before T.
 
     Input: state (nq + nv), the plant's state.
     State (discrete, 2): [fall time (s; NaN: no fall), reason code (0: none;
@@ -42,9 +48,9 @@ class FallMonitor(LeafSystem):
         self.state_port = self.DeclareVectorInputPort("state", n)
         self.record_index = self.DeclareDiscreteState(BasicVector([math.nan, 0.0]))
         self.DeclareStateOutputPort("fall", self.record_index)
-        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._check)
+        self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._check)
 
-    def _check(self, context, discrete_state):
+    def _check(self, context, state):
         x = self.state_port.Eval(context)
         iq = self.iq
         reason = fall_check(x[iq:iq + 4], x[iq + 4:iq + 7], self.half_size,
@@ -52,7 +58,7 @@ class FallMonitor(LeafSystem):
         t = context.get_time()
         record = context.get_discrete_state(self.record_index).get_value()
         if reason and not record[1]:
-            discrete_state.get_mutable_vector(self.record_index).SetFromVector(
+            state.get_mutable_discrete_state(self.record_index).SetFromVector(
                 [t, self.reasons.index(reason) + 1.0])
         if self.progress is not None:
             self.progress(t)

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 
 from ...frames import GRAVITY, LEGS, SIDE
@@ -24,6 +25,23 @@ L = PLANNER_LAYOUT
 #: Parts of ``plan``.
 PLAN_OFFSET, PLAN_STEP, PLAN_STEPS = (L.plan.start + k for k in range(3))
 BODY_DROP = L.index("body_drop")
+
+
+_SLIDE, _OFFSET = L.slide_amplitude.start, L.foot_offset.start
+_HOLD, _LIMIT = L.leg_hold.start, L.lm_force_limit.start
+
+
+@numba.njit(cache=True)
+def at_rest(s) -> bool:
+    """No step, offset, hold, force limit, plan or crouch left from stepping
+    in the planner memory ``s``."""
+    if s[PLAN_STEPS] != 0.0 or s[BODY_DROP] != 0.0:
+        return False
+    for i in range(4):
+        if (s[_SLIDE + i] != 0.0 or s[_OFFSET + i] != 0.0 or s[_HOLD + i] != 0.0
+                or s[_LIMIT + i] != UNLIMITED):
+            return False
+    return True
 
 
 def clip(v, lo, hi):
@@ -98,24 +116,17 @@ class StepPlanner(Block):
             "body_drop": Output(1, lambda m: m[L.body_drop], "m"),
         }
 
-    @staticmethod
-    def at_rest(s) -> bool:
-        """No step, offset, hold, force limit, plan or crouch left from stepping."""
-        return (s[PLAN_STEPS] == 0.0 and s[BODY_DROP] == 0.0
-                and not s[L.slide_amplitude].any() and not s[L.foot_offset].any()
-                and not s[L.leg_hold].any()
-                and bool(np.all(s[L.lm_force_limit] == UNLIMITED)))
-
     def step(self, memory, t: float, inputs):
         active, direction = inputs.get("reflex_state")[:2].tolist()
         active = active > 0.5
-        if not active and self.idle_unchanged and self.at_rest(memory):
+        rest = not active and at_rest(np.ascontiguousarray(memory, dtype=float))
+        if rest and self.idle_unchanged:
             return memory, UNCHANGED
         s = np.array(memory, dtype=float)
         x = inputs.get("cpg_x")
         y = inputs.get("cpg_y")
         x_lm = x[4:]
-        if not active and self.at_rest(s):
+        if rest:
             self._remember(s, x_lm)
             return s, MEMORY
         self.plan(s, inputs, active, direction, x, y)
