@@ -63,8 +63,9 @@ class LateralFilter(Block):
 
     Input: lateral_acc (1, m/s^2): the IMU's lateral acceleration, positive
         to the robot's right.
-    Memory: ``state`` (order): the filter state (units of the input).
-    Output: lateral_acc_filtered (1, m/s^2): y = C_d x.
+    Memory: ``state`` (order): the filter state (units of the input);
+        ``output`` (1): y = C_d x of that state.
+    Output: lateral_acc_filtered (1, m/s^2): y.
     """
 
     name = "lateral_acc_filter"
@@ -78,16 +79,18 @@ class LateralFilter(Block):
         self.B = np.ascontiguousarray(Bd[:, 0])
         self.C = np.ascontiguousarray(Cd[0])
         self.period = period
-        self.layout = Layout(state=order)
-        self.memory0 = np.zeros(order)
+        L = self.layout = Layout(state=order, output=1)
+        self.memory0 = np.zeros(L.size)
         self.outputs = {"lateral_acc_filtered": Output(
-            1, lambda m: np.array([self.C @ m]), "filtered lateral acceleration (m/s^2)")}
+            1, lambda m: m[L.output], "filtered lateral acceleration (m/s^2)")}
 
     def step(self, memory, t, inputs):
-        x_next = np.empty_like(memory)
-        filter_step(self.A, self.B, self.C, np.ascontiguousarray(memory, dtype=float),
-                    float(inputs.get("lateral_acc")[0]), x_next)
-        return x_next, ALL
+        L = self.layout
+        new = np.empty(L.size)
+        new[L.output] = filter_step(self.A, self.B, self.C,
+                                    np.ascontiguousarray(memory[L.state], dtype=float),
+                                    float(inputs.get("lateral_acc")[0]), new[L.state])
+        return new, ALL
 
     def response(self, frequency_hz: float) -> complex:
         """The discrete filter's frequency response at ``frequency_hz``."""

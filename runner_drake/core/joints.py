@@ -5,8 +5,6 @@ kinematics."""
 from __future__ import annotations
 
 import math
-from collections import namedtuple
-
 import numba
 import numpy as np
 
@@ -39,14 +37,17 @@ def limit_pd_force(q_d, v_d, q, v, kp, kd, limit):
     return (np.where(over, q + clipped / kp, q_d), np.where(over, v, v_d))
 
 
-#: The constants of the four legs (arrays of 4, legs 1 LF, 2 RF, 3 RH, 4 LH):
-#: where each joint sits in the desired state, the knee sign of Eq. 14, the
-#: linkage ratio of Eq. 1, the LM joint's range (m) and in-plant PD gains,
-#: and the leg's two-link geometry (m, rad) for the crouch.
-LegConstants = namedtuple("LegConstants", (
-    "i_hip", "i_knee", "i_lm", "knee_sign", "ratio", "lm_lo", "lm_hi", "lm_kp", "lm_kd",
-    "thigh_length", "shank_length", "hip_to_foot", "rest_thigh_angle",
-    "rest_shank_angle"))
+#: The constants of each leg, one row per leg (legs 1 LF, 2 RF, 3 RH, 4 LH)
+#: of the joint map's LEG_TABLE, by column: where each joint sits in the
+#: desired state, the knee sign of Eq. 14, the linkage ratio of Eq. 1, the
+#: LM joint's range (m) and in-plant PD gains, and the leg's two-link
+#: geometry (m, rad) for the crouch. One 2-D array crosses into the compiled
+#: kernel cheaply; the kernel reads it by these column names.
+LEG_COLUMNS = ("i_hip", "i_knee", "i_lm", "knee_sign", "ratio", "lm_lo", "lm_hi", "lm_kp",
+               "lm_kd", "thigh_length", "shank_length", "hip_to_foot", "rest_thigh_angle",
+               "rest_shank_angle")
+(I_HIP, I_KNEE, I_LM, KNEE_SIGN_COL, RATIO, LM_LO, LM_HI, LM_KP, LM_KD, THIGH, SHANK,
+ HIP_TO_FOOT, REST_THETA, REST_GAMMA) = range(len(LEG_COLUMNS))
 
 
 @numba.njit(cache=True)
@@ -75,37 +76,38 @@ def crouch_offsets(l_h, l_k, d, rest_theta, rest_gamma, knee_sign, drop):
 def joint_targets(P, hip_scale, unit, x, y, dx, dy, mu, knee_amplitude,
                   lm_slide_amplitude, lm_foot_offset, leg_hold, lm_gain, lm_force_limit,
                   lm_joint_state, drop, out):
-    """[q_d; v_d] into ``out`` (2 na) for leg constants P (LegConstants):
-    the equations of the JointMap docstring, leg by leg."""
+    """[q_d; v_d] into ``out`` (2 na) for the leg table P (rows: legs;
+    columns: LEG_COLUMNS): the equations of the JointMap docstring, leg by
+    leg."""
     na = out.shape[0] // 2
     for k in range(2 * na):
         out[k] = 0.0
     n8 = x.shape[0] == 8
     for i in range(4):
-        i_hip, i_knee, i_lm = int(P.i_hip[i]), int(P.i_knee[i]), int(P.i_lm[i])
+        i_hip, i_knee, i_lm = int(P[i, I_HIP]), int(P[i, I_KNEE]), int(P[i, I_LM])
         keep = 1.0 - min(max(leg_hold[i], 0.0), 1.0)
         # Hip, Eq. 10 scaling.
         q_hip = hip_scale * x[i] * keep
         v_hip = hip_scale * dx[i] * keep
         # Knee, Eq. 14 (second case read as 0 for y > 0, stance).
-        gain = P.knee_sign[i] * knee_amplitude[i] / math.sqrt(mu[i]) * keep
+        gain = P[i, KNEE_SIGN_COL] * knee_amplitude[i] / math.sqrt(mu[i]) * keep
         swing = y[i] <= 0.0
         q_knee = gain * y[i] if swing else 0.0
         v_knee = gain * dy[i] if swing else 0.0
         if drop != 0.0:
             hip_off, knee_off = crouch_offsets(
-                P.thigh_length[i], P.shank_length[i], P.hip_to_foot[i],
-                P.rest_thigh_angle[i], P.rest_shank_angle[i], P.knee_sign[i], drop)
+                P[i, THIGH], P[i, SHANK], P[i, HIP_TO_FOOT],
+                P[i, REST_THETA], P[i, REST_GAMMA], P[i, KNEE_SIGN_COL], drop)
             q_hip = q_hip + hip_off
             q_knee = q_knee + knee_off
         # LM, Eq. 1: foot = ratio x_L, x_L = X_L x_{4+i} / sqrt(mu0).
         foot = lm_foot_offset[i]
         foot_rate = 0.0
         if n8:
-            amp = lm_slide_amplitude[i] * P.ratio[i] * unit
+            amp = lm_slide_amplitude[i] * P[i, RATIO] * unit
             foot = foot + amp * x[4 + i]
             foot_rate = amp * dx[4 + i]
-        lo, hi = P.lm_lo[i], P.lm_hi[i]
+        lo, hi = P[i, LM_LO], P[i, LM_HI]
         q_lm = min(max(-foot, lo), hi)
         v_lm = -foot_rate if lo < -foot < hi else 0.0
         q_meas, v_meas = lm_joint_state[i], lm_joint_state[4 + i]
@@ -113,9 +115,9 @@ def joint_targets(P, hip_scale, unit, x, y, dx, dy, mu, knee_amplitude,
         v_lm = v_meas + lm_gain[i] * (v_lm - v_meas)
         # limit_pd_force, one joint.
         limit = lm_force_limit[i]
-        force = P.lm_kp[i] * (q_lm - q_meas) + P.lm_kd[i] * (v_lm - v_meas)
+        force = P[i, LM_KP] * (q_lm - q_meas) + P[i, LM_KD] * (v_lm - v_meas)
         if abs(force) > limit:
-            q_lm = q_meas + min(max(force, -limit), limit) / P.lm_kp[i]
+            q_lm = q_meas + min(max(force, -limit), limit) / P[i, LM_KP]
             v_lm = v_meas
         out[i_hip] = q_hip
         out[na + i_hip] = v_hip
@@ -199,24 +201,24 @@ class JointMap(Block):
         legs = [geometry.legs[leg] for leg in LEGS]
         rest = [_rest_angles(leg) for leg in legs]
 
-        def per_leg(values):
-            return np.array(values, dtype=float)
-
-        self.legs = LegConstants(
-            i_hip=per_leg([index.actuator[(leg, "hip")] for leg in LEGS]),
-            i_knee=per_leg([index.actuator[(leg, "knee")] for leg in LEGS]),
-            i_lm=per_leg([index.actuator[(leg, "lm")] for leg in LEGS]),
-            knee_sign=per_leg([KNEE_SIGN[leg] for leg in LEGS]),
-            ratio=per_leg([linkage_ratio(leg) for leg in LEGS]),
-            lm_lo=per_leg([g.lm_limits[0] for g in legs]),
-            lm_hi=per_leg([g.lm_limits[1] for g in legs]),
-            lm_kp=per_leg([index.gains[(leg, "lm")][0] for leg in LEGS]),
-            lm_kd=per_leg([index.gains[(leg, "lm")][1] for leg in LEGS]),
-            thigh_length=per_leg([g.thigh_length for g in legs]),
-            shank_length=per_leg([g.shank_length for g in legs]),
-            hip_to_foot=per_leg([g.hip_to_foot for g in legs]),
-            rest_thigh_angle=per_leg([r[0] for r in rest]),
-            rest_shank_angle=per_leg([r[1] for r in rest]))
+        columns = {
+            "i_hip": [index.actuator[(leg, "hip")] for leg in LEGS],
+            "i_knee": [index.actuator[(leg, "knee")] for leg in LEGS],
+            "i_lm": [index.actuator[(leg, "lm")] for leg in LEGS],
+            "knee_sign": [KNEE_SIGN[leg] for leg in LEGS],
+            "ratio": [linkage_ratio(leg) for leg in LEGS],
+            "lm_lo": [g.lm_limits[0] for g in legs],
+            "lm_hi": [g.lm_limits[1] for g in legs],
+            "lm_kp": [index.gains[(leg, "lm")][0] for leg in LEGS],
+            "lm_kd": [index.gains[(leg, "lm")][1] for leg in LEGS],
+            "thigh_length": [g.thigh_length for g in legs],
+            "shank_length": [g.shank_length for g in legs],
+            "hip_to_foot": [g.hip_to_foot for g in legs],
+            "rest_thigh_angle": [r[0] for r in rest],
+            "rest_shank_angle": [r[1] for r in rest]}
+        #: LEG_TABLE[leg, column]: the kernel's constants (LEG_COLUMNS).
+        self.leg_table = np.ascontiguousarray(
+            np.array([columns[name] for name in LEG_COLUMNS], dtype=float).T)
         self.defaults = {
             "mu": np.full(n, self.mu0), "knee_amplitude": np.full(4, gait.knee_amplitude),
             "lm_slide_amplitude": np.zeros(4), "lm_foot_offset": np.zeros(4),
@@ -252,6 +254,6 @@ class JointMap(Block):
         The arrays must be contiguous float64 (the fused controller's state
         slices are); body_drop is a float (m)."""
         return joint_targets(
-            self.legs, self.hip_scale, self.unit, x, y, dx, dy, mu, knee_amplitude,
+            self.leg_table, self.hip_scale, self.unit, x, y, dx, dy, mu, knee_amplitude,
             lm_slide_amplitude, lm_foot_offset, leg_hold, lm_gain, lm_force_limit,
             lm_joint_state, body_drop, self._out)
