@@ -9,7 +9,7 @@ from pydrake.systems.framework import DiagramBuilder
 
 from runner_drake.config import CpgConfig, GaitConfig
 from runner_drake.core.block import Inputs
-from runner_drake.core.joints import JointMap as JointMapping
+from runner_drake.core.joints import JointMap
 from runner_drake.core.joints import crouch_angles, limit_pd_force, linkage_ratio
 from runner_drake.frames import KNEE_SIGN, LEGS
 from runner_drake.systems.adapter import BlockSystem
@@ -32,7 +32,7 @@ def evaluate(mapping, x, y, dxy, **optional):
 def test_hip_knee_lm_by_hand(parts):
     geo, index = parts
     cpg, gait = CpgConfig(), GaitConfig(forward_speed=0.3, knee_amplitude=0.4)
-    m = JointMapping(cpg, gait, geo, index)
+    m = JointMap(cpg, gait, geo, index)
     d = geo.hip_to_foot
     # Eq. 10: s = v T / 2, A_h = arctan((s / 2) / d).
     a_h = math.atan((0.3 * 0.6 / 2 / 2) / d)
@@ -64,7 +64,7 @@ def test_hip_knee_lm_by_hand(parts):
 
 def test_adapted_mu_scales_hip_and_keeps_knee_amplitude(parts):
     geo, index = parts
-    m = JointMapping(CpgConfig(), GaitConfig(), geo, index)
+    m = JointMap(CpgConfig(), GaitConfig(), geo, index)
     mu = np.full(8, 2.25)           # sqrt(mu) = 1.5
     x = np.full(8, 1.5)
     y = np.array([-1.5, 0.2, -1.5, 0.2, 0, 0, 0, 0])
@@ -79,7 +79,7 @@ def test_adapted_mu_scales_hip_and_keeps_knee_amplitude(parts):
 
 def test_lm_targets_stay_in_joint_limits(parts):
     geo, index = parts
-    m = JointMapping(CpgConfig(), GaitConfig(), geo, index)
+    m = JointMap(CpgConfig(), GaitConfig(), geo, index)
     q, _ = evaluate(m, np.ones(8), np.zeros(8), np.zeros(16),
                     lm_slide_amplitude=np.full(4, 1.0))
     for leg in LEGS:
@@ -89,7 +89,7 @@ def test_lm_targets_stay_in_joint_limits(parts):
 
 def test_four_oscillator_mapping_holds_lm_at_zero(parts):
     geo, index = parts
-    m = JointMapping(CpgConfig(), GaitConfig(), geo, index, num_oscillators=4)
+    m = JointMap(CpgConfig(), GaitConfig(), geo, index, num_oscillators=4)
     q, v = evaluate(m, np.ones(4), -np.ones(4), np.ones(8))
     for leg in LEGS:
         assert q[index.actuator[(leg, "lm")]] == 0.0
@@ -98,7 +98,7 @@ def test_four_oscillator_mapping_holds_lm_at_zero(parts):
 
 def test_lm_gain_and_force_limit(parts):
     geo, index = parts
-    m = JointMapping(CpgConfig(), GaitConfig(), geo, index)
+    m = JointMap(CpgConfig(), GaitConfig(), geo, index)
     kp, kd = index.gains[("lf", "lm")]
     meas = np.array([0.01, 0.0, 0.0, 0.0, 0.1, 0.0, 0.0, 0.0])
     offset = np.array([0.05, 0.0, 0.0, 0.0])      # foot 5 cm right: q_lm = -0.05
@@ -120,11 +120,11 @@ def test_lm_gain_and_force_limit(parts):
 
 @pytest.mark.parametrize("n", [4, 8])
 def test_the_leaf_system_gives_the_blocks_targets(parts, n):
-    """The block diagram's JointMapping system (the adapter over the block)
+    """The block diagram's joint_mapping system (the adapter over the block)
     gives the block's own targets at random inputs, with every reflex input
     wired, including clipped LM travel and force-limited legs."""
     geo, index = parts
-    block = JointMapping(CpgConfig(), GaitConfig(), geo, index, n)
+    block = JointMap(CpgConfig(), GaitConfig(), geo, index, n)
     system = BlockSystem(block)
     rng = np.random.default_rng(7)
     for _ in range(10):
@@ -147,7 +147,7 @@ def test_the_leaf_system_gives_the_blocks_targets(parts, n):
 
 def test_leg_hold_stops_hip_and_knee_and_keeps_lm(parts):
     geo, index = parts
-    m = JointMapping(CpgConfig(), GaitConfig(), geo, index)
+    m = JointMap(CpgConfig(), GaitConfig(), geo, index)
     x = np.full(8, 0.8)
     y = np.full(8, -0.5)
     offset = np.array([0.02, 0.0, 0.0, 0.0])
@@ -186,3 +186,39 @@ def test_crouch_lowers_the_hips_with_the_feet_under_them(parts):
             assert foot[0] - hip_frame[0] == pytest.approx(0.0, abs=1e-9)
             assert hip_frame[2] - foot[2] == pytest.approx(geo.legs[leg].hip_to_foot - drop,
                                                            abs=1e-9)
+
+
+@pytest.mark.parametrize("n", [4, 8])
+def test_velocity_targets_are_the_derivative_of_the_position_targets(parts, n):
+    """Along a Hopf trajectory (the network block's own derivative), every
+    v_d equals the finite difference of q_d, knees in swing included: the
+    knee, hip and LM velocity targets have the position targets' signs and
+    scales. The knee's swing/stance switch makes its q_d kink at y = 0, so
+    samples where a y crosses zero are left out."""
+    from runner_drake.core.cpg import HopfNetwork
+    geo, index = parts
+    cpg = CpgConfig()
+    network = HopfNetwork(cpg, n)
+    m = JointMap(cpg, GaitConfig(), geo, index, n)
+    slide = np.array([0.01, -0.02, 0.015, 0.005])
+    drive = Inputs(lm_enable=1.0)
+    s = network.state0.copy()
+    s[:n] = [0.9, -0.9, 0.9, -0.9, 0.3, -0.3, 0.3, -0.3][:n]
+    s[n:] = [-0.4, 0.4, -0.4, 0.4, 0.2, -0.2, 0.2, -0.2][:n]
+    h = 1e-6
+    checked = 0
+    knee_speed = 0.0
+    knees = [index.actuator[(leg, "knee")] for leg in LEGS]
+    for _ in range(300):
+        ds = network.derivatives(s, drive)
+        q0, v0 = evaluate(m, s[:n], s[n:], ds, lm_slide_amplitude=slide)
+        s1 = s + h * ds
+        q1, _ = evaluate(m, s1[:n], s1[n:], network.derivatives(s1, drive),
+                         lm_slide_amplitude=slide)
+        if np.all(np.sign(s[n:n + 4]) == np.sign(s1[n:n + 4])):
+            np.testing.assert_allclose((q1 - q0) / h, v0, rtol=1e-3, atol=1e-4)
+            checked += 1
+            knee_speed = max(knee_speed, float(np.max(np.abs(v0[knees]))))
+        s = s + 2e-3 * ds                      # walk along the trajectory
+    assert checked > 250
+    assert knee_speed > 1.0                    # swinging knees were checked (rad/s)

@@ -52,3 +52,60 @@ def test_torso_lowest_point_matches_drake_rotation_for_any_attitude():
         angle = math.degrees(max(abs(rpy[0]), abs(rpy[1])))
         reason = fall_check(q, [0, 0, 0.3], [0, 0, 0], angle - 1e-6, -1.0)
         assert reason is not None and ("roll" in reason or "pitch" in reason)
+
+
+@pytest.fixture(scope="module")
+def push_diagram():
+    from runner_drake.config import Scenario, with_overrides
+    from runner_drake.systems.diagram import build_diagram
+    return build_diagram(with_overrides(Scenario(), **{"push.enabled": True,
+                                                       "simulation.sim_time": 8.0}))
+
+
+def _calm_run(built, t_end=8.0):
+    """Hand-built logs of a recovered push: the reflex active 2.5-3.3 s, the
+    body level and the filtered acceleration quiet after it."""
+    t = np.arange(0.0, t_end + 1e-9, 0.005)
+    n = len(t)
+    active = ((t >= 2.5) & (t < 3.3)).astype(float)
+    reflex_state = np.vstack([active, active, np.full(n, 2.5), np.full(n, 3.3)])
+    nx = built.plant.num_positions() + built.plant.num_velocities()
+    logs = {"rpy": (t, np.zeros((3, n))), "lateral_acc_filtered": (t, np.zeros((1, n))),
+            "reflex_state": (t, reflex_state), "cpg_y": (t, np.ones((8, n))),
+            "plant_state": (t, np.zeros((nx, n)))}
+    summary = dict(fell=False, diverged=False, sim_time=t_end, requested_sim_time=t_end)
+    return logs, summary
+
+
+def _recovered(built, logs, summary):
+    from runner_drake.metrics import reflex_summary
+    return reflex_summary(built, logs, summary)["recovered"]
+
+
+def test_the_recovery_rule_each_condition_alone_flips_the_verdict(push_diagram):
+    """recovered = not fell, not diverged, ran its whole time, the reflex not
+    active at the end, and over the last recovery_window (1.2 s) |roll| and
+    |pitch| within 3 deg and |filtered lateral acceleration| within the
+    threshold (2.5 m/s^2)."""
+    built = push_diagram
+    logs, summary = _calm_run(built)
+    assert _recovered(built, logs, summary)
+    t = logs["rpy"][0]
+    late = t >= t[-1] - 1.2
+    early = (t >= 6.0) & (t < t[-1] - 1.25)
+    for name, row, inside, outside in (("rpy", 0, 2.9, 3.1), ("rpy", 1, -2.9, -3.1),
+                                       ("lateral_acc_filtered", 0, 2.4, 2.6)):
+        for value, want in ((inside, True), (outside, False)):
+            scale = math.radians(1.0) if name == "rpy" else 1.0
+            data = logs[name][1].copy()
+            data[row, late] = value * scale
+            changed = {**logs, name: (t, data)}
+            assert _recovered(built, changed, summary) is want, (name, row, value)
+        data = logs[name][1].copy()
+        data[row, early] = outside * (math.radians(1.0) if name == "rpy" else 1.0)
+        assert _recovered(built, {**logs, name: (t, data)}, summary), "outside the window"
+    state = logs["reflex_state"][1].copy()
+    state[:2, -5:] = 1.0                               # stepping at the end
+    assert not _recovered(built, {**logs, "reflex_state": (t, state)}, summary)
+    for key, value in (("fell", True), ("diverged", True), ("sim_time", 7.0)):
+        assert not _recovered(built, logs, {**summary, key: value}), key

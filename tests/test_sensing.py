@@ -87,3 +87,19 @@ def test_foot_kinematics_positions_and_lateral(plant_parts):
     # Left feet (1 LF, 4 LH) are left of the body: negative lateral.
     lateral = p @ LATERAL_AXIS + 0.1
     assert lateral[0] < 0 < lateral[1] and lateral[3] < 0 < lateral[2]
+
+
+def test_closed_form_roll_pitch_yaw_is_drakes_at_random_attitudes():
+    """rpy_from_quaternion (the IMU's, the fall check's) against Drake's
+    RollPitchYaw of the same rotation, away from pitch = +-90 deg."""
+    from pydrake.math import RotationMatrix
+    from runner_drake.systems.sensing import rpy_from_quaternion
+    rng = np.random.default_rng(11)
+    for _ in range(200):
+        want = rng.uniform([-math.pi, -1.4, -math.pi], [math.pi, 1.4, math.pi])
+        q = RotationMatrix(RollPitchYaw(want)).ToQuaternion()
+        for sign in (1.0, -1.0):                    # q and -q are one rotation
+            got = rpy_from_quaternion(*(sign * q.wxyz()))
+            np.testing.assert_allclose(got, want, atol=1e-9)
+        # An unnormalised quaternion gives the same angles.
+        np.testing.assert_allclose(rpy_from_quaternion(*(3.0 * q.wxyz())), want, atol=1e-9)
