@@ -505,16 +505,32 @@ class Scenario(_Section):
                 "least 0.1 ms: make the controller period a multiple of the plant step")
 
     # Drake's config structs neither compare nor pickle: a scenario does both
-    # through its YAML, which round-trips exactly.
+    # through its plain values (to_raw), which rebuild it exactly.
     def __eq__(self, other) -> bool:
-        return isinstance(other, Scenario) and dump_scenario(self) == dump_scenario(other)
+        return isinstance(other, Scenario) and to_raw(self) == to_raw(other)
 
     def __reduce__(self):
-        return (_scenario_from_yaml, (dump_scenario(self),))
+        return (_scenario_from_raw, (to_raw(self),))
 
 
-def _scenario_from_yaml(text: str) -> "Scenario":
-    return _convert(Scenario, yaml_load(data=text), "")
+def to_raw(config) -> dict:
+    """The plain nested dict of a scenario or section (Drake's configs as
+    dicts of their fields): what :func:`scenario_from_dict` takes."""
+    if _is_drake_config(type(config)):
+        return {f.name: getattr(config, f.name) for f in type(config).__fields__}
+    out = {}
+    for f in dataclasses.fields(config):
+        value = getattr(config, f.name)
+        if dataclasses.is_dataclass(value) or _is_drake_config(type(value)):
+            value = to_raw(value)
+        elif isinstance(value, list):
+            value = _deepcopy(value)
+        out[f.name] = value
+    return out
+
+
+def _scenario_from_raw(raw: dict) -> "Scenario":
+    return _convert(Scenario, raw, "")
 
 
 def common_step(a: float, b: float) -> float:

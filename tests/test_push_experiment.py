@@ -76,3 +76,11 @@ def test_do_no_harm_where_the_robot_stands_without_the_reflex():
     for t in push_timings(base):
         s = simulate(push_scenario(base, magnitude=80.0, start=t, after=1.5)).summary
         assert not s["fell"], t
+
+
+def test_a_push_scenario_may_start_after_the_base_scenarios_end():
+    """The push and the run's end change in one validated step: a push at
+    12 s on a 10 s base scenario runs to 2.5 s after the push."""
+    s = push_scenario(Scenario(), magnitude=100.0, start=12.0)
+    assert (s.push.start, s.push.duration) == (12.0, 0.2)
+    assert s.simulation.sim_time == pytest.approx(14.7)

@@ -13,19 +13,18 @@ def push_scenario(base: Scenario, *, magnitude: float, start: float,
                   reflex: bool | None = None, strategy: str | None = None,
                   after: float = 2.5) -> Scenario:
     """``base`` with a push, simulated until ``after`` seconds past its end."""
+    duration = base.push.duration if duration is None else float(duration)
     overrides = {"push.enabled": True, "push.magnitude": float(magnitude),
-                 "push.start": float(start)}
-    if duration is not None:
-        overrides["push.duration"] = float(duration)
+                 "push.start": float(start), "push.duration": duration,
+                 # One override, so the push and the run's end change together.
+                 "simulation.sim_time": float(start) + duration + after}
     if direction_deg is not None:
         overrides["push.direction_deg"] = float(direction_deg)
     if reflex is not None:
         overrides["reflex.enabled"] = bool(reflex)
     if strategy is not None:
         overrides["reflex.strategy"] = strategy
-    s = with_overrides(base, **overrides)
-    end = s.push.start + s.push.duration + after
-    return with_overrides(s, **{"simulation.sim_time": end})
+    return with_overrides(base, **overrides)
 
 
 def summary_of(scenario: Scenario) -> dict:
