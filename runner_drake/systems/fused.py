@@ -143,6 +143,8 @@ class FusedController(LeafSystem):
             parts[memory_name(name)] = block.memory0
             parts.update(block.initial_outputs())
         self.layout = Layout(**{k: len(v) for k, v in parts.items()})
+        #: name -> slice of the state vector (a plain dict: read every tick).
+        self.parts = dict(self.layout.items())
         x0 = np.concatenate(list(parts.values()))
         L = self.layout
         self._cpg = slice(L.cpg_x.start, L.cpg_y.stop)
@@ -283,9 +285,8 @@ class _Signals:
     def get(self, name):
         value = self._values.get(name, _MISSING)
         if value is _MISSING:
-            layout = self._c.layout
-            value = (self._old[layout[name]] if name in layout
-                     else getattr(self, "_" + name)())
+            part = self._c.parts.get(name)
+            value = self._old[part] if part is not None else getattr(self, "_" + name)()
             self._values[name] = value
         return value
 
