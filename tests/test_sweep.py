@@ -141,3 +141,33 @@ def test_dask_cluster_gives_the_local_rows(tmp_path):
     local, dask = rows("local"), rows("dask")
     assert len(local) == 4
     assert dask == local
+
+
+def test_a_resume_under_another_scenario_is_refused_naming_the_fields(tmp_path):
+    """Rows carry the scenario they ran; a table never mixes two scenarios,
+    and extending the grid of the same scenario resumes."""
+    from runner_drake.experiments.sweep import scenario_id
+    base = short_base(**{"sweep.forces": [60.0], "sweep.reflex": [False]})
+    run_sweep(base, tmp_path)
+    rows = load_rows(tmp_path / "results.csv")
+    assert [r["scenario_id"] for r in rows] == [scenario_id(base)]
+    other = with_overrides(base, **{"ground.friction": 0.3, "cpg.coupling_lambda": 5.0})
+    with pytest.raises(ConfigError, match=r"another scenario.*cpg\.coupling_lambda = 4\.0 "
+                                          r"there, 5\.0 now.*ground\.friction"):
+        run_sweep(other, tmp_path, resume=True)
+    assert len(load_rows(tmp_path / "results.csv")) == 1        # nothing was added
+    wider = with_overrides(base, **{"sweep.forces": [60.0, 70.0]})
+    assert scenario_id(wider) == scenario_id(base)
+    out = run_sweep(wider, tmp_path, resume=True)
+    assert (out["skipped"], out["new_runs"]) == (1, 1)
+
+
+def test_the_cli_refuses_a_resume_under_another_scenario(tmp_path):
+    cmd = [sys.executable, "-m", "runner_drake.cli", "sweep", "--out", str(tmp_path),
+           "--forces", "60", "--reflex", "off", "--quiet", *SHORT]
+    assert subprocess.run(cmd, capture_output=True, text=True).returncode == 0
+    done = subprocess.run([*cmd, "--resume", "--set", "ground.friction=0.3"],
+                          capture_output=True, text=True)
+    assert done.returncode == 2
+    assert "another scenario" in done.stderr and "ground.friction" in done.stderr
+    assert "Traceback" not in done.stderr

@@ -13,11 +13,19 @@ Engines: in-process (``jobs=1``), local processes (``jobs > 1``), or a Dask
 distributed cluster (``scheduler`` = its address, e.g. ``tcp://host:8786``):
 the same function runs each grid point, so the rows are the same whichever
 engine ran them (only the timing columns differ).
+
+Provenance: every row carries the ``scenario_id`` of the scenario it ran
+(:func:`scenario_id`: every field but the grid's lists), and the table's
+folder keeps that scenario as ``scenario.yaml``. A resume under another
+scenario is refused, naming the fields that differ, so a table never mixes
+results of two scenarios; extending the grid (more forces, phases, ...)
+keeps the scenario and resumes.
 """
 
 from __future__ import annotations
 
 import csv
+import hashlib
 import itertools
 import math
 import os
@@ -26,14 +34,15 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config import ConfigError, Scenario, dump_scenario, parse_scalar, with_overrides
+from ..config import (ConfigError, Scenario, dump_scenario, load_scenario, parse_scalar,
+                      to_raw, with_overrides)
 from .runs import make_pool, push_scenario, summary_of
 
 RESULTS_FILE = "results.csv"
 
-#: Columns that describe a run (its grid point).
-PARAM_COLUMNS = ["run_id", "force", "direction_deg", "phase", "start", "duration",
-                 "reflex", "strategy", "replica"]
+#: Columns that describe a run (its grid point, and the scenario it ran in).
+PARAM_COLUMNS = ["run_id", "scenario_id", "force", "direction_deg", "phase", "start",
+                 "duration", "reflex", "strategy", "replica"]
 #: Summary columns; the last three are timings (they differ run to run).
 METRIC_COLUMNS = ["status", "error", "fell", "fall_time", "recovered",
                   "max_abs_roll_deg", "roll_min_deg", "roll_max_deg",
@@ -73,6 +82,39 @@ class RunSpec:
         return s
 
 
+#: The sweep fields that only choose grid points: changing them changes which
+#: runs a table holds, not what any run is.
+GRID_FIELDS = ("forces", "directions_deg", "phases", "durations", "reflex", "strategies",
+               "replicas")
+
+
+def _flat(raw: dict, prefix: str = "") -> dict:
+    out = {}
+    for key, value in raw.items():
+        if isinstance(value, dict):
+            out.update(_flat(value, f"{prefix}{key}."))
+        else:
+            out[f"{prefix}{key}"] = value
+    return out
+
+
+def provenance_fields(scenario: Scenario) -> dict:
+    """dotted name -> value of every field that shapes a run (all but the
+    grid's lists)."""
+    fields = _flat(to_raw(scenario))
+    for name in GRID_FIELDS:
+        fields.pop(f"sweep.{name}")
+    return fields
+
+
+def scenario_id(scenario: Scenario) -> str:
+    """A short digest of :func:`provenance_fields` ("s" and 12 hex digits,
+    never read back as a number): equal for two scenarios whose runs are the
+    same."""
+    text = repr(sorted(provenance_fields(scenario).items()))
+    return "s" + hashlib.sha256(text.encode()).hexdigest()[:12]
+
+
 def grid(scenario: Scenario) -> list[RunSpec]:
     """The runs of ``scenario.sweep``, in a fixed order."""
     sw = scenario.sweep
@@ -92,8 +134,9 @@ def run_row(base: Scenario, spec: RunSpec, engine: str = "local") -> dict:
     sw = base.sweep
     scenario = spec.scenario(base, sw.after, sw.replica_noise)
     summary = summary_of(scenario)
-    row = dict(run_id=spec.run_id, force=spec.force, direction_deg=spec.direction_deg,
-               phase=spec.phase, start=scenario.push.start, duration=spec.duration,
+    row = dict(run_id=spec.run_id, scenario_id=scenario_id(base), force=spec.force,
+               direction_deg=spec.direction_deg, phase=spec.phase,
+               start=scenario.push.start, duration=spec.duration,
                reflex=spec.reflex, strategy=spec.strategy if spec.reflex else "",
                replica=spec.replica, engine=engine)
     if summary.get("error"):
@@ -193,6 +236,9 @@ def run_sweep(base: Scenario, out_dir: str | Path, *, resume: bool = False,
     if existing and not resume:
         raise ConfigError(f"{table.path} already has {len(existing)} rows: pass "
                           "--resume to complete it, or choose another --out")
+    scenario_file = out_dir / "scenario.yaml"
+    if existing:
+        _check_same_scenario(base, existing, scenario_file)
     if resume and table.path.is_file():
         table.rewrite(existing)                  # drops a torn last line
     done = {r["run_id"] for r in existing}
@@ -203,7 +249,6 @@ def run_sweep(base: Scenario, out_dir: str | Path, *, resume: bool = False,
     if progress:
         progress(len(done), total)
     count = len(done)
-    scenario_file = out_dir / "scenario.yaml"
     scenario_file.write_text(dump_scenario(base))
     for row in _execute(base, specs, jobs=jobs, scheduler=scheduler):
         table.append(row)
@@ -212,6 +257,27 @@ def run_sweep(base: Scenario, out_dir: str | Path, *, resume: bool = False,
             progress(count, total)
     return dict(results=str(table.path), total=total, done=count,
                 new_runs=len(specs), skipped=len(done), scenario=str(scenario_file))
+
+
+def _check_same_scenario(base: Scenario, rows: list[dict], scenario_file: Path) -> None:
+    """Refuses to add runs of ``base`` to a table made under another
+    scenario, naming the fields that differ (from the folder's
+    scenario.yaml)."""
+    here = scenario_id(base)
+    others = {r["scenario_id"] for r in rows} - {here}
+    if not others:
+        return
+    differ = []
+    if scenario_file.is_file():
+        then = provenance_fields(load_scenario(scenario_file))
+        now = provenance_fields(base)
+        differ = [f"{k} = {then.get(k)!r} there, {now.get(k)!r} now"
+                  for k in sorted(set(then) | set(now)) if then.get(k) != now.get(k)]
+    detail = "; ".join(differ[:6]) + (" ..." if len(differ) > 6 else "")
+    raise ConfigError(
+        f"{scenario_file.parent / RESULTS_FILE} holds rows of another scenario"
+        + (f" ({detail})" if detail else "")
+        + ": results of two scenarios are never mixed; choose another --out")
 
 
 def _execute(base, specs, *, jobs, scheduler):
