@@ -151,6 +151,12 @@ def test_a_resume_under_another_scenario_is_refused_naming_the_fields(tmp_path):
     run_sweep(base, tmp_path)
     rows = load_rows(tmp_path / "results.csv")
     assert [r["scenario_id"] for r in rows] == [scenario_id(base)]
+    import json
+    from importlib import metadata
+    stored = json.loads((tmp_path / "provenance.json").read_text())
+    assert stored["scenario_id"] == scenario_id(base)
+    assert stored["drake"] == metadata.version("drake")
+    assert stored["runner_drake"] == metadata.version("runner-drake")
     other = with_overrides(base, **{"ground.friction": 0.3, "cpg.coupling_lambda": 5.0})
     with pytest.raises(ConfigError, match=r"another scenario.*cpg\.coupling_lambda = 4\.0 "
                                           r"there, 5\.0 now.*ground\.friction"):

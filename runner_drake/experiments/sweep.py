@@ -16,7 +16,8 @@ engine ran them (only the timing columns differ).
 
 Provenance: every row carries the ``scenario_id`` of the scenario it ran
 (:func:`scenario_id`: every field but the grid's lists), and the table's
-folder keeps that scenario as ``scenario.yaml``. A resume under another
+folder keeps that scenario as ``scenario.yaml`` and its id with the package
+and Drake versions as ``provenance.json``. A resume under another
 scenario is refused, naming the fields that differ, so a table never mixes
 results of two scenarios; extending the grid (more forces, phases, ...)
 keeps the scenario and resumes.
@@ -27,6 +28,7 @@ from __future__ import annotations
 import csv
 import hashlib
 import itertools
+import json
 import math
 import os
 from dataclasses import dataclass
@@ -250,6 +252,7 @@ def run_sweep(base: Scenario, out_dir: str | Path, *, resume: bool = False,
         progress(len(done), total)
     count = len(done)
     scenario_file.write_text(dump_scenario(base))
+    _write_provenance(out_dir, base)
     for row in _execute(base, specs, jobs=jobs, scheduler=scheduler):
         table.append(row)
         count += 1
@@ -257,6 +260,30 @@ def run_sweep(base: Scenario, out_dir: str | Path, *, resume: bool = False,
             progress(count, total)
     return dict(results=str(table.path), total=total, done=count,
                 new_runs=len(specs), skipped=len(done), scenario=str(scenario_file))
+
+
+PROVENANCE_FILE = "provenance.json"
+
+
+def provenance(base: Scenario) -> dict:
+    """What made a table: the scenario's id and the versions of this
+    package and of Drake."""
+    from importlib import metadata
+    import pydrake
+
+    def version(name):
+        try:
+            return metadata.version(name)
+        except metadata.PackageNotFoundError:
+            return None
+
+    return dict(scenario_id=scenario_id(base), scenario_file="scenario.yaml",
+                runner_drake=version("runner-drake"),
+                drake=version("drake") or getattr(pydrake, "__version__", None))
+
+
+def _write_provenance(out_dir: Path, base: Scenario) -> None:
+    (out_dir / PROVENANCE_FILE).write_text(json.dumps(provenance(base), indent=2) + "\n")
 
 
 def _check_same_scenario(base: Scenario, rows: list[dict], scenario_file: Path) -> None:
