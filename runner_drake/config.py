@@ -608,10 +608,14 @@ def _mapping(data, path: str, allowed) -> dict:
                           f"{type(data).__name__}")
     unknown = sorted(set(data) - set(allowed))
     if unknown:
+        import difflib
         where = path.rstrip(".") or "scenario"
+        near = [f"{path}{m}" for u in unknown
+                for m in difflib.get_close_matches(str(u), list(allowed), n=2, cutoff=0.6)]
+        hint = f" (did you mean {' or '.join(map(repr, near))}?)" if near else ""
         raise ConfigError(
             f"unknown key(s) {', '.join(repr(f'{path}{u}') for u in unknown)} "
-            f"in {where}: allowed keys are {', '.join(sorted(allowed))}")
+            f"in {where}{hint}: allowed keys are {', '.join(sorted(allowed))}")
     return data
 
 
@@ -710,7 +714,10 @@ def load_scenario(filename: str | Path | None = None, *, data: str | None = None
             raw = {}
     except Exception as e:   # PyYAML's and pydrake's parse errors
         first = str(e).splitlines()[0] if str(e) else type(e).__name__
-        raise ConfigError(f"{filename or 'scenario'}: not valid YAML: {first}") from e
+        mark = getattr(e, "problem_mark", None) or getattr(e, "context_mark", None)
+        where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
+        raise ConfigError(
+            f"{filename or 'scenario'}: not valid YAML{where}: {first}") from None
     return validate(_convert(schema, raw, "", base))
 
 

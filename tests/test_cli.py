@@ -229,3 +229,51 @@ def test_progress_counts_seconds_runs_and_simulations(monkeypatch):
     assert "1.0/1.0 sim s" in shown("sim s", 1.0, None, ("reach", 0.45), ("reach", 1.0))
     assert "4/5" in shown("run", None, "sweep", ("reach", 1, 4), ("reach", 4, 5))
     assert "limit: 3sim" in shown("sim", None, "limit", ("add", 1), ("add", 2))
+
+
+def test_a_mistyped_key_suggests_the_nearest_one():
+    done = run_cli("trot", "--set", "cpg.coupling_lamda=5")
+    assert done.returncode == 2
+    assert "did you mean 'cpg.coupling_lambda'" in done.stderr
+
+
+@pytest.mark.parametrize("args,field", [
+    (["push", "--force", "100", "--set", "push.magnitude=300"], "push.magnitude"),
+    (["push", "--start", "1", "--set", "push.start=2"], "push.start"),
+    (["trot", "--sim-time", "2", "--set", "simulation.sim_time=3"], "simulation.sim_time"),
+])
+def test_a_flag_and_a_set_of_the_same_field_are_an_error_naming_both(args, field):
+    done = run_cli(*args)
+    assert done.returncode == 2, done.stderr
+    assert f"--set {field}" in done.stderr and "both set" in done.stderr
+
+
+def test_a_set_of_the_run_length_is_not_replaced_by_the_push_default():
+    args = types.SimpleNamespace(scenario=None, set=["simulation.sim_time=3.5"],
+                                 sim_time=None, force=None, start=1.0, duration=None,
+                                 direction=None, no_reflex=False, strategy=None)
+    assert _push_scenario(args).simulation.sim_time == 3.5
+
+
+def test_headline_values_are_rounded():
+    from runner_drake.cli.tables import headline_value
+    assert headline_value(2.5060000000000002) == "2.506"
+    assert headline_value(None) == "-"
+    assert headline_value([-7.136978976596775, 10.822360897184186]) == "[-7.137, 10.82]"
+    assert headline_value({"2.5000": 310.0}) == "2.5000: 310"
+    assert headline_value(True) == "true"
+
+
+def test_output_into_a_closed_pipe_ends_quietly():
+    """The reader goes away before the summary is written (as
+    ``runner-drake push | head -1`` does): no traceback."""
+    proc = subprocess.Popen(
+        [sys.executable, "-c",
+         "import sys, runner_drake.cli as c; "
+         "sys.exit(c.main(['trot', '--sim-time', '0.2', '--json', '-', '--quiet']))"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.close()                       # the reader is gone
+    err = proc.stderr.read().decode()
+    proc.wait(timeout=120)
+    assert "Traceback" not in err and "BrokenPipe" not in err, err
+    assert proc.returncode == 1

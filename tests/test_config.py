@@ -154,3 +154,10 @@ def test_shipped_scenarios_load():
     for f in files:
         s = load_scenario(f)
         assert s.simulation.sim_time > 0
+
+
+def test_yaml_syntax_errors_give_the_line(tmp_path):
+    path = tmp_path / "bad.yaml"
+    path.write_text("cpg:\n  a: 1\n    b: 2\n")
+    with pytest.raises(ConfigError, match=r"bad\.yaml: not valid YAML \(line 3, column 6\)"):
+        load_scenario(path)

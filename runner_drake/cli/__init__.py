@@ -6,6 +6,9 @@ summary), 2 for a bad argument or configuration (with a message naming it).
 
 from __future__ import annotations
 
+import os
+import sys
+
 from ..config import ConfigError
 from .parser import build_parser
 
@@ -19,3 +22,9 @@ def main(argv=None) -> int:
         return args.func(args)
     except ConfigError as e:
         parser.exit(2, f"runner-drake: error: {e}\n")
+    except BrokenPipeError:
+        # The reader closed the pipe (``runner-drake push | head -3``): end
+        # quietly. stdout goes to devnull so the interpreter's final flush
+        # cannot fail again.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1

@@ -14,12 +14,29 @@ GRID_FIELDS = (("forces", "sweep.forces"), ("directions", "sweep.directions_deg"
                ("replicas", "sweep.replicas"))
 
 
+def _set_keys(args) -> dict:
+    """key -> value of the --set overrides (a bad item is an error)."""
+    overrides = {}
+    for item in args.set:
+        if "=" not in item:
+            raise ConfigError(f"--set expects KEY=VALUE, got {item!r}")
+        key, value = item.split("=", 1)
+        overrides[key.strip()] = parse_scalar(value.strip())
+    return overrides
+
+
 def _given(args, fields) -> dict:
-    """The fields whose flag the command has and was given."""
+    """The fields whose flag the command has and was given. A flag and a
+    --set of the same field together are an error naming both."""
     over = {}
+    set_keys = _set_keys(args)
     for flag, key in fields:
         value = getattr(args, flag, None)
         if value is not None:
+            if key in set_keys:
+                raise ConfigError(
+                    f"--{flag.replace('_', '-')} and --set {key} both set {key}: "
+                    "give one of them")
             over[key] = value
     return over
 
@@ -27,14 +44,8 @@ def _given(args, fields) -> dict:
 def _scenario(args) -> Scenario:
     """--scenario (or the defaults), then --set and --sim-time."""
     scenario = load_scenario(args.scenario) if args.scenario else Scenario()
-    overrides = {}
-    for item in args.set:
-        if "=" not in item:
-            raise ConfigError(f"--set expects KEY=VALUE, got {item!r}")
-        key, value = item.split("=", 1)
-        overrides[key.strip()] = parse_scalar(value.strip())
-    if args.sim_time is not None:
-        overrides["simulation.sim_time"] = args.sim_time
+    overrides = _set_keys(args)
+    overrides.update(_given(args, (("sim_time", "simulation.sim_time"),)))
     return with_overrides(scenario, **overrides) if overrides else scenario
 
 
@@ -60,7 +71,8 @@ def _push_scenario(args) -> Scenario:
     """The push experiment: the push on, 8 s simulated unless --sim-time or
     a scenario file says otherwise."""
     over = {"push.enabled": True, **_push_overrides(args)}
-    if args.sim_time is None and not args.scenario:
+    if (args.sim_time is None and not args.scenario
+            and "simulation.sim_time" not in _set_keys(args)):
         over["simulation.sim_time"] = 8.0
     return with_overrides(_scenario(args), **over)
 

@@ -64,9 +64,25 @@ def write_json(data, args) -> bool:
     return False
 
 
+def headline_value(v) -> str:
+    """A headline value: floats to 4 significant digits (times to the ms),
+    lists and dicts of them, None as "-"."""
+    if v is None:
+        return "-"
+    if isinstance(v, bool):
+        return str(v).lower()
+    if isinstance(v, float):
+        return f"{v:.4g}" if abs(v) < 1e4 else f"{v:.0f}"
+    if isinstance(v, list):
+        return "[" + ", ".join(headline_value(u) for u in v) + "]"
+    if isinstance(v, dict):
+        return ", ".join(f"{k}: {headline_value(u)}" for k, u in v.items())
+    return str(v)
+
+
 def _emit(summary: dict, args, headline: list[str]) -> None:
     """The summary as --json asks, and its ``headline`` keys unless the JSON
     went to stdout."""
     if not write_json(summary, args):
         for key in headline:
-            print(f"{key:28s} {summary.get(key)}")
+            print(f"{key:28s} {headline_value(summary.get(key))}")
