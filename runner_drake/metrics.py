@@ -192,7 +192,31 @@ def reflex_summary(built, logs, summary) -> dict:
         and np.max(np.abs(np.degrees(rpy[0, window]))) <= sim.recovery_roll_deg
         and np.max(np.abs(np.degrees(rpy[1, window]))) <= sim.recovery_pitch_deg)
     quiet = bool(calm.any() and np.max(np.abs(acc_f[0, calm])) <= scenario.reflex.acc_threshold)
-    out["recovered"] = bool(not summary["fell"] and not summary["diverged"]
-                            and ran_long_enough and not active_end
-                            and upright_band and quiet)
+    out["recovered"], out["recovery_note"] = recovery_verdict(
+        fell=summary["fell"], diverged=summary["diverged"], ran_long_enough=ran_long_enough,
+        active_end=active_end, upright_band=upright_band, quiet=quiet,
+        end_time=summary["sim_time"], window=sim.recovery_window,
+        disturbance_end=max(push.start + push.duration if push.enabled else 0.0,
+                            reflex_off or 0.0),
+        reflex_released=reflex_off is not None)
     return out
+
+
+def recovery_verdict(*, fell, diverged, ran_long_enough, active_end, upright_band, quiet,
+                     end_time, window, disturbance_end, reflex_released):
+    """(recovered, note). A fall, a divergence or a run stopped early is not
+    recovered. A run too short to judge is neither: ``recovered`` is None and
+    the note says why (the reflex still stepping at the end, or less than
+    ``window`` seconds between the end of the push, or of the reflex, and
+    the end of the run). Otherwise recovered means the attitude band and a
+    calm filtered acceleration over the last ``window`` seconds."""
+    if fell or diverged or not ran_long_enough:
+        return False, None
+    if active_end:
+        return None, f"the reflex was still stepping when the run ended at {end_time:.2f} s"
+    after = end_time - disturbance_end
+    if after < window - 1e-9:
+        what = "the reflex ends" if reflex_released else "the push ends"
+        return None, (f"needs {window:g} s after {what}; the run ended "
+                      f"{max(after, 0.0):.2f} s after")
+    return bool(upright_band and quiet), None

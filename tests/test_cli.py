@@ -277,3 +277,17 @@ def test_output_into_a_closed_pipe_ends_quietly():
     proc.wait(timeout=120)
     assert "Traceback" not in err and "BrokenPipe" not in err, err
     assert proc.returncode == 1
+
+
+def test_a_scenario_file_starts_from_the_push_commands_defaults(tmp_path):
+    """push simulates 8 s; a file that does not set the time keeps that."""
+    def scenario(text):
+        path = tmp_path / "s.yaml"
+        path.write_text(text)
+        args = types.SimpleNamespace(scenario=str(path), set=[], sim_time=None, force=None,
+                                     start=None, duration=None, direction=None,
+                                     no_reflex=False, strategy=None)
+        return _push_scenario(args)
+    assert scenario("cpg: {coupling_lambda: 5}\n").simulation.sim_time == 8.0
+    assert scenario("cpg: {coupling_lambda: 5}\n").cpg.coupling_lambda == 5.0
+    assert scenario("simulation: {sim_time: 6}\n").simulation.sim_time == 6.0

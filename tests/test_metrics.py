@@ -104,8 +104,24 @@ def test_the_recovery_rule_each_condition_alone_flips_the_verdict(push_diagram):
         data = logs[name][1].copy()
         data[row, early] = outside * (math.radians(1.0) if name == "rpy" else 1.0)
         assert _recovered(built, {**logs, name: (t, data)}, summary), "outside the window"
+    for key, value in (("fell", True), ("diverged", True), ("sim_time", 7.0)):
+        assert _recovered(built, logs, {**summary, key: value}) is False, key
+
+
+def test_a_run_too_short_to_judge_says_so(push_diagram):
+    """recovered is None, with the reason, when the reflex is still stepping
+    at the end or the run ends less than recovery_window after the reflex."""
+    from runner_drake.metrics import reflex_summary
+    built = push_diagram
+    logs, summary = _calm_run(built)
+    t = logs["rpy"][0]
     state = logs["reflex_state"][1].copy()
     state[:2, -5:] = 1.0                               # stepping at the end
-    assert not _recovered(built, {**logs, "reflex_state": (t, state)}, summary)
-    for key, value in (("fell", True), ("diverged", True), ("sim_time", 7.0)):
-        assert not _recovered(built, logs, {**summary, key: value}), key
+    out = reflex_summary(built, {**logs, "reflex_state": (t, state)}, summary)
+    assert out["recovered"] is None and "still stepping" in out["recovery_note"]
+    short, short_summary = _calm_run(built, t_end=4.0)  # 0.7 s after the release
+    out = reflex_summary(built, short, short_summary)
+    assert out["recovered"] is None
+    assert out["recovery_note"] == ("needs 1.2 s after the reflex ends; the run ended "
+                                    "0.70 s after")
+    assert reflex_summary(built, *_calm_run(built))["recovery_note"] is None

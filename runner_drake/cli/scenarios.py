@@ -67,12 +67,29 @@ def _push_overrides(args) -> dict:
     return {**_given(args, PUSH_FIELDS), **_reflex_overrides(args)}
 
 
+def _file_sets(args, key: str) -> bool:
+    """Whether the --scenario file itself gives ``key`` (a dotted name)."""
+    if not args.scenario:
+        return False
+    from pydrake.common.yaml import yaml_load
+    try:
+        node = yaml_load(filename=str(args.scenario))
+    except Exception:            # load_scenario reports the parse error
+        return False
+    for part in key.split("."):
+        if not isinstance(node, dict) or part not in node:
+            return False
+        node = node[part]
+    return True
+
+
 def _push_scenario(args) -> Scenario:
-    """The push experiment: the push on, 8 s simulated unless --sim-time or
-    a scenario file says otherwise."""
+    """The push experiment: the push on, 8 s simulated unless --sim-time,
+    --set or the scenario file gives the time (a file starts from the
+    command's defaults in every field it does not set)."""
     over = {"push.enabled": True, **_push_overrides(args)}
-    if (args.sim_time is None and not args.scenario
-            and "simulation.sim_time" not in _set_keys(args)):
+    if (args.sim_time is None and "simulation.sim_time" not in _set_keys(args)
+            and not _file_sets(args, "simulation.sim_time")):
         over["simulation.sim_time"] = 8.0
     return with_overrides(_scenario(args), **over)
 

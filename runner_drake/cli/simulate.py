@@ -52,5 +52,10 @@ def cmd_compare(args) -> int:
     p = base.push
     print(f"{p.magnitude:g} N push at t = {p.start:g} s for {p.duration:g} s, "
           f"direction {p.direction_deg:g} deg (0 = right), {base.simulation.sim_time:g} s simulated\n")
-    print_table(rows, COMPARE_COLUMNS)
+    print_table([{**r, "recovered": "not judged" if r.get("recovered") is None
+                  and r.get("recovery_note") else r.get("recovered")} for r in rows],
+                COMPARE_COLUMNS)
+    for r in rows:
+        if r.get("recovered") is None and r.get("recovery_note"):
+            print(f"\n{r['controller']}: not judged: {r['recovery_note']}")
     return 0

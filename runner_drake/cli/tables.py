@@ -85,4 +85,7 @@ def _emit(summary: dict, args, headline: list[str]) -> None:
     went to stdout."""
     if not write_json(summary, args):
         for key in headline:
-            print(f"{key:28s} {headline_value(summary.get(key))}")
+            value = headline_value(summary.get(key))
+            if key == "recovered" and summary.get(key) is None and summary.get("recovery_note"):
+                value = f"not judged: {summary['recovery_note']}"
+            print(f"{key:28s} {value}")
