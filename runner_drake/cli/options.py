@@ -109,7 +109,9 @@ SCENARIO = [
     ("--set", dict(metavar="KEY=VALUE", action="append", default=[], help=(
         "override one scenario field, e.g. --set cpg.coupling_lambda=5"))),
 ]
-SIM_TIME = [("--sim-time", dict(type=_positive_float, metavar="S", help="simulated time (s)"))]
+SIM_TIME = [("--sim-time", dict(type=_positive_float, metavar="S", help=(
+    "simulated time (s); default the scenario's: 10 for trot, 8 for push, compare "
+    "and bench; each limit run ends 2 s after its push")))]
 OUTPUT = [
     ("--json", dict(nargs="?", const="-", metavar="PATH", help=(
         "write the JSON summary to PATH (stdout without PATH)"))),
@@ -133,23 +135,25 @@ PUSH = [
     *PUSH_SHAPE,
 ]
 NO_REFLEX = [("--no-reflex", dict(action="store_true",
-                                  help="no reflex (the foundation's controller)"))]
+                                  help="no reflex (the 4-oscillator trot network alone)"))]
 REFLEX = [*NO_REFLEX, ("--strategy", dict(choices=STRATEGIES, help=(
     "how the LM joints step (default: the scenario's, 'brace')")))]
 
 
-def grid(forces_default: str) -> list[Option]:
-    """The grid options of sweep and map; ``forces_default`` is the default
-    the --forces help names (the commands' defaults differ)."""
+def grid(forces_default: str, phases_default: str, out_default: str) -> list[Option]:
+    """The grid options of sweep and map; the defaults named are the
+    command's (they differ)."""
     return [
         ("--out", dict(metavar="DIR", default=None, help=(
-            "output directory (results.csv, scenario.yaml, figures)"))),
+            "output directory (results.csv, scenario.yaml, provenance.json, figures); "
+            f"default ./{out_default}"))),
         ("--forces", dict(type=_values, metavar="SPEC", help=(
             f"magnitudes (N): start:stop:count or a comma list; default {forces_default}"))),
         ("--directions", dict(type=_directions, metavar="LIST", help=(
             "left, right or degrees, comma separated (default right)"))),
         ("--phases", dict(type=_phases, metavar="SPEC", help=(
-            "push start phases in the gait cycle: a count N (k/N) or values in [0, 1)"))),
+            "push start phases in the gait cycle: a count N (k/N) or values in [0, 1); "
+            f"default {phases_default}"))),
         ("--durations", dict(type=_values, metavar="SPEC",
                              help="push durations (s), default 0.2")),
         ("--reflex", dict(type=_reflex_settings, metavar="on,off",

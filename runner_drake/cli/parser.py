@@ -7,7 +7,8 @@ import argparse
 
 from . import options as opt
 from .diagram import cmd_diagram
-from .experiments import MAP_FORCES, cmd_bench, cmd_figures, cmd_limit, cmd_map, cmd_sweep
+from .experiments import (MAP_FORCES, MAP_PHASES, cmd_bench, cmd_figures, cmd_limit, cmd_map,
+                          cmd_sweep)
 from .simulate import cmd_compare, cmd_push, cmd_trot
 
 
@@ -20,7 +21,7 @@ LIMIT = [
     ("--timings", dict(type=opt._positive_int, default=6, metavar="N", help=(
         "push start times spread over one gait cycle (default 6)"))),
     ("--max-force", dict(type=opt._positive_float, default=600.0, metavar="N",
-                         help="stop the search here (N)")),
+                         help="stop the search here (N; default 600)")),
 ]
 FIGURES = [
     ("--out", dict(metavar="DIR", default="figures",
@@ -62,10 +63,12 @@ def build_parser() -> argparse.ArgumentParser:
     command("limit", cmd_limit, "the robust largest push withstood",
             opt.COMMON, opt.REFLEX, opt.PUSH_SHAPE, LIMIT, opt.JOBS)
     command("sweep", cmd_sweep, "a grid of push experiments into a results table (CSV)",
-            opt.COMMON, opt.grid("50:340:11 (the paper's Fig. 24)"))
+            opt.COMMON, opt.grid("50:340:11 (the paper's Fig. 24)", "0 (one phase)",
+                                 "sweep"))
     command("map", cmd_map,
             "recovery map: magnitude against gait phase, with and without the reflex",
-            opt.COMMON, opt.grid(MAP_FORCES))
+            opt.COMMON, opt.grid(MAP_FORCES, f"{MAP_PHASES} (k/{MAP_PHASES})",
+                                 "recovery_map"))
     command("figures", cmd_figures, "the paper's figures, from simulations (PNG)",
             opt.COMMON, FIGURES, opt.JOBS)
     command("diagram", cmd_diagram, "render the block diagram (Graphviz)",

@@ -8,8 +8,10 @@ from pathlib import Path
 
 TROT_HEADLINE = ["fell", "fall_time", "sim_time", "wall_time", "real_time_factor",
                  "gait_frequency_hz", "forward_speed", "expected_forward_speed",
-                 "max_filtered_lateral_acc", "roll_deg", "pitch_deg", "yaw_drift_deg"]
-PUSH_HEADLINE = ["fell", "fall_time", "recovered", "peak_filtered_lateral_acc",
+                 "max_filtered_lateral_acc", "roll_deg", "pitch_deg", "yaw_drift_deg",
+                 "reflex_firings"]
+PUSH_HEADLINE = ["push_force", "push_direction_deg", "push_start", "push_duration",
+                 "fell", "fall_time", "recovered", "peak_filtered_lateral_acc",
                  "reflex_on_time", "reflex_off_time", "lateral_steps", "roll_deg",
                  "pitch_deg", "real_time_factor"]
 LIMIT_HEADLINE = ["max_force", "grid_limit", "simulations", "per_timing_limits",
