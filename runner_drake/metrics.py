@@ -178,6 +178,13 @@ def reflex_summary(built, logs, summary) -> dict:
                 js = min(np.searchsorted(t_s, t_y[k]), len(t_s) - 1)
                 if active[js] and abs(lm[i, j]) > 0.02:
                     steps += 1
+    out["reflex_fired_by"] = None
+    if "reflex_cause" in logs and reflex_on is not None:
+        from .core.trigger import CAUSES
+        t_c, cause = logs["reflex_cause"]
+        # The first sample that shows the firing at reflex_on_time.
+        k = np.where((t_c >= reflex_on) & (cause[0] > 0))[0]
+        out["reflex_fired_by"] = CAUSES.get(int(cause[0, k[0]])) if len(k) else None
     out["reflex_on_time"] = reflex_on
     out["reflex_off_time"] = reflex_off
     out["reflex_firings"] = firings

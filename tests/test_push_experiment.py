@@ -84,3 +84,18 @@ def test_a_push_scenario_may_start_after_the_base_scenarios_end():
     s = push_scenario(Scenario(), magnitude=100.0, start=12.0)
     assert (s.push.start, s.push.duration) == (12.0, 0.2)
     assert s.simulation.sim_time == pytest.approx(14.7)
+
+
+@pytest.mark.parametrize("over,cause", [
+    ({}, "raw acceleration"),
+    ({"reflex.trigger": "paper"}, "filtered acceleration"),
+    ({"reflex.fast.raw_acc_threshold": 0.0}, "CoM speed"),
+])
+def test_the_summary_says_what_fired_the_reflex(over, cause):
+    """The 220 N push fires the fast trigger on its lasting unfiltered
+    acceleration; without that condition on the CoM speed, later; the paper's
+    trigger on the filtered acceleration, later still."""
+    s = simulate(with_overrides(Scenario(), **{
+        "push.enabled": True, "simulation.sim_time": 2.7, **over})).summary
+    assert s["reflex_fired_by"] == cause
+    assert s["reflex_on_time"] >= 2.5

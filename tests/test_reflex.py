@@ -7,7 +7,7 @@ import pytest
 
 from helpers import Stepper
 from runner_drake.config import ReflexConfig, with_overrides
-from runner_drake.core.trigger import ReflexTrigger
+from runner_drake.core.trigger import CAUSES, ReflexTrigger
 
 DT = 1e-3
 T = 0.6
@@ -111,6 +111,7 @@ def test_fast_trigger_fires_on_a_lasting_unfiltered_acceleration():
         fired.append(trig.output("lm_enable")[0])
     assert fired == [0, 0, 0, 0, 1, 1, 1, 1]       # after 5 samples of 1 ms
     assert trig.output("step_direction")[0] == -1.0
+    assert CAUSES[int(trig.output("reflex_cause")[0])] == "raw acceleration"
     # A 3 ms impact spike, or one that changes sign, does not fire it.
     spike = Stepper(ReflexTrigger(reflex(trigger="fast"), DT))
     for k, a in enumerate([20, -25, 18, 1, 30, 30, 30, 0, 0]):
@@ -150,3 +151,16 @@ def test_fast_trigger_rests_after_a_release():
     assert not at(1.55)          # resting: the rebound does not re-fire it
     assert at(2.55)              # later it does, to the left
     assert log[int(round(2.55 / DT)), 2] == -1.0
+
+
+@pytest.mark.parametrize("acc,vel,cause", [(3.0, 0.0, "filtered acceleration"),
+                                           (0.5, 0.5, "CoM speed"),
+                                           (3.0, 0.5, "filtered acceleration")])
+def test_the_cause_of_a_firing_is_kept(acc, vel, cause):
+    trig = Stepper(ReflexTrigger(reflex(**{"fast.speed_threshold": 0.25}), DT))
+    assert CAUSES[int(trig.output("reflex_cause")[0])] is None
+    trig.step(0.0, lateral_acc_filtered=acc, com_lateral_velocity=vel, hip_y=hip_y(0.0),
+              lateral_acc=0.0, roll=0.0)
+    assert trig.output("lm_enable")[0] == 1.0
+    assert CAUSES[int(trig.output("reflex_cause")[0])] == cause
+

@@ -12,7 +12,7 @@ TROT_HEADLINE = ["fell", "fall_time", "sim_time", "wall_time", "real_time_factor
                  "reflex_firings"]
 PUSH_HEADLINE = ["push_force", "push_direction_deg", "push_start", "push_duration",
                  "fell", "fall_time", "recovered", "peak_filtered_lateral_acc",
-                 "reflex_on_time", "reflex_off_time", "lateral_steps", "roll_deg",
+                 "reflex_on_time", "reflex_fired_by", "reflex_off_time", "lateral_steps", "roll_deg",
                  "pitch_deg", "real_time_factor"]
 LIMIT_HEADLINE = ["max_force", "grid_limit", "simulations", "per_timing_limits",
                   "reflex_enabled", "strategy", "wall_time"]

@@ -19,19 +19,22 @@ from .layout import Layout
 
 #: The trigger's memory: the reflex state (its first four parts, the
 #: ``reflex_state`` output), how many times it fired, the signed time the
-#: unfiltered acceleration has been over its threshold (s), and the hip
-#: oscillators' y at the last update.
+#: unfiltered acceleration has been over its threshold (s), what fired it
+#: last (CAUSES), and the hip oscillators' y at the last update.
 TRIGGER_LAYOUT = Layout(active=1, direction=1, t_on=1, t_off=1, firings=1, raw_time=1,
-                        prev_hip_y=4)
+                        cause=1, prev_hip_y=4)
 _ACTIVE = TRIGGER_LAYOUT.index("active")
 _DIRECTION = TRIGGER_LAYOUT.index("direction")
 _T_ON = TRIGGER_LAYOUT.index("t_on")
 _T_OFF = TRIGGER_LAYOUT.index("t_off")
 _FIRINGS = TRIGGER_LAYOUT.index("firings")
 _RAW_TIME = TRIGGER_LAYOUT.index("raw_time")
+_CAUSE = TRIGGER_LAYOUT.index("cause")
 _PREV_Y = TRIGGER_LAYOUT.prev_hip_y.start
 #: reflex_state = [active, direction, t_on, t_off].
 REFLEX_STATE_SIZE = _T_OFF + 1
+#: What fired the reflex, by the code the ``reflex_cause`` output holds.
+CAUSES = {0: None, 1: "filtered acceleration", 2: "CoM speed", 3: "raw acceleration"}
 
 #: The trigger's thresholds (ReflexConfig and its ``fast`` section) and the
 #: update period (s).
@@ -73,6 +76,7 @@ def trigger_update(memory, t, acc, vel, raw, has_raw, roll, has_roll, hip_y, fas
         fire_raw = use_raw and abs(raw_time) >= p.raw_acc_time - 1e-12
         if fire_acc or fire_vel or fire_raw:
             signal = acc if fire_acc else raw_time if fire_raw else vel
+            x[_CAUSE] = 1.0 if fire_acc else 3.0 if fire_raw else 2.0
             x[_ACTIVE] = 1.0
             x[_DIRECTION] = math.copysign(1.0, signal) if signal != 0.0 else 0.0
             x[_T_ON] = t
@@ -158,6 +162,8 @@ class ReflexTrigger(Block):
                                      "+1 right, -1 left, 0 idle"),
             "reflex_state": Output(REFLEX_STATE_SIZE, lambda m: m[:REFLEX_STATE_SIZE],
                                    "[active, direction, t_on (s), t_off (s)]"),
+            "reflex_cause": Output(1, lambda m: m[L.cause],
+                                   "what fired the reflex last (CAUSES code)"),
         }
 
     def step(self, memory, t: float, inputs):
