@@ -86,9 +86,18 @@ def add_replay_markers(meshcat, built, logs, push) -> None:
 def simulate_with_replay(scenario: Scenario, html_path: str | Path, progress=None):
     """Simulates ``scenario`` with Meshcat recording and writes the offline
     HTML replay; returns the RunResult."""
+    import logging
     from pydrake.geometry import Meshcat
     from .simulate import simulate
-    meshcat = Meshcat()
+    # Meshcat announces the URL it listens on; a replay is a file, so the
+    # note (the server ends with this call) would only mislead.
+    drake_log = logging.getLogger("drake")
+    level = drake_log.level
+    drake_log.setLevel(logging.WARNING)
+    try:
+        meshcat = Meshcat()
+    finally:
+        drake_log.setLevel(level)
     meshcat.StartRecording(frames_per_second=64.0, set_visualizations_while_recording=False)
     result = simulate(scenario, meshcat=meshcat, progress=progress)
     add_replay_markers(meshcat, result.built, result.logs, scenario.push)

@@ -291,3 +291,11 @@ def test_a_scenario_file_starts_from_the_push_commands_defaults(tmp_path):
     assert scenario("cpg: {coupling_lambda: 5}\n").simulation.sim_time == 8.0
     assert scenario("cpg: {coupling_lambda: 5}\n").cpg.coupling_lambda == 5.0
     assert scenario("simulation: {sim_time: 6}\n").simulation.sim_time == 6.0
+
+
+def test_a_replay_does_not_announce_a_server_that_ends_with_the_command(tmp_path):
+    done = run_cli("trot", "--sim-time", "0.2", "--replay", str(tmp_path / "r.html"),
+                   "--quiet")
+    assert done.returncode == 0, done.stderr
+    assert "listening" not in (done.stdout + done.stderr).lower()
+    assert (tmp_path / "r.html").stat().st_size > 0

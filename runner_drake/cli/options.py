@@ -125,7 +125,9 @@ PUSH_SHAPE = [
     ("--duration", dict(type=_positive_float, metavar="D",
                         help="push duration (s); default 0.2")),
     ("--direction", dict(type=_direction, metavar="left|right|DEG",
-                         help="push direction; default right (the paper's +x)")),
+                         help=("push direction: right (towards the robot's right), left, or "
+                               "degrees (0 = right, 90 = forward, 180 = left); default "
+                               "right"))),
 ]
 PUSH = [
     ("--force", dict(type=_non_negative_float, metavar="N",
