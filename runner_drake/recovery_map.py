@@ -17,7 +17,8 @@ STATUS_LABELS = ["recovered", "upright, not yet recovered", "fell", "error / div
 
 def robust_limit_from_rows(rows, phases) -> float:
     """Largest grid force F with every grid force <= F withstood (not fallen,
-    no error) at every phase; 0 when the smallest already fails."""
+    no error) at every phase; 0 when the smallest already fails (see
+    :func:`limit_text` for what a grid can say)."""
     forces = sorted({r["force"] for r in rows})
     limit = 0.0
     for f in forces:
@@ -28,6 +29,24 @@ def robust_limit_from_rows(rows, phases) -> float:
             break
         limit = f
     return limit
+
+
+def limit_text(rows, phases) -> str:
+    """The robust limit as the grid can tell it: "below F0 N" when the
+    smallest force already fails, "at least Fn N" when the largest is
+    withstood, else "F N"."""
+    forces = sorted({r["force"] for r in rows})
+    limit = robust_limit_from_rows(rows, phases)
+    if not forces or limit < forces[0]:
+        return f"below {forces[0]:g} N" if forces else "no runs"
+    if limit >= forces[-1]:
+        return f"at least {limit:g} N"
+    return f"{limit:g} N"
+
+
+_YARDSTICKS = (("tipping_force_narrow", "--", "tipping energy, feet under hips"),
+               ("tipping_force_spread", ":", "tipping energy, push side spread"),
+               ("tipping_force_spread_crouched", "-.", "tipping energy, spread and crouched"))
 
 
 def plot_map(rows, scenario: Scenario, path: str | Path, yardsticks: dict | None = None):
@@ -56,35 +75,38 @@ def plot_map(rows, scenario: Scenario, path: str | Path, yardsticks: dict | None
             i, j = forces.index(r["force"]), phases.index(r["phase"])
             grid[i, j] = np.fmax(grid[i, j], STATUS_CODE.get(r["status"], 3))
         df = np.diff(forces).min() if len(forces) > 1 else 10.0
-        dp = np.diff(phases).min() if len(phases) > 1 else 1.0
-        ax.pcolormesh(np.r_[phases, phases[-1] + dp] - dp / 2,
-                      np.r_[forces, forces[-1] + df] - df / 2,
+        # A phase cell runs from its start phase to the next: the axis is [0, 1).
+        edges = np.r_[phases, 1.0] if phases[-1] < 1.0 else np.r_[phases, phases[-1] + 0.1]
+        ax.pcolormesh(edges, np.r_[forces, forces[-1] + df] - df / 2,
                       np.ma.masked_invalid(grid), cmap=cmap, norm=norm, shading="flat")
         limit = robust_limit_from_rows(sel, phases)
+        text = limit_text(sel, phases)
         name = f"reflex {strategy}" if reflex else "no reflex"
-        limits[f"{name}, {direction:g} deg"] = limit
-        ax.axhline(limit + df / 2, color="k", lw=2,
-                   label=f"robust limit {limit:g} N (all phases)")
-        if yardsticks:
-            for key, style, label in (("tipping_force_narrow", "--", "tipping energy, feet under hips"),
-                                      ("tipping_force_spread", ":", "tipping energy, push side spread"),
-                                      ("tipping_force_spread_crouched", "-.",
-                                       "tipping energy, spread and crouched")):
-                if key in yardsticks:
-                    ax.axhline(yardsticks[key], color="k", ls=style, lw=1.2,
-                               label=f"{label}: {yardsticks[key]:.0f} N")
-        ax.set_title(f"{name}, push {'right' if direction == 0 else f'{direction:g} deg'}")
+        limits[f"{name}, {direction:g} deg"] = text
+        if limit >= forces[0]:
+            ax.axhline(limit, color="k", lw=2)          # through the limit's row
+        for key, style, _ in _YARDSTICKS:
+            if yardsticks and key in yardsticks:
+                ax.axhline(yardsticks[key], color="k", ls=style, lw=1.2)
+        side = {0.0: "right", 180.0: "left"}.get(direction, f"{direction:g} deg")
+        ax.set_title(f"{name}, push {side}\nrobust limit {text}", fontsize=10)
         ax.set_xlabel(f"push start phase in the gait cycle (T = {T:g} s)")
+        ax.set_xlim(0.0, edges[-1])
         ax.set_ylim(forces[0] - df / 2, max(forces[-1] + df / 2, 1.05 * max(
             (yardsticks or {}).get(k, 0.0) for k in
             ("tipping_force_spread", "tipping_force_spread_crouched"))))
-        ax.legend(fontsize=7, loc="upper right")
     axes[0][0].set_ylabel("push magnitude (N), 0.2 s" if scenario.push.duration == 0.2
                           else f"push magnitude (N), {scenario.push.duration:g} s")
-    fig.legend(handles=[Patch(color=c, label=lab) for c, lab in zip(STATUS_COLOURS, STATUS_LABELS)],
-               loc="lower center", ncol=4, fontsize=8, frameon=False)
+    from matplotlib.lines import Line2D
+    handles = [Patch(color=c, label=lab) for c, lab in zip(STATUS_COLOURS, STATUS_LABELS)]
+    handles.append(Line2D([], [], color="k", lw=2, label="robust limit (all phases)"))
+    for key, style, label in _YARDSTICKS:
+        if yardsticks and key in yardsticks:
+            handles.append(Line2D([], [], color="k", ls=style, lw=1.2,
+                                  label=f"{label}: {yardsticks[key]:.0f} N"))
+    fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=8, frameon=False)
     fig.suptitle("Recovery map: outcome of a lateral push by magnitude and gait phase")
-    fig.tight_layout(rect=(0, 0.06, 1, 0.95))
+    fig.tight_layout(rect=(0, 0.14, 1, 0.95))
     fig.savefig(path)
     plt.close(fig)
     return limits

@@ -99,3 +99,40 @@ def test_replay_html_opens_offline(tmp_path):
     decoded = b"".join(base64.b64decode(b + "=" * (-len(b) % 4))
                        for b in re.findall(r"[A-Za-z0-9+/=]{2000,}", text))
     assert b"replay/push" in decoded and b"replay/com" in decoded
+
+
+def test_the_map_states_what_its_grid_can_tell():
+    from runner_drake.recovery_map import limit_text
+
+    def row(f, ph, status):
+        return dict(force=f, phase=ph, status=status)
+    assert limit_text([row(100, 0, "fell"), row(200, 0, "fell")], [0]) == "below 100 N"
+    assert limit_text([row(100, 0, "recovered"), row(200, 0, "upright")], [0]) == \
+        "at least 200 N"
+    assert limit_text([row(100, 0, "recovered"), row(200, 0, "fell")], [0]) == "100 N"
+
+
+def test_the_map_draws_its_limit_at_the_limit_and_phases_over_a_cycle(tmp_path, monkeypatch):
+    """The robust-limit line sits at the force it names; the phase axis is
+    [0, 1); the panel title says the limit."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from runner_drake.config import Scenario
+    from runner_drake.recovery_map import plot_map
+    rows = [dict(force=f, phase=ph, status="recovered" if f < 250 else "fell", reflex=False,
+                 strategy="", direction_deg=0.0) for f in (100.0, 200.0, 300.0)
+            for ph in (0.0, 0.5)]
+    captured = {}
+    real = plt.Figure.savefig
+
+    def keep(fig, *args, **kwargs):
+        captured["fig"] = fig
+        return real(fig, *args, **kwargs)
+    monkeypatch.setattr(plt.Figure, "savefig", keep)
+    limits = plot_map(rows, Scenario(), tmp_path / "map.png")
+    assert limits == {"no reflex, 0 deg": "200 N"}
+    ax = captured["fig"].axes[0]
+    assert [line.get_ydata()[0] for line in ax.get_lines()] == [200.0]
+    assert ax.get_xlim() == (0.0, 1.0)
+    assert "robust limit 200 N" in ax.get_title()
