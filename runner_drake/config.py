@@ -764,3 +764,49 @@ def with_overrides(config, **dotted: Any):
         if "unknown key" in str(e) or "must be a mapping" in str(e):
             raise ConfigError(f"{e} (in the override of {', '.join(dotted)})") from None
         raise
+
+
+def _yaml_scalar(value) -> str:
+    import json
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)
+    if isinstance(value, (int, list)):
+        return json.dumps(value)
+    return json.dumps(str(value))
+
+
+def describe_scenario(scenario) -> str:
+    """The whole scenario as YAML that loads back to it, each field with its
+    meaning, unit and allowed range as a comment (``runner-drake config``)."""
+    lines: list[str] = []
+
+    def comment(meta) -> str:
+        parts = [meta.get("doc", "")]
+        if meta.get("choices") or meta.get("lo") is not None or meta.get("hi") is not None:
+            parts.append(_range_text(meta))
+        text = "; ".join(p for p in parts if p)
+        return f"  # {text}" if text else ""
+
+    def section(config, indent: str, name: str):
+        if _is_drake_config(type(config)):
+            lines.append(f"{indent}{name}:  # Drake's {type(config).__name__}")
+            checks = DRAKE_FIELDS.get(name, {})
+            for f in type(config).__fields__:
+                value = getattr(config, f.name)
+                lines.append(f"{indent}  {f.name}: {_yaml_scalar(value)}"
+                             f"{comment(checks.get(f.name, {}))}")
+            return
+        doc = (type(config).__doc__ or "").strip().splitlines()[0]
+        lines.append(f"{indent}{name}:  # {doc}" if name else f"# {doc}")
+        inner = indent + "  " if name else indent
+        for f in dataclasses.fields(config):
+            value = getattr(config, f.name)
+            if dataclasses.is_dataclass(value) or _is_drake_config(type(value)):
+                section(value, inner, f.name)
+            else:
+                lines.append(f"{inner}{f.name}: {_yaml_scalar(value)}{comment(f.metadata)}")
+
+    section(scenario, "", "")
+    return "\n".join(lines) + "\n"

@@ -105,6 +105,7 @@ FLAGS = {
     "figures": COMMON | {"--out", "--force", "--quick", "--jobs"},
     "diagram": {"--scenario", "--set", "--out", "--max-depth", "--no-reflex", "--fused"},
     "bench": COMMON | {"--repeats"},
+    "config": {"--scenario", "--set"},
 }
 
 
@@ -299,3 +300,16 @@ def test_a_replay_does_not_announce_a_server_that_ends_with_the_command(tmp_path
     assert done.returncode == 0, done.stderr
     assert "listening" not in (done.stdout + done.stderr).lower()
     assert (tmp_path / "r.html").stat().st_size > 0
+
+
+def test_config_prints_the_resolved_scenario_that_loads_back(tmp_path):
+    from runner_drake.config import Scenario, load_scenario, with_overrides
+    done = run_cli("config", "--set", "cpg.coupling_lambda=5", "--set", "reflex.crouch.depth=0.05")
+    assert done.returncode == 0, done.stderr
+    assert "coupling_lambda: 5.0  # lambda of Eq. 7" in done.stdout
+    assert "time_step: 0.002  # discrete plant step (s)" in done.stdout
+    path = tmp_path / "resolved.yaml"
+    path.write_text(done.stdout)
+    assert load_scenario(path) == with_overrides(
+        Scenario(), **{"cpg.coupling_lambda": 5.0, "reflex.crouch.depth": 0.05})
+

@@ -19,3 +19,12 @@ def cmd_diagram(args) -> int:
     path = render_diagram(scenario, args.out, max_depth=args.max_depth)
     print(path)
     return 0
+
+
+def cmd_config(args) -> int:
+    """The scenario the other commands would run (--scenario, then --set),
+    as YAML with each field's meaning, unit and range; it loads back as a
+    scenario file."""
+    from ..config import describe_scenario
+    print(describe_scenario(_scenario(args)), end="")
+    return 0

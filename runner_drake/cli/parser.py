@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 
 from . import options as opt
-from .diagram import cmd_diagram
+from .diagram import cmd_config, cmd_diagram
 from .experiments import (MAP_FORCES, MAP_PHASES, cmd_bench, cmd_figures, cmd_limit, cmd_map,
                           cmd_sweep)
 from .simulate import cmd_compare, cmd_push, cmd_trot
@@ -75,4 +75,7 @@ def build_parser() -> argparse.ArgumentParser:
             opt.SCENARIO, opt.NO_REFLEX, DIAGRAM, sim_time=None, strategy=None)
     command("bench", cmd_bench, "real-time factors (benchmark, not a test)",
             opt.COMMON, BENCH)
+    command("config", cmd_config,
+            "print the resolved scenario as YAML, each field with its unit and range",
+            opt.SCENARIO, sim_time=None)
     return parser
