@@ -54,6 +54,8 @@ def test_existing_table_needs_resume(tmp_path):
         run_sweep(base, tmp_path)
     out = run_sweep(base, tmp_path, resume=True)
     assert out["new_runs"] == 0 and out["done"] == 1
+    assert sum(out["outcomes"].values()) == 1                 # counts of the statuses
+    assert set(out["outcomes"]) <= {"recovered", "upright", "fell", "diverged", "error"}
 
 
 def test_a_failing_run_is_a_row_and_the_sweep_goes_on(tmp_path, monkeypatch):

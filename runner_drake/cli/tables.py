@@ -19,7 +19,7 @@ LIMIT_HEADLINE = ["max_force", "grid_limit", "simulations", "per_timing_limits",
 BENCH_HEADLINE = ["trot_rtf", "push_rtf", "plant_only_rtf", "overhead_ratio",
                   "idle_controller_overhead_ratio", "time_step",
                   "contact_approximation", "repeats"]
-SWEEP_HEADLINE = ["results", "total", "done", "new_runs", "skipped"]
+SWEEP_HEADLINE = ["results", "total", "done", "new_runs", "skipped", "outcomes"]
 MAP_HEADLINE = ["figure", "results", "robust_limits", "tipping_force_narrow",
                 "tipping_force_spread", "tipping_force_spread_crouched", "done"]
 

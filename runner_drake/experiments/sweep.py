@@ -258,8 +258,12 @@ def run_sweep(base: Scenario, out_dir: str | Path, *, resume: bool = False,
         count += 1
         if progress:
             progress(count, total)
+    outcomes = {}
+    for row in table.read():
+        outcomes[row["status"]] = outcomes.get(row["status"], 0) + 1
     return dict(results=str(table.path), total=total, done=count,
-                new_runs=len(specs), skipped=len(done), scenario=str(scenario_file))
+                new_runs=len(specs), skipped=len(done), outcomes=outcomes,
+                scenario=str(scenario_file))
 
 
 PROVENANCE_FILE = "provenance.json"
