@@ -52,6 +52,7 @@ class FigureRuns:
     no_reflex: tuple
     magnitudes: list          # [(force, summary, logs)]
     push: object              # PushConfig of the push experiment
+    quick: bool = False       # short runs (figures --quick): marked on each figure
 
 
 def figure_scenarios(base: Scenario, *, force: float = 220.0, quick: bool = False):
@@ -78,7 +79,7 @@ def run_figure_simulations(base: Scenario, *, force: float = 220.0, quick: bool 
                        worker=summary_and_logs_of)
     return FigureRuns(trot=results[0], reflex=results[1], no_reflex=results[2],
                       magnitudes=[(f, *r) for f, r in zip(forces, results[3:])],
-                      push=push.push)
+                      push=push.push, quick=quick)
 
 
 def _shade_push(ax, push, label=True):
@@ -102,9 +103,12 @@ def _shade_reflex(ax, logs, label=True):
                    label="reflex active" if label and k == 0 else None)
 
 
-def _save(fig, out: Path, key: str) -> Path:
+def _save(fig, out: Path, key: str, quick: bool = False) -> Path:
     path = out / FIGURES[key]
     fig.tight_layout()
+    if quick:   # short runs: say so on the figure itself
+        fig.text(0.995, 0.005, "quick mode: short runs", ha="right", va="bottom",
+                 fontsize=8, color="tab:red")
     fig.savefig(path)
     import matplotlib.pyplot as plt
     plt.close(fig)
@@ -127,7 +131,7 @@ def fig05(out: Path, config: CpgConfig, quick=False) -> Path:
                       f"beta = {config.duty_ratio:g} (y > 0: stance)")
     axes[0].legend(ncol=4, fontsize=8, loc="upper right")
     axes[1].legend(ncol=4, fontsize=8, loc="upper right")
-    return _save(fig, out, "fig05")
+    return _save(fig, out, "fig05", quick)
 
 
 def fig07(out: Path, config: CpgConfig, quick=False) -> Path:
@@ -147,7 +151,7 @@ def fig07(out: Path, config: CpgConfig, quick=False) -> Path:
         ax.legend(fontsize=8, loc="upper right")
     axes[1].set_xlabel("time (s)")
     fig.suptitle("Fig. 7: LM synchronisation with the hip (K_tc = lambda I)")
-    return _save(fig, out, "fig07")
+    return _save(fig, out, "fig07", quick)
 
 
 def fig09(out: Path, runs: FigureRuns) -> Path:
@@ -171,7 +175,7 @@ def fig09(out: Path, runs: FigureRuns) -> Path:
     axes[1].set_xlabel("time (s)")
     axes[0].set_title(f"Fig. 9: network output around the trigger "
                       f"(reflex on at {_fmt_time(summary.get('reflex_on_time'))})")
-    return _save(fig, out, "fig09")
+    return _save(fig, out, "fig09", runs.quick)
 
 
 def _fmt_time(t):
@@ -196,7 +200,7 @@ def fig17(out: Path, runs: FigureRuns, threshold: float) -> Path:
     ax.set_ylabel("lateral acceleration (m/s$^2$)")
     ax.set_title("Fig. 17: lateral acceleration in normal walking")
     ax.legend(fontsize=8, loc="upper right")
-    return _save(fig, out, "fig17")
+    return _save(fig, out, "fig17", runs.quick)
 
 
 def fig19(out: Path, runs: FigureRuns, threshold: float) -> Path:
@@ -214,7 +218,7 @@ def fig19(out: Path, runs: FigureRuns, threshold: float) -> Path:
     ax.set_ylabel("lateral acceleration (m/s$^2$)")
     ax.set_title("Fig. 19: lateral acceleration around the push")
     ax.legend(fontsize=8, loc="upper right")
-    return _save(fig, out, "fig19")
+    return _save(fig, out, "fig19", runs.quick)
 
 
 def fig20(out: Path, runs: FigureRuns) -> Path:
@@ -235,7 +239,7 @@ def fig20(out: Path, runs: FigureRuns) -> Path:
     ax.set_title("Fig. 20: CoG and ZMP lateral position, with the reflex"
                  + (" (fell)" if summary.get("fell") else ""))
     ax.legend(fontsize=8, loc="upper right")
-    return _save(fig, out, "fig20")
+    return _save(fig, out, "fig20", runs.quick)
 
 
 def _attitude(out: Path, runs: FigureRuns, row: int, key: str, title: str) -> Path:
@@ -252,7 +256,7 @@ def _attitude(out: Path, runs: FigureRuns, row: int, key: str, title: str) -> Pa
     ax.set_ylabel(f"{'roll' if row == 0 else 'pitch'} (deg)")
     ax.set_title(title)
     ax.legend(fontsize=8, loc="upper left")
-    return _save(fig, out, key)
+    return _save(fig, out, key, runs.quick)
 
 
 def fig24(out: Path, runs: FigureRuns) -> Path:
@@ -271,7 +275,7 @@ def fig24(out: Path, runs: FigureRuns) -> Path:
     ax.set_ylabel("roll (deg)")
     ax.set_title("Fig. 24: roll for each push magnitude, with the reflex")
     ax.legend(ncol=4, fontsize=7, loc="upper left")
-    return _save(fig, out, "fig24")
+    return _save(fig, out, "fig24", runs.quick)
 
 
 def make_figures(base: Scenario, out: str | Path, *, force: float = 220.0,

@@ -136,3 +136,14 @@ def test_the_map_draws_its_limit_at_the_limit_and_phases_over_a_cycle(tmp_path, 
     assert [line.get_ydata()[0] for line in ax.get_lines()] == [200.0]
     assert ax.get_xlim() == (0.0, 1.0)
     assert "robust limit 200 N" in ax.get_title()
+
+
+def test_quick_figures_say_so(tmp_path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from runner_drake.figures import _save
+    for quick in (True, False):
+        fig, _ = plt.subplots()
+        _save(fig, tmp_path, "fig05", quick)
+        assert any("quick mode" in t.get_text() for t in fig.texts) is quick
