@@ -1,4 +1,5 @@
-"""The diagram command: the simulated system drawn with Graphviz."""
+"""The commands that show the model rather than run it: the diagram (drawn with
+Graphviz) and the resolved scenario (config)."""
 
 from __future__ import annotations
 
