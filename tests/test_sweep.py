@@ -179,3 +179,13 @@ def test_the_cli_refuses_a_resume_under_another_scenario(tmp_path):
     assert done.returncode == 2
     assert "another scenario" in done.stderr and "ground.friction" in done.stderr
     assert "Traceback" not in done.stderr
+
+
+def test_the_saved_scenario_says_what_each_run_sets_and_loads_back(tmp_path):
+    from runner_drake.config import load_scenario
+    base = short_base(**{"sweep.forces": [60.0], "sweep.reflex": [False]})
+    run_sweep(base, tmp_path)
+    text = (tmp_path / "scenario.yaml").read_text()
+    assert text.startswith("# The base scenario of this sweep table")
+    assert "push.enabled (true)" in text
+    assert load_scenario(tmp_path / "scenario.yaml") == base

@@ -251,7 +251,7 @@ def run_sweep(base: Scenario, out_dir: str | Path, *, resume: bool = False,
     if progress:
         progress(len(done), total)
     count = len(done)
-    scenario_file.write_text(dump_scenario(base))
+    scenario_file.write_text(SCENARIO_HEADER + dump_scenario(base))
     _write_provenance(out_dir, base)
     for row in _execute(base, specs, jobs=jobs, scheduler=scheduler):
         table.append(row)
@@ -267,6 +267,13 @@ def run_sweep(base: Scenario, out_dir: str | Path, *, resume: bool = False,
 
 
 PROVENANCE_FILE = "provenance.json"
+#: The comment that opens a table's scenario.yaml.
+SCENARIO_HEADER = (
+    "# The base scenario of this sweep table. Each run takes it and sets, from its\n"
+    "# grid point (the run_id): push.enabled (true), push.magnitude, push.duration,\n"
+    "# push.direction_deg, push.start (push.start + phase x the gait period),\n"
+    "# reflex.enabled and reflex.strategy, and simulation.sim_time (sweep.after\n"
+    "# seconds past the push).\n")
 
 
 def provenance(base: Scenario) -> dict:
