@@ -48,7 +48,7 @@ def test_map_draws_the_heat_map(tmp_path):
     assert len(rows) == 1 + 2 * 2 * 2          # header + forces x phases x reflex
 
 
-@pytest.mark.skipif(shutil.which("dot") is None, reason="Graphviz is installed by .ci/run")
+@pytest.mark.skipif(shutil.which("dot") is None, reason="Graphviz (dot) is missing: the README test command installs it")
 def test_diagram_svg_reads_like_the_papers_model(tmp_path):
     out = tmp_path / "diagram.svg"
     done = _cli("diagram", "--out", str(out))
