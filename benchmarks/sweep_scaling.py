@@ -1,4 +1,4 @@
-"""Sweep throughput: python benchmarks/sweep_scaling.py [--json PATH] [--repeats N]
+"""Sweep throughput: python benchmarks/sweep_scaling.py [--json PATH] [--repeats N] [--forces LIST]
 
 Times the same 16-run grid (4 magnitudes x 2 phases x reflex on/off, pushes
 at 0.5 s, 1.5 s simulated after) with ``--jobs 1`` and ``--jobs 2`` through
@@ -19,10 +19,13 @@ from runner_drake.config import Scenario, with_overrides
 from runner_drake.experiments.sweep import grid, run_sweep
 
 
-def grid_scenario() -> Scenario:
+FORCES = [60.0, 120.0, 180.0, 240.0]
+
+
+def grid_scenario(forces=FORCES) -> Scenario:
     return with_overrides(Scenario(), **{
         "push.start": 0.5, "sweep.after": 1.5,
-        "sweep.forces": [60.0, 120.0, 180.0, 240.0], "sweep.phases": [0.0, 0.5],
+        "sweep.forces": list(forces), "sweep.phases": [0.0, 0.5],
         "sweep.reflex": [True, False]})
 
 
@@ -39,8 +42,11 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", metavar="PATH")
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--forces", type=lambda t: [float(v) for v in t.split(",")],
+                    default=FORCES, help="push magnitudes of the grid (N); "
+                    "default 60,120,180,240 (the 16-run grid)")
     args = ap.parse_args(argv)
-    base = grid_scenario()
+    base = grid_scenario(args.forces)
     runs = len(grid(base))
     one, two = [], []
     for _ in range(args.repeats):

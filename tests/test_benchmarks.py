@@ -1,0 +1,65 @@
+"""Every script under benchmarks/ runs, in a tiny configuration, so none can
+rot (the figures they measure are benchmarks, not tests)."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+BENCHMARKS = Path(__file__).resolve().parent.parent / "benchmarks"
+
+
+def run(script, *args, timeout=600):
+    return subprocess.run([sys.executable, str(BENCHMARKS / script), *args],
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def test_every_script_is_covered_here():
+    assert {p.name for p in BENCHMARKS.glob("*.py")} == {
+        "bench.py", "convergence.py", "profile_push.py", "sweep_scaling.py"}
+
+
+def test_profile_push_help_and_summary(tmp_path):
+    done = run("profile_push.py", "--help")
+    assert done.returncode == 0 and "py-spy record" in done.stdout
+    raw = tmp_path / "push.txt"
+    raw.write_text(
+        "main;SapDriver::Step 60\n"
+        "main;FusedController._update (runner_drake/systems/fused.py:190) 30\n"
+        "main;VectorLogSink 10\n")
+    done = run("profile_push.py", "--summarise", str(raw))
+    assert done.returncode == 0, done.stderr
+    lines = done.stdout.splitlines()
+    assert " 60.0%  plant step (SAP)" in lines
+    assert " 30.0%  fused controller tick (FusedController._update)" in lines
+    assert " 10.0%  logging" in lines
+
+
+def test_bench_script(tmp_path):
+    out = tmp_path / "bench.json"
+    done = run("bench.py", "--repeats", "1", "--sim-time", "0.4", "--set", "push.start=0.2",
+               "--json", str(out), "--quiet")
+    assert done.returncode == 0, done.stderr
+    result = json.loads(out.read_text())
+    assert result["repeats"] == 1 and result["push_rtf"] > 0
+
+
+def test_convergence_script_at_one_coarse_setting(tmp_path):
+    out = tmp_path / "conv.json"
+    done = run("convergence.py", "--time-steps", "0.005", "--approximations", "sap",
+               "--jobs", "2", "--json", str(out))
+    assert done.returncode == 0, done.stderr
+    study = json.loads(out.read_text())
+    (row,) = study["rows"].values()
+    assert set(row["probes"]) == {"trot", "push_220N", "push_220N_no_reflex", "push_150N",
+                                  "push_120N_left"}
+    assert study["finest"] == "5ms/sap/mesh=urdf"
+    assert "| 5ms/sap/mesh=urdf |" in done.stdout
+
+
+def test_sweep_scaling_script_on_a_small_grid(tmp_path):
+    out = tmp_path / "scaling.json"
+    done = run("sweep_scaling.py", "--forces", "60", "--repeats", "1", "--json", str(out))
+    assert done.returncode == 0, done.stderr
+    result = json.loads(out.read_text())
+    assert result["runs"] == 4 and result["jobs1_wall"] > 0    # 1 force x 2 phases x 2
