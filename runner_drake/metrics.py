@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from .core.amplitudes import speed_from_hip_amplitude
+from .core.trigger import CAUSES
 from .systems.sensing import rpy_from_quaternion
 
 
@@ -21,6 +22,13 @@ def torso_lowest_point(quat_wxyz, position, half_size) -> float:
     return float(position[2] - sum(abs(r) * h for r, h in zip(row, half_size)))
 
 
+def fall_reasons(angle_deg: float) -> tuple:
+    """Every reason fall_check can give, in a fixed order (the fall monitor
+    stores a reason by its place here)."""
+    return ("non-finite state", f"|roll| over {angle_deg:g} deg",
+            f"|pitch| over {angle_deg:g} deg", "torso touched the ground")
+
+
 def fall_check(quat_wxyz, position, half_size, angle_deg, clearance):
     """The reason the robot counts as fallen, or None.
 
@@ -30,16 +38,17 @@ def fall_check(quat_wxyz, position, half_size, angle_deg, clearance):
     """
     q = [float(v) for v in quat_wxyz]
     p = [float(v) for v in position]
+    non_finite, roll_over, pitch_over, on_ground = fall_reasons(angle_deg)
     if not all(math.isfinite(v) for v in q + p):
-        return "non-finite state"
+        return non_finite
     roll, pitch, _ = rpy_from_quaternion(*q)
     lim = math.radians(angle_deg)
     if abs(roll) > lim:
-        return f"|roll| over {angle_deg:g} deg"
+        return roll_over
     if abs(pitch) > lim:
-        return f"|pitch| over {angle_deg:g} deg"
+        return pitch_over
     if torso_lowest_point(q, p, half_size) < clearance:
-        return "torso touched the ground"
+        return on_ground
     return None
 
 
@@ -180,7 +189,6 @@ def reflex_summary(built, logs, summary) -> dict:
                     steps += 1
     out["reflex_fired_by"] = None
     if "reflex_cause" in logs and reflex_on is not None:
-        from .core.trigger import CAUSES
         t_c, cause = logs["reflex_cause"]
         # The first sample that shows the firing at reflex_on_time.
         k = np.where((t_c >= reflex_on) & (cause[0] > 0))[0]

@@ -76,7 +76,7 @@ def plot_map(rows, scenario: Scenario, path: str | Path, yardsticks: dict | None
             grid[i, j] = np.fmax(grid[i, j], STATUS_CODE.get(r["status"], 3))
         df = np.diff(forces).min() if len(forces) > 1 else 10.0
         # A phase cell runs from its start phase to the next: the axis is [0, 1).
-        edges = np.r_[phases, 1.0] if phases[-1] < 1.0 else np.r_[phases, phases[-1] + 0.1]
+        edges = np.r_[phases, 1.0]
         ax.pcolormesh(edges, np.r_[forces, forces[-1] + df] - df / 2,
                       np.ma.masked_invalid(grid), cmap=cmap, norm=norm, shading="flat")
         limit = robust_limit_from_rows(sel, phases)
@@ -91,7 +91,7 @@ def plot_map(rows, scenario: Scenario, path: str | Path, yardsticks: dict | None
         side = {0.0: "right", 180.0: "left"}.get(direction, f"{direction:g} deg")
         ax.set_title(f"{name}, push {side}\nrobust limit {text}", fontsize=10)
         ax.set_xlabel(f"push start phase in the gait cycle (T = {T:g} s)")
-        ax.set_xlim(0.0, edges[-1])
+        ax.set_xlim(0.0, 1.0)
         ax.set_ylim(forces[0] - df / 2, max(forces[-1] + df / 2, 1.05 * max(
             (yardsticks or {}).get(k, 0.0) for k in
             ("tipping_force_spread", "tipping_force_spread_crouched"))))

@@ -69,7 +69,7 @@ from ..core.block import ALL, UNCHANGED, Inputs
 from ..core.blocks import controller_period, lateral_filter, reflex_blocks, trot_blocks
 from ..core.layout import Layout
 from ..frames import LATERAL_AXIS, LEGS
-from .sensing import foot_positions, imu_signals
+from .sensing import foot_positions, imu_signals, lm_state_rows
 from .zmp import ZmpEstimator, centre_of_pressure
 
 _MISSING = object()
@@ -130,9 +130,7 @@ class FusedController(LeafSystem):
         if self.reflex_on:
             self.blocks.update(reflex_blocks(scenario, geometry, self.mapping))
         self.zmp = ZmpEstimator(plant, model) if self.reflex_on else None
-        self._lm_rows = np.array(
-            [index.position[(leg, "lm")] for leg in LEGS]
-            + [self.nq + index.velocity[(leg, "lm")] for leg in LEGS])
+        self._lm_rows = lm_state_rows(plant, index)
 
         # The state vector.
         n = self.network.n
@@ -143,8 +141,6 @@ class FusedController(LeafSystem):
             parts[memory_name(name)] = block.memory0
             parts.update(block.initial_outputs())
         self.layout = Layout(**{k: len(v) for k, v in parts.items()})
-        #: name -> slice of the state vector (a plain dict: read every tick).
-        self.parts = dict(self.layout.items())
         x0 = np.concatenate(list(parts.values()))
         L = self.layout
         self._cpg = slice(L.cpg_x.start, L.cpg_y.stop)
@@ -285,7 +281,7 @@ class _Signals:
     def get(self, name):
         value = self._values.get(name, _MISSING)
         if value is _MISSING:
-            part = self._c.parts.get(name)
+            part = self._c.layout.slices.get(name)
             value = self._old[part] if part is not None else getattr(self, "_" + name)()
             self._values[name] = value
         return value

@@ -6,7 +6,7 @@ import math
 
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
-from ..metrics import fall_check
+from ..metrics import fall_check, fall_reasons
 
 
 class FallMonitor(LeafSystem):
@@ -42,8 +42,7 @@ class FallMonitor(LeafSystem):
         self.stop = stop
         self.progress = progress
         #: Every reason fall_check can give, in code order.
-        self.reasons = ("non-finite state", f"|roll| over {angle_deg:g} deg",
-                        f"|pitch| over {angle_deg:g} deg", "torso touched the ground")
+        self.reasons = fall_reasons(angle_deg)
         n = plant.num_positions() + plant.num_velocities()
         self.state_port = self.DeclareVectorInputPort("state", n)
         self.record_index = self.DeclareDiscreteState(BasicVector([math.nan, 0.0]))

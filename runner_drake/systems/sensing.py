@@ -207,11 +207,17 @@ class FootKinematics(LeafSystem):
         output.SetFromVector(self._feet(context) @ LATERAL_AXIS)
 
 
+def lm_state_rows(plant, index) -> np.ndarray:
+    """Where [q_lm (4, m, positive left); v_lm (4, m/s)] of legs 1-4 sit in
+    the plant state: the joint map's lm_joint_state."""
+    nq = plant.num_positions()
+    return np.array([index.position[(leg, "lm")] for leg in LEGS]
+                    + [nq + index.velocity[(leg, "lm")] for leg in LEGS])
+
+
 def lm_joint_state_selector(plant, index):
-    """A compiled MatrixGain picking [q_lm (4, m, positive left); v_lm (4,
-    m/s)] of legs 1-4 out of the plant state (no Python per read)."""
+    """A compiled MatrixGain picking lm_state_rows out of the plant state
+    (no Python per read)."""
     from pydrake.systems.primitives import MatrixGain
-    nq, n = plant.num_positions(), plant.num_positions() + plant.num_velocities()
-    rows = ([index.position[(leg, "lm")] for leg in LEGS]
-            + [nq + index.velocity[(leg, "lm")] for leg in LEGS])
-    return MatrixGain(np.eye(n)[rows])
+    n = plant.num_positions() + plant.num_velocities()
+    return MatrixGain(np.eye(n)[lm_state_rows(plant, index)])
