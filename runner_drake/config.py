@@ -252,7 +252,55 @@ class SimulationConfig(_Section):
         "'recovered': |pitch| within this (deg) over the window"))
 
 
-STRATEGIES = ("paper", "widen", "brace")
+STRATEGIES = ("paper", "paper_literal", "widen", "brace")
+#: The strategies that run the paper's planner (core/planner/paper.py).
+PAPER_STRATEGIES = ("paper", "paper_literal")
+TRIGGERS = ("paper", "fast")
+
+
+@dataclass
+class PaperConfig(_Section):
+    """How the ``paper`` strategy reads the paper where the text leaves room.
+
+    Each field is one element of the paper's controller; its default is
+    the reading of the text, its other value the literal rule the equations
+    alone give (``paper_literal`` uses all of those; docs/PAPER.md).
+    """
+    release: str = _param("zero_crossing", choices=("zero_crossing", "relax"), doc=(
+        "how stepping ends. 'zero_crossing' (Section IV-B: 'the amplitude of "
+        "the LM joint changes only when the joint passes through zero'): each "
+        "leg's LM amplitude returns to 0 at its next zero crossing and the LM "
+        "oscillators run until every amplitude is 0, then rest; 'relax': the "
+        "LM oscillators relax to rest at cpg.lm_rest_rate as soon as the "
+        "reflex ends"))
+    threshold: str = _param("auto", choices=("auto", "fixed"), doc=(
+        "the trigger threshold. 'auto' (Section V-C: normal walking stays "
+        "within 2000 mm/s^2 and the threshold is set above it, at 2500): the "
+        "settled trot's largest filtered lateral acceleration times "
+        "threshold_scale, measured by a trot of the same scenario without a "
+        "push; the trigger is armed from simulation.settle_time. 'fixed': "
+        "reflex.acc_threshold"))
+    threshold_scale: float = _param(1.25, lo=1.0, hi=10.0, doc=(
+        "'auto' threshold over the trot's largest filtered acceleration; the "
+        "paper: 2500 / 2000 mm/s^2"))
+    threshold_window: float = _param(2.4, lo=0.1, hi=60.0, doc=(
+        "how long the 'auto' threshold's trot is watched after "
+        "simulation.settle_time (s): four gait cycles"))
+    stance: str = _param("hold", choices=("hold", "sweep"), doc=(
+        "what a loaded leg does with the LM signal. 'hold' (Section IV: "
+        "'prevent the legs in stance from receiving the laterally moving "
+        "signal'): a stance leg keeps the lateral position it landed with, a "
+        "swing leg moves from where it lifted off to its planned foothold "
+        "along its LM oscillator's half wave; 'sweep': every leg follows "
+        "A x of its LM oscillator, so the loaded legs sweep back at ground level"))
+    lead_screw_gain: float = _param(10.0, lo=1.0, hi=20.0, doc=(
+        "the LM drive's stiffness over the trot's compliant in-plant PD "
+        "(Section II: a DC motor drives the slide through a lead screw, which "
+        "loads cannot back-drive); 1 is the compliant PD"))
+
+
+#: The literal rule: the PaperConfig values ``paper_literal`` runs with.
+PAPER_LITERAL = dict(release="relax", threshold="fixed", stance="sweep", lead_screw_gain=1.0)
 
 
 @dataclass
@@ -354,18 +402,22 @@ class ReflexConfig(_Section):
     enabled: bool = _param(True, doc="the lateral stepping reflex on or off")
     strategy: str = _param("brace", choices=STRATEGIES, doc=(
         "how the LM joints step: 'paper' (the swing legs step toward the push "
-        "in phase with the trot, by the LIPM planner's step), 'widen' (each "
+        "in phase with the trot, by the LIPM planner's step, read as "
+        "reflex.paper says), 'paper_literal' (the same with the literal rule: "
+        "every reflex.paper element at its literal value), 'widen' (each "
         "push-side foot spreads outward while it swings, no LM oscillation), "
         "'brace' (widen, "
         "and the push-side legs stop swinging: both push-side feet down, the "
         "far-side legs trot on)"))
-    trigger: str = _param("fast", choices=("paper", "fast"), doc=(
+    trigger: str = _param("strategy", choices=("strategy",) + TRIGGERS, doc=(
         "'paper': fire on the filtered lateral acceleration alone (Section "
         "V-C); 'fast': also on the lateral CoM speed and the unfiltered "
-        "acceleration (reflex.fast)"))
+        "acceleration (reflex.fast); 'strategy': the strategy's own, 'paper' "
+        "for paper and paper_literal, 'fast' for widen and brace"))
     acc_threshold: float = _param(2.5, lo=0.0, lo_open=True, doc=(
         "fire when |filtered lateral acceleration| exceeds this (m/s^2); "
-        "paper: 2500 mm/s^2"))
+        "paper: 2500 mm/s^2 (the 'paper' strategy measures its own: "
+        "reflex.paper.threshold)"))
     min_active_time: float = _param(0.0, lo=0.0, doc=(
         "stepping lasts at least this long after firing (s); the paper: 0"))
     slide_travel: float = _param(0.03, lo=0.0, hi=0.1, lo_open=True, doc=(
@@ -373,11 +425,49 @@ class ReflexConfig(_Section):
         "(fore) and 6.08 x_L (hind); checked against the URDF joint range"))
     com_height: float = _param(0.0, lo=0.0, hi=2.0, doc=(
         "LIPM height z_g (m); 0 means the model's standing CoM height"))
+    paper: PaperConfig = field(default_factory=PaperConfig)
     fast: FastTriggerConfig = field(default_factory=FastTriggerConfig)
     widen: WidenConfig = field(default_factory=WidenConfig)
     brace: BraceConfig = field(default_factory=BraceConfig)
     crouch: CrouchConfig = field(default_factory=CrouchConfig)
     amplitudes: AmplitudeConfig = field(default_factory=AmplitudeConfig)
+
+    @property
+    def paper_planner(self) -> bool:
+        """Whether the strategy runs the paper's planner (paper, paper_literal)."""
+        return self.strategy in PAPER_STRATEGIES
+
+    @property
+    def trigger_rule(self) -> str:
+        """The trigger that runs: ``trigger``, or the strategy's own."""
+        if self.trigger != "strategy":
+            return self.trigger
+        return "paper" if self.paper_planner else "fast"
+
+    @property
+    def paper_rules(self) -> "PaperConfig":
+        """The reading of the paper the planner and trigger run:
+        ``paper``'s section, or the literal rule for ``paper_literal``."""
+        if self.strategy == "paper_literal":
+            return dataclasses.replace(self.paper, **PAPER_LITERAL)
+        return self.paper
+
+    @property
+    def auto_threshold(self) -> bool:
+        """Whether the trigger threshold is measured on the trot (and the
+        trigger armed only from simulation.settle_time)."""
+        return self.strategy == "paper" and self.paper.threshold == "auto"
+
+    def check(self) -> None:
+        if self.strategy == "paper_literal":
+            changed = [f.name for f in dataclasses.fields(PaperConfig)
+                       if f.name in PAPER_LITERAL
+                       and getattr(self.paper, f.name) != getattr(PaperConfig(), f.name)]
+            if changed:
+                raise ConfigError(
+                    f"reflex.paper.{changed[0]} cannot take effect with reflex.strategy "
+                    "= 'paper_literal' (the literal rule fixes every reflex.paper "
+                    "element): use reflex.strategy = 'paper'")
 
 
 @dataclass
@@ -392,8 +482,13 @@ class PushConfig(_Section):
         "180 = left, 90 = forward; fixed in the world (the robot starts "
         "heading along world +x)"))
     body: str = _param("torso", doc="body the force acts on")
+    point: str = _param("cog", choices=("cog", "body_com"), doc=(
+        "where on the body the force acts: 'cog' the robot's centre of gravity "
+        "at the standing posture (the paper, Section V-C: the force is applied "
+        "'on the CoG point'), fixed in the body; 'body_com' the body's own "
+        "centre of mass (for the torso 0.037 m above the robot's CoG)"))
     offset: list[float] = _param([0.0, 0.0, 0.0], doc=(
-        "application point relative to the body's centre of mass, body frame (m)"))
+        "application point relative to push.point, body frame (m)"))
 
     def check(self) -> None:
         if len(self.offset) != 3:
@@ -496,6 +591,13 @@ class Scenario(_Section):
                 f"push.start = {self.push.start:g} s is not within the simulated time "
                 f"(simulation.sim_time = {self.simulation.sim_time:g} s): the push "
                 "would never happen")
+        if (self.reflex.enabled and self.reflex.auto_threshold and self.push.enabled
+                and self.push.start < self.simulation.settle_time):
+            raise ConfigError(
+                f"push.start = {self.push.start:g} s is before simulation.settle_time = "
+                f"{self.simulation.settle_time:g} s: with reflex.paper.threshold = 'auto' "
+                "the trigger is armed only once the trot has settled (set "
+                "reflex.paper.threshold = 'fixed' to push earlier)")
         step = self.plant_config.time_step
         period = self.simulation.controller_period or step
         if common_step(step, period) < 1e-4 - 1e-12:

@@ -135,7 +135,7 @@ def summarize(built, logs, *, wall_time, end_time, fall, diverged) -> dict:
         summary.update(reflex_summary(built, logs, summary))
     elif scenario.reflex.enabled:
         extra = reflex_summary(built, logs, summary)
-        for key in ("reflex_on_time", "reflex_off_time", "reflex_firings",
+        for key in ("acc_threshold", "reflex_on_time", "reflex_off_time", "reflex_firings",
                     "reflex_active_at_end", "lateral_steps"):
             summary[key] = extra[key]
     return summary
@@ -193,6 +193,8 @@ def reflex_summary(built, logs, summary) -> dict:
         # The first sample that shows the firing at reflex_on_time.
         k = np.where((t_c >= reflex_on) & (cause[0] > 0))[0]
         out["reflex_fired_by"] = CAUSES.get(int(cause[0, k[0]])) if len(k) else None
+    trigger = built.blocks.get("reflex_trigger")
+    out["acc_threshold"] = trigger.acc_threshold if trigger is not None else None
     out["reflex_on_time"] = reflex_on
     out["reflex_off_time"] = reflex_off
     out["reflex_firings"] = firings

@@ -37,7 +37,7 @@ def inputs(active, direction, x, y, com=0.0, vel=0.0, zmp=0.0, feet=(0.15, -0.15
 
 
 def test_paper_strategy_steps_by_the_capture_point_at_zero_crossings(geometry):
-    p, p_run = planner(geometry, "paper")
+    p, p_run = planner(geometry, "paper_literal")
     q = p.q
     # Legs 1, 3 mid-swing (x crossing up at y = -1), legs 2, 4 mid-stance.
     before = [-0.01, 0.01, -0.01, 0.01, -0.01, 0.01, -0.01, 0.01]
@@ -56,14 +56,14 @@ def test_paper_strategy_steps_by_the_capture_point_at_zero_crossings(geometry):
         assert amp[i] * linkage_ratio(["lf", "rf", "rh", "lh"][i]) == pytest.approx(
             expected, rel=1e-3)
     # A step against the push is never taken (condition i).
-    p2, p2_run = planner(geometry, "paper")
+    p2, p2_run = planner(geometry, "paper_literal")
     p2_run.step(0.0, **inputs(1.0, 1.0, before, y, vel=-0.4))
     p2_run.step(0.001, **inputs(1.0, 1.0, after, y, vel=-0.4))
     np.testing.assert_allclose(p2_run.output("lm_slide_amplitude"), 0.0)
 
 
 def test_paper_strategy_limits_the_slide_travel(geometry):
-    p, p_run = planner(geometry, "paper")
+    p, p_run = planner(geometry, "paper_literal")
     before = [-0.01] * 8
     after = [0.01] * 8
     y = [-1] * 8
@@ -72,14 +72,81 @@ def test_paper_strategy_limits_the_slide_travel(geometry):
     np.testing.assert_allclose(p_run.output("lm_slide_amplitude"), 0.03)
 
 
-def test_no_amplitude_change_between_zero_crossings(geometry):
-    p, p_run = planner(geometry, "paper")
+@pytest.mark.parametrize("strategy", ["paper", "paper_literal"])
+def test_no_amplitude_change_between_zero_crossings(geometry, strategy):
+    p, p_run = planner(geometry, strategy)
     x = [0.5] * 8
     y = [-0.5] * 8
     p_run.step(0.0, **inputs(0.0, 1.0, x, y, vel=1.0))
     for k in range(1, 5):
         p_run.step(k * 1e-3, **inputs(1.0, 1.0, x, y, vel=1.0))
     np.testing.assert_allclose(p_run.output("lm_slide_amplitude"), 0.0)
+    np.testing.assert_allclose(p_run.output("lm_foot_offset"), 0.0)
+
+
+def _foot(p_run, ratio, x_lm):
+    """The joint map's lateral foot command (m): offset + ratio X_L x_lm."""
+    return (p_run.output("lm_foot_offset")
+            + ratio * p_run.output("lm_slide_amplitude") * np.asarray(x_lm))
+
+
+def _gait(phase):
+    """Synthetic oscillators at a trot phase (rad): legs 1, 3 at ``phase``,
+    legs 2, 4 half a cycle later; each LM oscillator on its hip's circle."""
+    hip = [phase, phase + math.pi, phase, phase + math.pi]
+    x = [math.cos(-math.pi + a) for a in hip]       # -1 at lift-off (y crossing down)
+    y = [math.sin(-math.pi + a) for a in hip]       # < 0 in swing
+    return x + x, y + y
+
+
+def test_paper_stance_hold_moves_only_swing_feet_and_keeps_the_command_continuous(
+        geometry):
+    p, p_run = planner(geometry, "paper")
+    ratio = p.ratio
+    feet, lateral = [], []
+    n = 600
+    for k in range(n + 1):          # one gait cycle: legs 1, 3 swing first
+        x, y = _gait(2 * math.pi * k / n - 1e-6)
+        p_run.step(k * 1e-3, **inputs(1.0, 1.0, x, y, vel=0.4))
+        feet.append(_foot(p_run, ratio, x[4:]))
+        lateral.append(y[:4])
+    feet, stance = np.array(feet), np.array(lateral) > 0
+    # Continuous: no command jumps by more than a tenth of the reach.
+    assert np.max(np.abs(np.diff(feet, axis=0))) < 0.1 * p.reach.max()
+    # A loaded leg does not move while it stays in stance.
+    for i in range(4):
+        runs = np.split(np.arange(n + 1), np.where(np.diff(stance[:, i].astype(int)))[0] + 1)
+        for run in runs:
+            if stance[run[0], i] and len(run) > 2:
+                assert np.ptp(feet[run[1:], i]) < 1e-12
+    # Every foot ends the cycle stepped toward the push (to the right).
+    assert np.all(feet[-1] > 0.02)
+
+
+def test_paper_release_runs_the_lm_oscillators_until_every_leg_is_home(geometry):
+    literal, literal_run = planner(geometry, "paper_literal")
+    p, p_run = planner(geometry, "paper")
+    n = 600
+    keep = []
+    for k in range(3 * n):
+        x, y = _gait(2 * math.pi * k / n - 1e-6)
+        active = 1.0 if k < n else 0.0           # the reflex ends after a cycle
+        p_run.step(k * 1e-3, **inputs(active, 1.0, x, y, vel=0.4))
+        literal_run.step(k * 1e-3, **inputs(active, 1.0, x, y, vel=0.4))
+        keep.append(p_run.output("lm_keep_running")[0])
+        assert literal_run.output("lm_keep_running")[0] == 0.0
+    keep = np.array(keep)
+    assert keep[n - 1] == 1.0 and keep[n + 10] == 1.0    # still moving after release
+    assert keep[-1] == 0.0                               # all home within two cycles
+    np.testing.assert_allclose(p_run.output("lm_foot_offset"), 0.0)
+    np.testing.assert_allclose(p_run.output("lm_slide_amplitude"), 0.0)
+
+
+def test_paper_lm_drive_is_a_lead_screw(geometry):
+    assert np.all(planner(geometry, "paper")[1].output("lm_gain") == 10.0)
+    assert np.all(planner(geometry, "paper", paper__lead_screw_gain=3.0)[1]
+                  .output("lm_gain") == 3.0)
+    assert np.all(planner(geometry, "paper_literal")[1].output("lm_gain") == 1.0)
 
 
 def test_widen_moves_only_swinging_push_side_feet_out(geometry):
@@ -168,7 +235,8 @@ def test_one_planner_per_strategy_behind_one_interface(geometry):
         assert type(block) is cls and block.strategy == name
         assert block.name == "lateral_step_planner"
         assert set(block.outputs) == {"lm_slide_amplitude", "lm_foot_offset", "leg_hold",
-                                      "lm_force_limit", "plan", "lm_gain", "body_drop"}
+                                      "lm_force_limit", "plan", "lm_gain", "body_drop",
+                                      "lm_keep_running"}
 
 
 def test_crouch_rule_by_hand():

@@ -50,15 +50,13 @@ def _scenario(args) -> Scenario:
 
 
 def _reflex_overrides(args) -> dict:
-    """--no-reflex / --strategy as scenario fields (``paper`` brings the
-    paper's trigger too: the controller as written)."""
+    """--no-reflex / --strategy as scenario fields (each strategy brings its
+    own trigger unless the scenario sets reflex.trigger)."""
     over = {}
     if args.no_reflex:
         over["reflex.enabled"] = False
     if args.strategy:
         over["reflex.strategy"] = args.strategy
-        if args.strategy == "paper":
-            over["reflex.trigger"] = "paper"
     return over
 
 

@@ -39,8 +39,7 @@ def cmd_compare(args) -> int:
     base = _push_scenario(args)
     default = ReflexConfig().strategy
     variants = [("no reflex", {"reflex.enabled": False}),
-                ("reflex, paper", {"reflex.enabled": True, "reflex.strategy": "paper",
-                                   "reflex.trigger": "paper"})]
+                ("reflex, paper", {"reflex.enabled": True, "reflex.strategy": "paper"})]
     if default != "paper":
         variants.append((f"reflex, {default} (default)",
                          {"reflex.enabled": True, "reflex.strategy": default}))

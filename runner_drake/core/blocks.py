@@ -33,22 +33,30 @@ def trot_blocks(scenario, geometry, index) -> dict:
     return {network.name: network, mapping.name: mapping}
 
 
-def reflex_blocks(scenario, geometry, mapping: JointMap) -> dict:
+def reflex_blocks(scenario, geometry, mapping: JointMap,
+                  acc_threshold: float | None = None) -> dict:
     """name -> block of the lateral movement and amplitude modules, in the
     order a tick runs them.
 
     ``mapping`` is the joint map (its trot hip amplitude and scale feed
     Eqs. 10-13). The paper strategy uses Eqs. 9-13 as written; the improved
     ones may drop the hip minimum and cap the knee lift
-    (reflex.amplitudes).
+    (reflex.amplitudes). ``acc_threshold`` (m/s^2) is the trigger threshold
+    measured on the trot when reflex.paper.threshold is 'auto'
+    (runner_drake.threshold); the trigger is then armed from
+    simulation.settle_time.
     """
     dt = controller_period(scenario)
     reflex = scenario.reflex
-    faithful = reflex.strategy == "paper"
+    faithful = reflex.paper_planner
     adapt_hip = faithful or reflex.amplitudes.adapt_hip
+    if reflex.auto_threshold and acc_threshold is None:
+        raise ValueError("reflex.paper.threshold = 'auto' needs the measured threshold")
+    arm_time = scenario.simulation.settle_time if reflex.auto_threshold else 0.0
     blocks = [
-        ReflexTrigger(reflex, dt),
-        make_planner(reflex, geometry, scenario.cpg.swing_time, dt),
+        ReflexTrigger(reflex, dt, acc_threshold if reflex.auto_threshold else None,
+                      arm_time),
+        make_planner(reflex, geometry, scenario.cpg.swing_time, dt, scenario.cpg.mu0),
         HipAmplitude(scenario.cpg.mu0, mapping.hip_amplitude0,
                      scenario.gait.min_hip_amplitude if adapt_hip else 0.0, dt),
         KneeAmplitude(geometry, scenario.gait.knee_amplitude, mapping.hip_scale,

@@ -143,6 +143,10 @@ class HopfNetwork(Block):
             once enabled they follow Eq. 2 and the coupling lambda y_hip
             (Eq. 7) starts them in phase with their own hip. None means
             disabled.
+        lm_keep_running (1, n = 8 only): > 0.5 keeps oscillators 5-8
+            running after lm_enable drops (the step planner's, while LM
+            amplitudes are still to return to zero at their zero crossings).
+            None means 0.
 
     State (2n, unitless): [x_1..x_n, y_1..y_n] (``layout``: x, y).
 
@@ -166,7 +170,7 @@ class HopfNetwork(Block):
         self.layout = Layout(x=n, y=n)
         self.state0 = initial_oscillator_state(config, n)
         self.mu0 = np.full(n, config.mu0)
-        self.inputs = {"mu": n, **({"lm_enable": 1} if n == 8 else {})}
+        self.inputs = {"mu": n, **({"lm_enable": 1, "lm_keep_running": 1} if n == 8 else {})}
         self.outputs = {
             "oscillator_state": Output(2 * n, lambda s, inputs: s, "[x; y], unitless"),
             "state_derivative": Output(2 * n, self.derivatives, "[dx/dt; dy/dt] (1/s)"),
@@ -178,9 +182,13 @@ class HopfNetwork(Block):
     def drive(self, inputs):
         """(mu, LM oscillators enabled) from the inputs."""
         mu = inputs.get("mu")
-        enable = inputs.get("lm_enable") if self.n == 8 else None
-        return (self.mu0 if mu is None else mu,
-                enable is not None and enable[0] > 0.5)
+        enabled = False
+        if self.n == 8:
+            enable = inputs.get("lm_enable")
+            keep = inputs.get("lm_keep_running")
+            enabled = ((enable is not None and enable[0] > 0.5)
+                       or (keep is not None and keep[0] > 0.5))
+        return (self.mu0 if mu is None else mu, enabled)
 
     def derivatives(self, state, inputs):
         mu, enabled = self.drive(inputs)

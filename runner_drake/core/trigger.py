@@ -40,7 +40,8 @@ CAUSES = {0: None, 1: "filtered acceleration", 2: "CoM speed", 3: "raw accelerat
 #: update period (s).
 TriggerParams = namedtuple("TriggerParams", (
     "acc_threshold", "speed_threshold", "raw_acc_threshold", "raw_acc_time",
-    "refractory_time", "release_speed", "release_roll_deg", "min_active_time", "period"))
+    "refractory_time", "release_speed", "release_roll_deg", "min_active_time", "period",
+    "arm_time"))
 
 
 @numba.njit(cache=True)
@@ -61,7 +62,9 @@ def trigger_update(memory, t, acc, vel, raw, has_raw, roll, has_roll, hip_y, fas
     t_off = x[_T_OFF]
     rested = t_off != t_off or t - t_off >= p.refractory_time   # NaN: never released
     quick = fast and rested
-    if x[_ACTIVE] < 0.5:
+    if x[_ACTIVE] < 0.5 and t < p.arm_time:
+        pass
+    elif x[_ACTIVE] < 0.5:
         fire_acc = abs(acc) > p.acc_threshold
         fire_vel = quick and p.speed_threshold > 0.0 and abs(vel) > p.speed_threshold
         use_raw = quick and p.raw_acc_threshold > 0.0 and has_raw
@@ -108,8 +111,9 @@ class ReflexTrigger(Block):
     controller period: threshold crossings of a discrete plant's signals are
     found by periodic updates, not witness functions).
 
-    * idle -> active when |lateral_acc_filtered| > acc_threshold (the
-      paper), or, with ``trigger: fast``, |com_lateral_velocity| >
+    * idle -> active, from ``arm_time`` on (0, or simulation.settle_time
+      when the threshold is measured on the trot: reflex.paper.threshold),
+      when |lateral_acc_filtered| > acc_threshold (the paper), or, with ``trigger: fast``, |com_lateral_velocity| >
       fast.speed_threshold (when > 0) or |lateral_acc| (unfiltered) >
       fast.raw_acc_threshold (when > 0) for fast.raw_acc_time with one sign
       (a foot impact's spike does not fire it); these two rest for
@@ -143,17 +147,23 @@ class ReflexTrigger(Block):
               "roll": 1, "hip_y": 4}
     layout = TRIGGER_LAYOUT
 
-    def __init__(self, config, period: float):
+    def __init__(self, config, period: float, acc_threshold: float | None = None,
+                 arm_time: float = 0.0):
         self.config = config
         self.period = period
-        self.fast = config.trigger == "fast"
+        self.fast = config.trigger_rule == "fast"
         fast = config.fast
         self.uses_raw = self.fast and fast.raw_acc_threshold > 0
+        #: The filtered-acceleration threshold in use (m/s^2).
+        self.acc_threshold = float(config.acc_threshold if acc_threshold is None
+                                   else acc_threshold)
+        self.arm_time = float(arm_time)
         self.params = TriggerParams(
-            float(config.acc_threshold), float(fast.speed_threshold),
+            self.acc_threshold, float(fast.speed_threshold),
             float(fast.raw_acc_threshold), float(fast.raw_acc_time),
             float(fast.refractory_time), float(fast.release_speed),
-            float(fast.release_roll_deg), float(config.min_active_time), float(period))
+            float(fast.release_roll_deg), float(config.min_active_time), float(period),
+            self.arm_time)
         self.memory0 = TRIGGER_LAYOUT.pack(t_on=np.nan, t_off=np.nan)
         L = TRIGGER_LAYOUT
         self.outputs = {

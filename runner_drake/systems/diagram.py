@@ -142,7 +142,7 @@ def _selector(size: int, rows):
     return MatrixGain(np.eye(size)[rows])
 
 
-def _block_controller(scenario, plant, model, geometry, index, systems):
+def _block_controller(scenario, plant, model, geometry, index, systems, acc_threshold):
     """The controller as the block diagram of the paper's Simulink modules:
     (diagram, names of its exported signals)."""
     reflex_on = scenario.reflex.enabled
@@ -182,7 +182,7 @@ def _block_controller(scenario, plant, model, geometry, index, systems):
     modules = [est, trot]
 
     if reflex_on:
-        blocks = reflex_blocks(scenario, geometry, cores["joint_mapping"])
+        blocks = reflex_blocks(scenario, geometry, cores["joint_mapping"], acc_threshold)
         lat = _Module("lateral_movement_signal_generation")
         block(lat, blocks["reflex_trigger"])
         block(lat, blocks["lateral_step_planner"])
@@ -262,10 +262,15 @@ def build_diagram(scenario: Scenario, *, meshcat=None, progress=None,
     log_dt = scenario.simulation.log_period or scenario.plant_config.time_step
     reflex_on = scenario.reflex.enabled
     systems = {}
+    acc_threshold = None
+    if reflex_on and scenario.reflex.auto_threshold:
+        from ..threshold import trot_threshold
+        acc_threshold = trot_threshold(scenario).threshold
 
     if scenario.simulation.implementation == "fused":
         controller_diagram, leaf, exported = fused_controller(
-            scenario, plant, model, geometry, index, leaf_class=fused_class)
+            scenario, plant, model, geometry, index, leaf_class=fused_class,
+            acc_threshold=acc_threshold)
         controller = builder.AddSystem(controller_diagram)
         builder.Connect(plant.get_generalized_acceleration_output_port(),
                         controller.GetInputPort("generalized_acceleration"))
@@ -274,7 +279,7 @@ def build_diagram(scenario: Scenario, *, meshcat=None, progress=None,
                   **leaf.blocks}
     else:
         controller_diagram, exported = _block_controller(
-            scenario, plant, model, geometry, index, systems)
+            scenario, plant, model, geometry, index, systems, acc_threshold)
         controller = builder.AddSystem(controller_diagram)
         blocks = {name: system.block for name, system in systems.items()
                   if isinstance(system, BlockSystem)}

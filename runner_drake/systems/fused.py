@@ -85,7 +85,7 @@ PLANT_SIGNALS = {"lateral_acc": 1, "rpy": 3, "roll_acc": 1, "com": 3,
                  "com_velocity": 3, "com_lateral": 1, "com_lateral_velocity": 1}
 REFLEX_PLANT_SIGNALS = {"zmp_lateral": 1, "cop_lateral": 1, "feet_lateral": 4}
 #: State parts the diagram does not export.
-INTERNAL = {"cpg_derivative", "lm_enable", "step_direction", "lm_gain"}
+INTERNAL = {"cpg_derivative", "lm_enable", "lm_keep_running", "step_direction", "lm_gain"}
 
 
 def heun_substeps(tick: float, max_step: float) -> np.ndarray:
@@ -102,7 +102,8 @@ def heun_substeps(tick: float, max_step: float) -> np.ndarray:
 class FusedController(LeafSystem):
     __doc__ = __doc__
 
-    def __init__(self, scenario: Scenario, plant, model, geometry, index):
+    def __init__(self, scenario: Scenario, plant, model, geometry, index, *,
+                 acc_threshold=None):
         super().__init__()
         self.scenario = scenario
         self.reflex_on = scenario.reflex.enabled
@@ -128,7 +129,8 @@ class FusedController(LeafSystem):
         self.mapping = trot["joint_mapping"]
         self.blocks = {"lateral_acc_filter": lateral_filter(scenario)}
         if self.reflex_on:
-            self.blocks.update(reflex_blocks(scenario, geometry, self.mapping))
+            self.blocks.update(reflex_blocks(scenario, geometry, self.mapping,
+                                             acc_threshold))
         self.zmp = ZmpEstimator(plant, model) if self.reflex_on else None
         self._lm_rows = lm_state_rows(plant, index)
 
@@ -184,7 +186,8 @@ class FusedController(LeafSystem):
         """(mu, LM oscillators enabled) in a state vector."""
         if not self.reflex_on:
             return self.network.mu0, False
-        return state[self.layout.mu], state[self.layout.lm_enable][0] > 0.5
+        return state[self.layout.mu], (state[self.layout.lm_enable][0] > 0.5
+                                       or state[self.layout.lm_keep_running][0] > 0.5)
 
     def _update(self, context, discrete_state):
         t = context.get_time()
@@ -231,14 +234,15 @@ class FusedController(LeafSystem):
 
 
 def fused_controller(scenario: Scenario, plant, model, geometry, index, *,
-                     leaf_class=None):
+                     leaf_class=None, acc_threshold=None):
     """The diagram "controller": FusedController (or ``leaf_class``, a
     subclass) and a compiled Demultiplexer that serves its state as the
     named signals. Returns (diagram, the FusedController, names of the
-    exported signals)."""
+    exported signals). ``acc_threshold``: the trigger threshold measured on
+    the trot (reflex.paper.threshold: auto)."""
     builder = DiagramBuilder()
     leaf = builder.AddNamedSystem("fused_controller", (leaf_class or FusedController)(
-        scenario, plant, model, geometry, index))
+        scenario, plant, model, geometry, index, acc_threshold=acc_threshold))
     for i in range(leaf.num_input_ports()):
         port = leaf.get_input_port(i)
         builder.ExportInput(port, port.get_name())

@@ -21,13 +21,26 @@ def push_direction_world(direction_deg: float) -> np.ndarray:
     return math.cos(a) * LATERAL_AXIS + math.sin(a) * FORWARD_AXIS
 
 
+def application_point(plant, body, point: str) -> np.ndarray:
+    """The push's point in ``body``'s frame (m): ``point = 'cog'`` the
+    centre of mass of the body's model instance at the joint-zero (standing)
+    posture, ``'body_com'`` the body's own centre of mass."""
+    if point == "body_com":
+        return np.asarray(body.default_com(), float)
+    ctx = plant.CreateDefaultContext()
+    p_WCoG = plant.CalcCenterOfMassPositionInWorld(ctx, [body.model_instance()])
+    X_WB = plant.EvalBodyPoseInWorld(ctx, body)
+    return X_WB.inverse().multiply(p_WCoG)
+
+
 class LateralPush(LeafSystem):
     """A constant horizontal force on one body for a time window.
 
     Parameters (PushConfig): magnitude (N), start (s), duration (s),
-    direction_deg (0 = the robot's right), body (default the torso), offset
-    of the application point from the body's CoM (m, body frame; default 0,
-    i.e. at the torso CoM).
+    direction_deg (0 = the robot's right), body (default the torso), point
+    (``cog``: the robot's standing centre of gravity, fixed in the body, the
+    paper's "on the CoG point"; ``body_com``: the body's own CoM) and offset
+    from that point (m, body frame; default 0).
 
     State: the applied force, switched by timed events only (an unrestricted
     update every ``duration`` seconds from ``start``: on at ``start``, off
@@ -47,7 +60,8 @@ class LateralPush(LeafSystem):
         self.config = config
         body = plant.GetBodyByName(config.body)
         self.body_index = body.index()
-        self.p_BoBq_B = (body.default_com() + np.asarray(config.offset)).copy()
+        self.p_BoBq_B = (application_point(plant, body, config.point)
+                         + np.asarray(config.offset)).copy()
         self.force_W = config.magnitude * push_direction_world(config.direction_deg)
         if not config.enabled:
             self.force_W = np.zeros(3)

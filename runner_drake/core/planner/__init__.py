@@ -2,8 +2,9 @@
 
 ``reflex.strategy`` chooses it:
 
-* ``paper`` (paper.py): the LIPM capture step on every leg's LM
-  oscillator, the paper's Section IV;
+* ``paper`` (paper.py): the LIPM capture step on the LM oscillators, the
+  paper's Section IV as reflex.paper reads it; ``paper_literal``: the same
+  planner with the literal rule;
 * ``widen`` (widen.py): the push-side feet spread outward while they swing;
 * ``brace`` (brace.py): widen, the push-side legs planted, the loaded LM
   joints yielding within the roll-balance force limit.
@@ -18,12 +19,15 @@ from .brace import BracePlanner
 from .paper import PaperPlanner
 from .widen import WidenPlanner
 
-PLANNERS = {"paper": PaperPlanner, "widen": WidenPlanner, "brace": BracePlanner}
+PLANNERS = {"paper": PaperPlanner, "paper_literal": PaperPlanner, "widen": WidenPlanner,
+            "brace": BracePlanner}
 
 
-def make_planner(config, geometry, swing_time: float, period: float) -> StepPlanner:
-    """The planner of ``config.strategy`` (a ReflexConfig)."""
-    return PLANNERS[config.strategy](config, geometry, swing_time, period)
+def make_planner(config, geometry, swing_time: float, period: float,
+                 mu0: float = 1.0) -> StepPlanner:
+    """The planner of ``config.strategy`` (a ReflexConfig); ``mu0`` is the
+    oscillators' nominal amplitude parameter (cpg.mu0)."""
+    return PLANNERS[config.strategy](config, geometry, swing_time, period, mu0)
 
 
 __all__ = ["PLANNERS", "PLANNER_LAYOUT", "StepPlanner", "BracePlanner", "PaperPlanner",

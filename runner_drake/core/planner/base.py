@@ -18,9 +18,14 @@ from ..lipm import foot_reach, lipm_frequency
 #: The planner's memory: per leg the LM slide amplitude X_L (m), the static
 #: foot offset (m, positive right), the LM oscillator's x at the last
 #: update, the leg hold (0..1) and the LM force limit (N); the plan
-#: [capture offset (m), step A (m), steps planned]; the crouch's body drop (m).
+#: [capture offset (m), step A (m), steps planned]; the crouch's body drop
+#: (m); and, for the paper strategy's stance hold, per leg the planned
+#: foothold offset (m, positive right), the foot offset a leg holds or left
+#: from (m), the swing progress its move started at, and the hip
+#: oscillator's y at the last update.
 PLANNER_LAYOUT = Layout(slide_amplitude=4, foot_offset=4, prev_lm_x=4, leg_hold=4,
-                        lm_force_limit=4, plan=3, body_drop=1)
+                        lm_force_limit=4, plan=3, body_drop=1, lm_step=4, lm_held=4,
+                        lm_progress0=4, prev_hip_y=4)
 L = PLANNER_LAYOUT
 #: Parts of ``plan``.
 PLAN_OFFSET, PLAN_STEP, PLAN_STEPS = (L.plan.start + k for k in range(3))
@@ -29,6 +34,7 @@ BODY_DROP = L.index("body_drop")
 
 _SLIDE, _OFFSET = L.slide_amplitude.start, L.foot_offset.start
 _HOLD, _LIMIT = L.leg_hold.start, L.lm_force_limit.start
+_STEP, _HELD = L.lm_step.start, L.lm_held.start
 
 
 @numba.njit(cache=True)
@@ -39,9 +45,21 @@ def at_rest(s) -> bool:
         return False
     for i in range(4):
         if (s[_SLIDE + i] != 0.0 or s[_OFFSET + i] != 0.0 or s[_HOLD + i] != 0.0
-                or s[_LIMIT + i] != UNLIMITED):
+                or s[_LIMIT + i] != UNLIMITED or s[_STEP + i] != 0.0
+                or s[_HELD + i] != 0.0):
             return False
     return True
+
+
+@numba.njit(cache=True)
+def lm_moving(s) -> bool:
+    """Some leg still has an LM amplitude, a planned step or a held offset
+    in the planner memory ``s`` (the LM oscillators must run on)."""
+    for i in range(4):
+        if (s[_SLIDE + i] != 0.0 or s[_OFFSET + i] != 0.0 or s[_STEP + i] != 0.0
+                or s[_HELD + i] != 0.0):
+            return True
+    return False
 
 
 def clip(v, lo, hi):
@@ -76,6 +94,8 @@ class StepPlanner(Block):
             while the improved strategies step, else 1.
         plan (3): [capture offset xd/q (m), last step A (m), steps planned].
         body_drop (1, m): how far the crouch lowers the body.
+        lm_keep_running (1): 1 while the LM oscillators must run on after
+            the reflex ends (the paper strategy's zero-crossing release).
     """
 
     name = "lateral_step_planner"
@@ -88,8 +108,11 @@ class StepPlanner(Block):
     idle_unchanged = False
     #: The LM gain factor while stepping.
     gain_boost = 1.0
+    #: Whether the LM oscillators run on until every amplitude is back at 0.
+    keep_running = False
 
-    def __init__(self, config, geometry, swing_time: float, period: float):
+    def __init__(self, config, geometry, swing_time: float, period: float,
+                 mu0: float = 1.0):
         self.config = config
         z = config.com_height or geometry.standing_com_height
         self.weight = geometry.total_mass * GRAVITY
@@ -98,6 +121,7 @@ class StepPlanner(Block):
         self.swing_time = swing_time
         self.w_sw = math.pi / swing_time
         self.period = period
+        self.unit = 1.0 / math.sqrt(mu0)
         self.ratio = np.array([linkage_ratio(leg) for leg in LEGS])
         self.reach = np.array([foot_reach(geometry, leg, config.slide_travel)
                                for leg in LEGS])
@@ -114,6 +138,9 @@ class StepPlanner(Block):
             "lm_gain": Output(4, lambda m: np.full(4, boost if m[PLAN_STEPS] > 0 else 1.0),
                               "LM gain factor"),
             "body_drop": Output(1, lambda m: m[L.body_drop], "m"),
+            "lm_keep_running": Output(
+                1, (lambda m: np.array([1.0 if lm_moving(m) else 0.0])) if self.keep_running
+                else (lambda m: np.zeros(1)), "1 while the LM oscillators run on"),
         }
 
     def step(self, memory, t: float, inputs):

@@ -1,5 +1,6 @@
 """The paper's step planner (Section IV): the LIPM capture step on the LM
-oscillators, changed only at their zero crossings."""
+oscillators, changed only at their zero crossings; reflex.paper says how
+loaded legs take the LM signal and how stepping ends."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ import math
 import numpy as np
 
 from ..lipm import capture_point, lipm_propagate
+from ..block import Output
 from .base import PLAN_OFFSET, PLAN_STEP, PLAN_STEPS, PLANNER_LAYOUT as L, StepPlanner
 
 
@@ -31,13 +33,42 @@ class PaperPlanner(StepPlanner):
        amplitude x_L = A / ratio (5.5 fore, 6.08 hind). A push larger than
        one step can catch is caught over several steps.
 
-    Every leg's LM oscillator runs with this amplitude: the swing pair steps
-    toward the push in phase with the trot, the stance pair sweeps back.
-    When the reflex is idle, a leg's amplitude returns to 0 at its next zero
-    crossing.
+    How the legs take the step (``reflex.paper.stance``):
+
+    * ``sweep`` (the literal rule): every leg's LM joint follows A x_lm of
+      its oscillator, so the swing pair steps toward the push in phase with
+      the trot and the loaded pair sweeps back at ground level.
+    * ``hold`` ("prevent the legs in stance from receiving the laterally
+      moving signal"): a loaded leg keeps the lateral foot offset f_0 it
+      landed with; a swing leg moves from f_0 to A along its oscillator's
+      half wave, f = f_0 + (A - f_0) (p - p_0) / (1 - p_0) with the swing
+      progress p = (1 + x_lm / sqrt(mu0)) / 2 and p_0 its value when the
+      move started (lift-off, or a new A in mid-swing, so the command stays
+      continuous). In the joint map's terms (foot = offset + ratio X_L x_lm /
+      sqrt(mu0)) that is offset = f_0 + (A - f_0) (1/2 - p_0) / (1 - p_0)
+      and X_L = (A - f_0) / (2 ratio (1 - p_0)).
+
+    How stepping ends (``reflex.paper.release``): once the reflex is idle a
+    leg's A returns to 0 at its next zero crossing; with ``zero_crossing``
+    the LM oscillators run on (``lm_keep_running``) until every leg is back
+    at 0, with ``relax`` (the literal rule) they relax to rest at once
+    (cpg.lm_rest_rate) and take the LM joints with them.
+
+    The LM drive is a lead screw (``reflex.paper.lead_screw_gain``): the
+    LM joints track that many times stiffer than the trot's in-plant PD.
     """
 
     strategy = "paper"
+
+    def __init__(self, config, geometry, swing_time: float, period: float,
+                 mu0: float = 1.0):
+        self.strategy = config.strategy
+        rules = self.rules = config.paper_rules
+        self.keep_running = rules.release == "zero_crossing"
+        self.hold = rules.stance == "hold"
+        super().__init__(config, geometry, swing_time, period, mu0)
+        gain = np.full(4, float(rules.lead_screw_gain))
+        self.outputs["lm_gain"] = Output(4, lambda m: gain, "LM gain factor (lead screw)")
 
     def swing_time_left(self, x_hip: float, y_hip: float) -> float:
         """Time to touchdown (s) from the hip oscillator's phase: in swing
@@ -61,15 +92,50 @@ class PaperPlanner(StepPlanner):
             com = float(inputs.get("com_lateral")[0])
             vel = float(inputs.get("com_lateral_velocity")[0])
             zmp = float(inputs.get("zmp_lateral")[0])
-        amplitude = s[L.slide_amplitude]
+        steps = {}
         for i in crossed:
             if not active:
-                amplitude[i] = 0.0
+                steps[i] = 0.0
                 continue
             t_left = self.swing_time_left(x[i], y[i])
             if t_left <= 0.0:
                 t_left = self.swing_time / 2.0
             step, offset = self.step_for(com, vel, zmp, t_left, direction, self.reach[i])
-            amplitude[i] = step / self.ratio[i]
+            steps[i] = step
             s[PLAN_OFFSET], s[PLAN_STEP] = offset, step
             s[PLAN_STEPS] += 1.0 if t_left < self.swing_time else 0.0
+        if self.hold:
+            self._hold(s, active, x, y, steps)
+        else:
+            for i, step in steps.items():
+                s[L.slide_amplitude][i] = step / self.ratio[i]
+        s[L.prev_hip_y] = y[:4]
+
+    def _hold(self, s, active, x, y, steps) -> None:
+        """The stance hold's command per leg (the class docstring)."""
+        amplitude, offset = s[L.slide_amplitude], s[L.foot_offset]
+        target, held, p0 = s[L.lm_step], s[L.lm_held], s[L.lm_progress0]
+        for i in range(4):
+            x_lm = x[4 + i] * self.unit
+            p = min(max(0.5 * (1.0 + x_lm), 0.0), 1.0)
+            foot = offset[i] + amplitude[i] * self.ratio[i] * x_lm
+            swing, was_swing = y[i] <= 0.0, s[L.prev_hip_y][i] <= 0.0
+            if was_swing and not swing:                      # touchdown
+                held[i] = foot
+                if not active and target[i] == 0.0 and abs(foot) < 1e-3:
+                    held[i] = 0.0                             # back home
+            elif swing and not was_swing:                    # lift-off
+                p0[i] = p
+            if i in steps:
+                if swing:                                    # a new A in mid-swing
+                    held[i], p0[i] = foot, p
+                target[i] = steps[i]
+            if swing:
+                if p0[i] < 0.95:
+                    gap = target[i] - held[i]
+                    offset[i] = held[i] + gap * (0.5 - p0[i]) / (1.0 - p0[i])
+                    amplitude[i] = gap / (2.0 * (1.0 - p0[i])) / self.ratio[i]
+                else:
+                    offset[i], amplitude[i] = target[i], 0.0
+            else:
+                offset[i], amplitude[i] = held[i], 0.0

@@ -29,9 +29,10 @@ class WidenPlanner(StepPlanner):
     strategy = "widen"
     idle_unchanged = True
 
-    def __init__(self, config, geometry, swing_time: float, period: float):
+    def __init__(self, config, geometry, swing_time: float, period: float,
+                 mu0: float = 1.0):
         self.gain_boost = config.widen.lm_gain_boost
-        super().__init__(config, geometry, swing_time, period)
+        super().__init__(config, geometry, swing_time, period, mu0)
 
     def plan(self, s, inputs, active, direction, x, y) -> None:
         widen = self.config.widen

@@ -1,0 +1,58 @@
+"""The trigger threshold measured on the trot (``reflex.paper.threshold: auto``).
+
+The paper (Section V-C) measured its robot's filtered lateral acceleration
+in normal walking (within 2000 mm/s^2) and set the trigger threshold above
+it (2500 mm/s^2). :func:`trot_threshold` does the same for any scenario: it
+simulates the scenario's trot without a push and with a trigger that cannot
+fire, takes the largest |filtered lateral acceleration| after
+``simulation.settle_time`` over ``reflex.paper.threshold_window`` and scales
+it by ``reflex.paper.threshold_scale`` (2500 / 2000 by default).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+
+from .config import Scenario, to_raw, with_overrides
+from .errors import ConfigError
+
+_CACHE: dict[str, "TrotThreshold"] = {}
+
+
+@dataclass(frozen=True)
+class TrotThreshold:
+    """The measured threshold (m/s^2) and the trot peak it scales (m/s^2)."""
+    threshold: float
+    trot_peak: float
+
+
+def trot_scenario(scenario: Scenario) -> Scenario:
+    """The scenario's trot, no push, its trigger unable to fire, run for
+    the settling time and the measuring window."""
+    paper = scenario.reflex.paper
+    return with_overrides(scenario, **{
+        "push.enabled": False, "reflex.paper.threshold": "fixed",
+        "reflex.acc_threshold": 1e9,
+        "simulation.sim_time": scenario.simulation.settle_time + paper.threshold_window,
+        "simulation.log_signals": "cheap", "sweep.after": 2.5})
+
+
+def trot_threshold(scenario: Scenario) -> TrotThreshold:
+    """The 'auto' threshold of ``scenario`` (the module docstring); one
+    simulation per distinct trot in a process. Raises ConfigError when the
+    trot itself falls (there is no normal walking to measure)."""
+    trot = trot_scenario(scenario)
+    key = json.dumps(to_raw(trot), sort_keys=True, default=str)
+    if key not in _CACHE:
+        from .simulate import simulate
+        summary = simulate(trot).summary
+        if summary["fell"] or summary["diverged"]:
+            raise ConfigError(
+                "reflex.paper.threshold = 'auto': the trot without a push "
+                f"{'fell' if summary['fell'] else 'diverged'} at "
+                f"{summary['sim_time']:.3f} s, so there is no normal walking to set "
+                "the threshold above (use reflex.paper.threshold = 'fixed')")
+        peak = float(summary["max_filtered_lateral_acc"])
+        _CACHE[key] = TrotThreshold(peak * scenario.reflex.paper.threshold_scale, peak)
+    return _CACHE[key]
