@@ -12,15 +12,19 @@
   Frames: x forward, y left, z up (Drake convention). The paper's lateral axis
   (positive to the robot's right) is -y; runner_drake/frames.py holds that map.
 
-  Dimensions (chosen for a plausible 22 kg trotter; the paper gives none):
-    torso box            0.56 x 0.28 x 0.12 m, 14.0 kg
-    hips                 x = +-0.24 m, y = +-0.15 m from the torso centre
-    thigh l_h, shank l_k 0.19 m, 0.19 m
+  Dimensions (the paper gives 22 kg and no dimensions; these are chosen so that
+  the bare trot withstands what the paper's Runner withstands, 160 N for 0.2 s at
+  t = 2.5 s, and falls at 220 N: docs/PAPER.md, "The calibrated Runner"):
+    torso box            0.56 x 0.42 x 0.12 m, 14.0 kg
+    hips                 x = +-0.24 m, y = +-0.22 m from the torso centre
+    thigh l_h, shank l_k 0.21 m, 0.21 m
     neutral angles       theta = gamma = 30 deg from vertical (joint zero = standing posture:
-                         the foot is directly below the hip, d = 2 * 0.19 * cos 30 deg = 0.329 m)
+                         the foot is directly below the hip, d = 2 * 0.21 * cos 30 deg = 0.364 m)
     foot                 sphere, radius 0.02 m (compliant hydroelastic)
     per leg              LM housing 0.6 kg, thigh 0.9 kg, shank 0.4 kg, foot 0.1 kg
     total                22.0 kg
+    LM joint PD          2000 N/m, 100 N s/m (in-plant): compliant enough for a smooth
+                         trot; the paper strategy's lead screw stiffens it (reflex.paper)
 
   Legs 1 LF, 2 RF, 3 RH, 4 LH (paper numbering). Each leg has
     <leg>_lm_joint    laterally movable (LM) joint. The paper's linkage (a lead screw
@@ -45,14 +49,14 @@
     <inertial>
       <origin xyz="0.000000 0.000000 0.000000" rpy="0 0 0"/>
       <mass value="14.0"/>
-      <inertia ixx="0.108267" ixy="0" ixz="0" iyy="0.382667" iyz="0" izz="0.457333"/>
+      <inertia ixx="0.222600" ixy="0" ixz="0" iyy="0.382667" iyz="0" izz="0.571667"/>
     </inertial>
     <visual>
-      <geometry><box size="0.56 0.28 0.12"/></geometry>
+      <geometry><box size="0.56 0.42 0.12"/></geometry>
       <material name="runner_body"><color rgba="0.85 0.45 0.1 1"/></material>
     </visual>
     <collision name="torso_collision">
-      <geometry><box size="0.56 0.28 0.12"/></geometry>
+      <geometry><box size="0.56 0.42 0.12"/></geometry>
     </collision>
   </link>
 
@@ -71,20 +75,20 @@
   <joint name="lf_lm_joint" type="prismatic">
     <parent link="torso"/>
     <child link="lf_lm_link"/>
-    <origin xyz="0.24 0.15 0" rpy="0 0 0"/>
+    <origin xyz="0.24 0.22 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
     <limit lower="-0.19" upper="0.19" effort="600" velocity="3"/>
     <dynamics damping="1.0"/>
   </joint>
   <link name="lf_thigh">
     <inertial>
-      <origin xyz="-0.047500 0.000000 -0.082272" rpy="0 -2.617994 0"/>
+      <origin xyz="-0.052500 0.000000 -0.090933" rpy="0 -2.617994 0"/>
       <mass value="0.9"/>
-      <inertia ixx="0.0027975" ixy="0" ixz="0" iyy="0.0027975" iyz="0" izz="0.00018"/>
+      <inertia ixx="0.0034174" ixy="0" ixz="0" iyy="0.0034174" iyz="0" izz="0.00018"/>
     </inertial>
     <visual>
-      <origin xyz="-0.047500 0 -0.082272" rpy="0 -2.617994 0"/>
-      <geometry><cylinder radius="0.022" length="0.19"/></geometry>
+      <origin xyz="-0.052500 0 -0.090933" rpy="0 -2.617994 0"/>
+      <geometry><cylinder radius="0.022" length="0.21"/></geometry>
       <material name="runner_leg"><color rgba="0.6 0.6 0.65 1"/></material>
     </visual>
   </link>
@@ -98,20 +102,20 @@
   </joint>
   <link name="lf_shank">
     <inertial>
-      <origin xyz="0.047500 0.000000 -0.082272" rpy="0 2.617994 0"/>
+      <origin xyz="0.052500 0.000000 -0.090933" rpy="0 2.617994 0"/>
       <mass value="0.4"/>
-      <inertia ixx="0.00122583" ixy="0" ixz="0" iyy="0.00122583" iyz="0" izz="4.5e-05"/>
+      <inertia ixx="0.00149748" ixy="0" ixz="0" iyy="0.00149748" iyz="0" izz="4.5e-05"/>
     </inertial>
     <visual>
-      <origin xyz="0.047500 0 -0.082272" rpy="0 2.617994 0"/>
-      <geometry><cylinder radius="0.015" length="0.19"/></geometry>
+      <origin xyz="0.052500 0 -0.090933" rpy="0 2.617994 0"/>
+      <geometry><cylinder radius="0.015" length="0.21"/></geometry>
       <material name="runner_leg"><color rgba="0.6 0.6 0.65 1"/></material>
     </visual>
   </link>
   <joint name="lf_knee_joint" type="revolute">
     <parent link="lf_thigh"/>
     <child link="lf_shank"/>
-    <origin xyz="-0.095000 0 -0.164545" rpy="0 0 0"/>
+    <origin xyz="-0.105000 0 -0.181865" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
     <limit lower="-1.2" upper="1.2" effort="40" velocity="15"/>
     <dynamics damping="0.05"/>
@@ -142,7 +146,7 @@
   <joint name="lf_foot_joint" type="fixed">
     <parent link="lf_shank"/>
     <child link="lf_foot"/>
-    <origin xyz="0.095000 0 -0.164545" rpy="0 0 0"/>
+    <origin xyz="0.105000 0 -0.181865" rpy="0 0 0"/>
   </joint>
 
   <!-- leg RF (elbow) -->
@@ -160,20 +164,20 @@
   <joint name="rf_lm_joint" type="prismatic">
     <parent link="torso"/>
     <child link="rf_lm_link"/>
-    <origin xyz="0.24 -0.15 0" rpy="0 0 0"/>
+    <origin xyz="0.24 -0.22 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
     <limit lower="-0.19" upper="0.19" effort="600" velocity="3"/>
     <dynamics damping="1.0"/>
   </joint>
   <link name="rf_thigh">
     <inertial>
-      <origin xyz="-0.047500 0.000000 -0.082272" rpy="0 -2.617994 0"/>
+      <origin xyz="-0.052500 0.000000 -0.090933" rpy="0 -2.617994 0"/>
       <mass value="0.9"/>
-      <inertia ixx="0.0027975" ixy="0" ixz="0" iyy="0.0027975" iyz="0" izz="0.00018"/>
+      <inertia ixx="0.0034174" ixy="0" ixz="0" iyy="0.0034174" iyz="0" izz="0.00018"/>
     </inertial>
     <visual>
-      <origin xyz="-0.047500 0 -0.082272" rpy="0 -2.617994 0"/>
-      <geometry><cylinder radius="0.022" length="0.19"/></geometry>
+      <origin xyz="-0.052500 0 -0.090933" rpy="0 -2.617994 0"/>
+      <geometry><cylinder radius="0.022" length="0.21"/></geometry>
       <material name="runner_leg"><color rgba="0.6 0.6 0.65 1"/></material>
     </visual>
   </link>
@@ -187,20 +191,20 @@
   </joint>
   <link name="rf_shank">
     <inertial>
-      <origin xyz="0.047500 0.000000 -0.082272" rpy="0 2.617994 0"/>
+      <origin xyz="0.052500 0.000000 -0.090933" rpy="0 2.617994 0"/>
       <mass value="0.4"/>
-      <inertia ixx="0.00122583" ixy="0" ixz="0" iyy="0.00122583" iyz="0" izz="4.5e-05"/>
+      <inertia ixx="0.00149748" ixy="0" ixz="0" iyy="0.00149748" iyz="0" izz="4.5e-05"/>
     </inertial>
     <visual>
-      <origin xyz="0.047500 0 -0.082272" rpy="0 2.617994 0"/>
-      <geometry><cylinder radius="0.015" length="0.19"/></geometry>
+      <origin xyz="0.052500 0 -0.090933" rpy="0 2.617994 0"/>
+      <geometry><cylinder radius="0.015" length="0.21"/></geometry>
       <material name="runner_leg"><color rgba="0.6 0.6 0.65 1"/></material>
     </visual>
   </link>
   <joint name="rf_knee_joint" type="revolute">
     <parent link="rf_thigh"/>
     <child link="rf_shank"/>
-    <origin xyz="-0.095000 0 -0.164545" rpy="0 0 0"/>
+    <origin xyz="-0.105000 0 -0.181865" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
     <limit lower="-1.2" upper="1.2" effort="40" velocity="15"/>
     <dynamics damping="0.05"/>
@@ -231,7 +235,7 @@
   <joint name="rf_foot_joint" type="fixed">
     <parent link="rf_shank"/>
     <child link="rf_foot"/>
-    <origin xyz="0.095000 0 -0.164545" rpy="0 0 0"/>
+    <origin xyz="0.105000 0 -0.181865" rpy="0 0 0"/>
   </joint>
 
   <!-- leg RH (knee) -->
@@ -249,20 +253,20 @@
   <joint name="rh_lm_joint" type="prismatic">
     <parent link="torso"/>
     <child link="rh_lm_link"/>
-    <origin xyz="-0.24 -0.15 0" rpy="0 0 0"/>
+    <origin xyz="-0.24 -0.22 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
     <limit lower="-0.19" upper="0.19" effort="600" velocity="3"/>
     <dynamics damping="1.0"/>
   </joint>
   <link name="rh_thigh">
     <inertial>
-      <origin xyz="0.047500 0.000000 -0.082272" rpy="0 2.617994 0"/>
+      <origin xyz="0.052500 0.000000 -0.090933" rpy="0 2.617994 0"/>
       <mass value="0.9"/>
-      <inertia ixx="0.0027975" ixy="0" ixz="0" iyy="0.0027975" iyz="0" izz="0.00018"/>
+      <inertia ixx="0.0034174" ixy="0" ixz="0" iyy="0.0034174" iyz="0" izz="0.00018"/>
     </inertial>
     <visual>
-      <origin xyz="0.047500 0 -0.082272" rpy="0 2.617994 0"/>
-      <geometry><cylinder radius="0.022" length="0.19"/></geometry>
+      <origin xyz="0.052500 0 -0.090933" rpy="0 2.617994 0"/>
+      <geometry><cylinder radius="0.022" length="0.21"/></geometry>
       <material name="runner_leg"><color rgba="0.6 0.6 0.65 1"/></material>
     </visual>
   </link>
@@ -276,20 +280,20 @@
   </joint>
   <link name="rh_shank">
     <inertial>
-      <origin xyz="-0.047500 0.000000 -0.082272" rpy="0 -2.617994 0"/>
+      <origin xyz="-0.052500 0.000000 -0.090933" rpy="0 -2.617994 0"/>
       <mass value="0.4"/>
-      <inertia ixx="0.00122583" ixy="0" ixz="0" iyy="0.00122583" iyz="0" izz="4.5e-05"/>
+      <inertia ixx="0.00149748" ixy="0" ixz="0" iyy="0.00149748" iyz="0" izz="4.5e-05"/>
     </inertial>
     <visual>
-      <origin xyz="-0.047500 0 -0.082272" rpy="0 -2.617994 0"/>
-      <geometry><cylinder radius="0.015" length="0.19"/></geometry>
+      <origin xyz="-0.052500 0 -0.090933" rpy="0 -2.617994 0"/>
+      <geometry><cylinder radius="0.015" length="0.21"/></geometry>
       <material name="runner_leg"><color rgba="0.6 0.6 0.65 1"/></material>
     </visual>
   </link>
   <joint name="rh_knee_joint" type="revolute">
     <parent link="rh_thigh"/>
     <child link="rh_shank"/>
-    <origin xyz="0.095000 0 -0.164545" rpy="0 0 0"/>
+    <origin xyz="0.105000 0 -0.181865" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
     <limit lower="-1.2" upper="1.2" effort="40" velocity="15"/>
     <dynamics damping="0.05"/>
@@ -320,7 +324,7 @@
   <joint name="rh_foot_joint" type="fixed">
     <parent link="rh_shank"/>
     <child link="rh_foot"/>
-    <origin xyz="-0.095000 0 -0.164545" rpy="0 0 0"/>
+    <origin xyz="-0.105000 0 -0.181865" rpy="0 0 0"/>
   </joint>
 
   <!-- leg LH (knee) -->
@@ -338,20 +342,20 @@
   <joint name="lh_lm_joint" type="prismatic">
     <parent link="torso"/>
     <child link="lh_lm_link"/>
-    <origin xyz="-0.24 0.15 0" rpy="0 0 0"/>
+    <origin xyz="-0.24 0.22 0" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
     <limit lower="-0.19" upper="0.19" effort="600" velocity="3"/>
     <dynamics damping="1.0"/>
   </joint>
   <link name="lh_thigh">
     <inertial>
-      <origin xyz="0.047500 0.000000 -0.082272" rpy="0 2.617994 0"/>
+      <origin xyz="0.052500 0.000000 -0.090933" rpy="0 2.617994 0"/>
       <mass value="0.9"/>
-      <inertia ixx="0.0027975" ixy="0" ixz="0" iyy="0.0027975" iyz="0" izz="0.00018"/>
+      <inertia ixx="0.0034174" ixy="0" ixz="0" iyy="0.0034174" iyz="0" izz="0.00018"/>
     </inertial>
     <visual>
-      <origin xyz="0.047500 0 -0.082272" rpy="0 2.617994 0"/>
-      <geometry><cylinder radius="0.022" length="0.19"/></geometry>
+      <origin xyz="0.052500 0 -0.090933" rpy="0 2.617994 0"/>
+      <geometry><cylinder radius="0.022" length="0.21"/></geometry>
       <material name="runner_leg"><color rgba="0.6 0.6 0.65 1"/></material>
     </visual>
   </link>
@@ -365,20 +369,20 @@
   </joint>
   <link name="lh_shank">
     <inertial>
-      <origin xyz="-0.047500 0.000000 -0.082272" rpy="0 -2.617994 0"/>
+      <origin xyz="-0.052500 0.000000 -0.090933" rpy="0 -2.617994 0"/>
       <mass value="0.4"/>
-      <inertia ixx="0.00122583" ixy="0" ixz="0" iyy="0.00122583" iyz="0" izz="4.5e-05"/>
+      <inertia ixx="0.00149748" ixy="0" ixz="0" iyy="0.00149748" iyz="0" izz="4.5e-05"/>
     </inertial>
     <visual>
-      <origin xyz="-0.047500 0 -0.082272" rpy="0 -2.617994 0"/>
-      <geometry><cylinder radius="0.015" length="0.19"/></geometry>
+      <origin xyz="-0.052500 0 -0.090933" rpy="0 -2.617994 0"/>
+      <geometry><cylinder radius="0.015" length="0.21"/></geometry>
       <material name="runner_leg"><color rgba="0.6 0.6 0.65 1"/></material>
     </visual>
   </link>
   <joint name="lh_knee_joint" type="revolute">
     <parent link="lh_thigh"/>
     <child link="lh_shank"/>
-    <origin xyz="0.095000 0 -0.164545" rpy="0 0 0"/>
+    <origin xyz="0.105000 0 -0.181865" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
     <limit lower="-1.2" upper="1.2" effort="40" velocity="15"/>
     <dynamics damping="0.05"/>
@@ -409,7 +413,7 @@
   <joint name="lh_foot_joint" type="fixed">
     <parent link="lh_shank"/>
     <child link="lh_foot"/>
-    <origin xyz="-0.095000 0 -0.164545" rpy="0 0 0"/>
+    <origin xyz="-0.105000 0 -0.181865" rpy="0 0 0"/>
   </joint>
 
   <transmission name="lf_lm_transmission">
@@ -420,7 +424,7 @@
     <actuator name="lf_lm_actuator">
       <drake:rotor_inertia value="1.0e-5"/>
       <drake:gear_ratio value="300"/>
-      <drake:controller_gains p="4000.0" d="100.0"/>
+      <drake:controller_gains p="2000.0" d="100.0"/>
     </actuator>
   </transmission>
 
@@ -456,7 +460,7 @@
     <actuator name="rf_lm_actuator">
       <drake:rotor_inertia value="1.0e-5"/>
       <drake:gear_ratio value="300"/>
-      <drake:controller_gains p="4000.0" d="100.0"/>
+      <drake:controller_gains p="2000.0" d="100.0"/>
     </actuator>
   </transmission>
 
@@ -492,7 +496,7 @@
     <actuator name="rh_lm_actuator">
       <drake:rotor_inertia value="1.0e-5"/>
       <drake:gear_ratio value="300"/>
-      <drake:controller_gains p="4000.0" d="100.0"/>
+      <drake:controller_gains p="2000.0" d="100.0"/>
     </actuator>
   </transmission>
 
@@ -528,7 +532,7 @@
     <actuator name="lh_lm_actuator">
       <drake:rotor_inertia value="1.0e-5"/>
       <drake:gear_ratio value="300"/>
-      <drake:controller_gains p="4000.0" d="100.0"/>
+      <drake:controller_gains p="2000.0" d="100.0"/>
     </actuator>
   </transmission>
 

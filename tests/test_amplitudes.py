@@ -87,9 +87,11 @@ def test_knee_amplitude_at_lift_off_by_hand(runner):
     knee.step(0.001, cpg_y=y_after, **common)
     a_k = knee.output("knee_amplitude")
     # RH: distance to the support line RF-LH through the body centre, at the
-    # standing posture: |cross(u, w)| / |u| with hips at (+-0.24, +-0.15).
-    u = np.array([-0.48, 0.30])
-    w = np.array([-0.48, 0.0])
+    # standing posture: |cross(u, w)| / |u| with u = LH - RF, w = RH - RF
+    # (the feet under the hips, from the model).
+    hip = {leg: geo.legs[leg].hip_in_torso[:2] for leg in LEGS}
+    u = hip["lh"] - hip["rf"]
+    w = hip["rh"] - hip["rf"]
     l_c = abs(u[0] * w[1] - u[1] * w[0]) / np.linalg.norm(u)
     h_c = 0.5 * 5.0 * 0.3 ** 2 * l_c          # positive roll: the right foot drops
     g = geo.legs["rh"]

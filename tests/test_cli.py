@@ -10,6 +10,7 @@ import types
 import pytest
 
 from runner_drake.cli import build_parser, main
+from runner_drake.errors import ConfigError
 from runner_drake.cli.progress import Progress
 from runner_drake.cli.scenarios import _push_overrides, _push_scenario, _sweep_scenario
 
@@ -103,6 +104,8 @@ FLAGS = {
     "sweep": COMMON | GRID,
     "map": COMMON | GRID,
     "figures": COMMON | {"--out", "--force", "--quick", "--jobs"},
+    "ablation": COMMON | {"--out", "--elements", "--force", "--timings", "--max-force",
+                          "--jobs", "--scheduler"},
     "diagram": {"--scenario", "--set", "--out", "--max-depth", "--no-reflex", "--fused"},
     "bench": COMMON | {"--repeats"},
     "config": {"--scenario", "--set"},
@@ -158,12 +161,18 @@ def test_bad_set_value_exits_2_naming_the_key(command, capsys):
 
 
 def test_push_flags_write_the_push_and_reflex_fields():
-    s = _push_scenario(_args("push", "--force", "100", "--start", "1", "--duration", "0.3",
+    s = _push_scenario(_args("push", "--force", "100", "--start", "3", "--duration", "0.3",
                              "--direction", "left", "--strategy", "paper"))
     assert s.push.enabled
     assert (s.push.magnitude, s.push.start, s.push.duration, s.push.direction_deg) == (
-        100.0, 1.0, 0.3, 180.0)
-    assert (s.reflex.enabled, s.reflex.strategy, s.reflex.trigger) == (True, "paper", "paper")
+        100.0, 3.0, 0.3, 180.0)
+    assert (s.reflex.enabled, s.reflex.strategy, s.reflex.trigger_rule) == (
+        True, "paper", "paper")
+    # The paper's threshold is measured on the settled trot: no push before it.
+    with pytest.raises(ConfigError, match="push.start.*settle_time"):
+        _push_scenario(_args("push", "--start", "1", "--strategy", "paper"))
+    assert _push_scenario(_args("push", "--start", "1", "--strategy", "paper_literal",
+                                "--set", "simulation.sim_time=3")).push.start == 1.0
     assert s.simulation.sim_time == 8.0
     assert _push_scenario(_args("push", "--sim-time", "3")).simulation.sim_time == 3.0
     assert _push_scenario(_args("compare")).reflex.enabled is True

@@ -120,7 +120,8 @@ def test_a_built_diagram_simulated_twice_gives_the_same_run(implementation):
     Context: two simulations of one built diagram from its default state agree,
     and the second reports the first's fall."""
     scenario = with_overrides(Scenario(), **{
-        **PUSH, "push.magnitude": 600.0, "simulation.sim_time": 3.2,
+        **PUSH, "push.magnitude": 600.0, "push.offset": [0.0, 0.0, 0.2],
+        "simulation.sim_time": 3.2,
         "simulation.implementation": implementation})
     built = build_diagram(scenario)
     runs = []

@@ -47,10 +47,29 @@ def test_directions(plant):
 
 def test_applied_at_the_torso_com_plus_offset(plant):
     torso = plant.GetBodyByName("torso")
-    push = LateralPush(plant, PushConfig(enabled=True, offset=[0.0, 0.0, 0.05]))
+    push = LateralPush(plant, PushConfig(enabled=True, point="body_com",
+                                         offset=[0.0, 0.0, 0.05]))
     f, _ = force(push, 2.6)
     assert f.body_index == torso.index()
     np.testing.assert_allclose(f.p_BoBq_B, torso.default_com() + [0, 0, 0.05])
+
+
+def test_applied_at_the_robots_cog_by_default(plant):
+    """The paper pushes "on the CoG point": the whole robot's CoM at the
+    standing posture, here below the torso's centre by the legs' share."""
+    torso = plant.GetBodyByName("torso")
+    push = LateralPush(plant, PushConfig(enabled=True, offset=[0.01, 0.0, 0.0]))
+    f, _ = force(push, 2.6)
+    ctx = plant.CreateDefaultContext()
+    legs = [b for b in (plant.get_body(i) for i in plant.GetBodyIndices(torso.model_instance()))
+            if b.name() != "torso"]
+    m_legs = sum(b.default_mass() for b in legs)
+    z_legs = sum(b.default_mass() * b.EvalPoseInWorld(ctx).multiply(b.default_com())[2]
+                 for b in legs)
+    m_torso = torso.default_mass()
+    expected_z = z_legs / (m_legs + m_torso)        # the torso's CoM is its origin
+    np.testing.assert_allclose(f.p_BoBq_B, [0.01, 0.0, expected_z], atol=1e-12)
+    assert -0.06 < expected_z < -0.02
 
 
 def test_switches_only_at_the_window_edges(plant):

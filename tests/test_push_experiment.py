@@ -63,10 +63,14 @@ def test_reflex_recovers_from_a_120N_push_from_either_side(direction):
     assert s["reflex_off_time"] - s["reflex_on_time"] <= 2 * PERIOD
     lo, hi = s["roll_deg"]
     assert -15.0 <= lo and hi <= 15.0
-    # The roll goes the push's way first: right side down for a push to the right.
-    t, rpy = result.logs["rpy"]
-    first = np.argmax((t > 2.5) & (np.abs(np.degrees(rpy[0])) > 4.0))
-    assert (rpy[0, first] > 0) == (direction == 0.0)
+    # The body goes the push's way: over the push the torso moves to the
+    # robot's right (world -y) for a push to the right.
+    t, x = result.logs["plant_state"]
+    iq = result.built.plant.GetBodyByName("torso").floating_positions_start()
+    during = (t >= 2.5) & (t <= 2.7)
+    moved_right = -(x[iq + 5, during][-1] - x[iq + 5, during][0])
+    assert abs(moved_right) > 0.01
+    assert (moved_right > 0) == (direction == 0.0)
 
 
 def test_do_no_harm_where_the_robot_stands_without_the_reflex():

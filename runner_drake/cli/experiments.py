@@ -26,6 +26,39 @@ def cmd_limit(args) -> int:
     return 0
 
 
+def cmd_ablation(args) -> int:
+    from pathlib import Path
+    from ..errors import ConfigError
+    from ..experiments.ablation import ELEMENTS, run_ablation, write_outputs
+    from .tables import print_table
+    letters = args.elements
+    unknown = sorted(set(letters) - set(ELEMENTS))
+    if not letters or unknown or len(set(letters)) != len(letters):
+        raise ConfigError(f"--elements {letters!r}: give each of the letters "
+                          f"{''.join(ELEMENTS)} at most once")
+    scenario = _scenario(args)
+    with Progress(args, "sim", desc="ablation") as bar:
+        result = run_ablation(scenario, letters=letters, force=args.force,
+                              timings=args.timings, max_force=args.max_force,
+                              jobs=args.jobs, scheduler=args.scheduler, progress=bar.add)
+    result["files"] = write_outputs(result, Path(args.out))
+    if write_json(result, args):
+        return 0
+    print(f"no reflex: {result['no_reflex_paper_protocol_limit_n']:g} N at t = 2.5 s, "
+          f"{result['no_reflex_robust_limit_n']:g} N at every timing")
+    for x, e in result["elements"].items():
+        print(f"  {x}: {e['meaning']} ({e['field']}: {e['literal']} -> {e['faithful']})")
+    print_table(result["rows"], [
+        ("row", "row"), ("push_right_withstood", f"{args.force:g} N right"),
+        ("push_left_withstood", f"{args.force:g} N left"),
+        ("paper_protocol_limit_n", "t = 2.5 s (N)"), ("paper_protocol_ratio", "x no reflex"),
+        ("robust_limit_n", "every timing (N)"), ("harms", "harms"),
+        ("acc_threshold", "threshold (m/s^2)")])
+    for name, path in result["files"].items():
+        print(f"{name}  {path}")
+    return 0
+
+
 def cmd_bench(args) -> int:
     from ..experiments.bench import benchmark
     scenario = _scenario(args)

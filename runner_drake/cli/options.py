@@ -142,6 +142,10 @@ REFLEX = [*NO_REFLEX, ("--strategy", dict(choices=STRATEGIES, help=(
     "how the LM joints step (default: the scenario's, 'brace')")))]
 
 
+SCHEDULER = [("--scheduler", dict(metavar="ADDRESS", help=(
+    "run on a Dask distributed cluster (e.g. tcp://host:8786)")))]
+
+
 def grid(forces_default: str, phases_default: str, out_default: str) -> list[Option]:
     """The grid options of sweep and map; the defaults named are the
     command's (they differ)."""
@@ -165,8 +169,7 @@ def grid(forces_default: str, phases_default: str, out_default: str) -> list[Opt
         ("--replicas", dict(type=_positive_int, metavar="N", help=(
             "runs per grid point (perturbed initial state, seeded)"))),
         *JOBS,
-        ("--scheduler", dict(metavar="ADDRESS", help=(
-            "run on a Dask distributed cluster (e.g. tcp://host:8786)"))),
+        *SCHEDULER,
         ("--resume", dict(action="store_true", help=(
             "complete an interrupted table: run only the missing rows"))),
     ]

@@ -7,7 +7,8 @@ import argparse
 
 from . import options as opt
 from .diagram import cmd_config, cmd_diagram
-from .experiments import (MAP_FORCES, MAP_PHASES, cmd_bench, cmd_figures, cmd_limit, cmd_map,
+from .experiments import (MAP_FORCES, MAP_PHASES, cmd_ablation, cmd_bench, cmd_figures,
+                          cmd_limit, cmd_map,
                           cmd_sweep)
 from .simulate import cmd_compare, cmd_push, cmd_trot
 
@@ -39,6 +40,19 @@ DIAGRAM = [
         "draw the fused controller (one system) instead of the block diagram "
         "of the paper's modules that it runs"))),
 ]
+ABLATION = [
+    ("--out", dict(metavar="DIR", default="ablation", help=(
+        "output directory (ablation.csv, ablation.json, ablation.png); default ./ablation"))),
+    ("--elements", dict(default="abcde", metavar="LETTERS", help=(
+        "the elements to switch (default abcde: a release, b threshold, c stance, "
+        "d lead screw, e push point)"))),
+    ("--force", dict(type=opt._non_negative_float, default=220.0, metavar="N",
+                     help="the push each row takes from both sides (N; default 220)")),
+    ("--timings", dict(type=opt._positive_int, default=6, metavar="N", help=(
+        "push times over a gait cycle for the robust limit (default 6)"))),
+    ("--max-force", dict(type=opt._positive_float, default=600.0, metavar="N",
+                         help="stop each limit search here (N; default 600)")),
+]
 BENCH = [("--repeats", dict(type=opt._positive_int, default=3, metavar="N", help=(
     "runs per figure; medians are reported (default 3)")))]
 
@@ -69,6 +83,9 @@ def build_parser() -> argparse.ArgumentParser:
             "recovery map: magnitude against gait phase, with and without the reflex",
             opt.COMMON, opt.grid(MAP_FORCES, f"{MAP_PHASES} (k/{MAP_PHASES})",
                                  "recovery_map"))
+    command("ablation", cmd_ablation,
+            "the paper's controller element by element: 220 N outcomes and limits",
+            opt.COMMON, ABLATION, opt.JOBS, opt.SCHEDULER)
     command("figures", cmd_figures, "the paper's figures, from simulations (PNG)",
             opt.COMMON, FIGURES, opt.JOBS)
     command("diagram", cmd_diagram, "render the block diagram (Graphviz)",

@@ -28,12 +28,15 @@ def withstood(summary: dict) -> bool:
 
 def robust_limit(base: Scenario, *, timings=None, grid: float = 10.0,
                  resolution: float = 5.0, max_force: float = 600.0, jobs: int = 1,
-                 after: float = 2.0, progress=None) -> dict:
-    """Measures the robust limit for ``base`` (its reflex and push settings)."""
+                 after: float = 2.0, progress=None, pool=None) -> dict:
+    """Measures the robust limit for ``base`` (its reflex and push settings),
+    on ``jobs`` local processes or on ``pool`` (an executor the caller keeps
+    open and shuts down)."""
     timings = list(timings or push_timings(base))
     wall0 = time.perf_counter()
     results = {}        # (magnitude, timing) -> summary
-    pool = make_pool(jobs)
+    own = pool is None
+    pool = pool if pool is not None else make_pool(jobs)
 
     def run(pairs):
         pairs = [p for p in pairs if p not in results]
@@ -43,7 +46,7 @@ def robust_limit(base: Scenario, *, timings=None, grid: float = 10.0,
     try:
         return _search(base, timings, grid, resolution, max_force, run, results, wall0)
     finally:
-        if pool is not None:
+        if own and pool is not None:
             pool.shutdown()
 
 

@@ -44,8 +44,12 @@ def summary_and_logs_of(scenario: Scenario):
     return result.summary, result.logs
 
 
-def make_pool(jobs: int):
-    """A pool of ``jobs`` local worker processes (None for jobs <= 1)."""
+def make_pool(jobs: int, scheduler: str | None = None):
+    """A pool of ``jobs`` local worker processes (None for jobs <= 1), or
+    with ``scheduler`` (an address) an executor on that Dask cluster."""
+    if scheduler:
+        from distributed import Client
+        return Client(scheduler).get_executor(pure=False)
     if jobs <= 1:
         return None
     return ProcessPoolExecutor(max_workers=jobs,

@@ -1,0 +1,184 @@
+"""What each element of the paper's controller is worth (``runner-drake ablation``).
+
+The ``paper`` strategy reads the paper's text where the equations leave room
+(reflex.paper, and push.point); ``paper_literal`` is the literal rule. The
+ablation starts from the literal rule, switches each element to its
+faithful reading alone, then all of them, then all but each one. For every
+row it measures
+
+* the paper's push (220 N for 0.2 s at t = 2.5 s) from the right and from
+  the left: withstood or not, recovered or not;
+* the paper-protocol limit: the largest push at t = 2.5 s withstood with
+  every smaller one on a 10 N grid (``limit --timings 1``);
+* the robust limit over ``timings`` push times spread over a gait cycle;
+* whether the reflex harms: a robust limit below the trot's own (some push
+  the trot alone withstands at every timing then falls with the reflex).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..config import PAPER_LITERAL, PaperConfig, PushConfig, Scenario, with_overrides
+from .limit import push_timings, robust_limit, withstood
+from .runs import make_pool, push_scenario, run_many
+
+
+@dataclass(frozen=True)
+class Element:
+    """One element of the paper's controller: its letter, the scenario
+    field, the faithful and the literal value, and what it is."""
+    letter: str
+    field: str
+    faithful: object
+    literal: object
+    meaning: str
+
+
+def _paper(name):
+    return getattr(PaperConfig(), name)
+
+
+#: The elements, by letter (docs/PAPER.md explains each).
+ELEMENTS = {e.letter: e for e in (
+    Element("a", "reflex.paper.release", _paper("release"), PAPER_LITERAL["release"],
+            "release at the next zero crossing"),
+    Element("b", "reflex.paper.threshold", _paper("threshold"), PAPER_LITERAL["threshold"],
+            "threshold measured on the trot"),
+    Element("c", "reflex.paper.stance", _paper("stance"), PAPER_LITERAL["stance"],
+            "loaded legs hold their offset"),
+    Element("d", "reflex.paper.lead_screw_gain", _paper("lead_screw_gain"),
+            PAPER_LITERAL["lead_screw_gain"], "lead-screw LM drive"),
+    Element("e", "push.point", PushConfig().point, "body_com", "push at the CoG"),
+)}
+
+
+def ablation_rows(letters: str) -> list[tuple[str, set]]:
+    """(row name, letters switched to their faithful reading): the literal
+    rule, each element alone, all, all but each."""
+    letters = list(letters)
+    rows = [("literal", set())]
+    rows += [(f"+{x}", {x}) for x in letters]
+    rows += [("all", set(letters))]
+    if len(letters) > 1:
+        rows += [(f"all-{x}", set(letters) - {x}) for x in letters]
+    return rows
+
+
+def row_scenario(base: Scenario, faithful: set, letters: str) -> Scenario:
+    """``base`` with the paper strategy, the elements in ``faithful`` at
+    their faithful reading and the others (of ``letters``) literal."""
+    over = {"reflex.enabled": True, "reflex.strategy": "paper"}
+    for x in letters:
+        e = ELEMENTS[x]
+        over[e.field] = e.faithful if x in faithful else e.literal
+    return with_overrides(base, **over)
+
+
+def run_ablation(base: Scenario, *, letters: str = "abcde", force: float = 220.0,
+                 start: float = 2.5, timings: int = 6, max_force: float = 600.0,
+                 jobs: int = 1, scheduler: str | None = None, progress=None) -> dict:
+    """The ablation table (the module docstring) and the trot's own limits."""
+    wall0 = time.perf_counter()
+    robust_times = push_timings(base, timings, first=start)
+    pool = make_pool(jobs, scheduler)
+
+    def limits(scenario):
+        paper = robust_limit(scenario, timings=[start], max_force=max_force, jobs=jobs,
+                             pool=pool, progress=progress)
+        robust = robust_limit(scenario, timings=robust_times, max_force=max_force,
+                              jobs=jobs, pool=pool, progress=progress)
+        return paper["max_force"], robust["max_force"], paper["simulations"] + robust[
+            "simulations"]
+
+    try:
+        bare = with_overrides(base, **{"reflex.enabled": False})
+        bare_paper, bare_robust, sims = limits(bare)
+        rows = []
+        for name, faithful in ablation_rows(letters):
+            scenario = row_scenario(base, faithful, letters)
+            pushes = [push_scenario(scenario, magnitude=force, start=start,
+                                    direction_deg=d) for d in (0.0, 180.0)]
+            right, left = run_many(pushes, jobs=jobs, pool=pool, progress=progress)
+            paper_limit, robust, n = limits(scenario)
+            sims += n + 2
+            rows.append(dict(
+                row=name, faithful="".join(sorted(faithful)) or "-",
+                push_right_withstood=withstood(right), push_right_recovered=right.get("recovered"),
+                push_left_withstood=withstood(left), push_left_recovered=left.get("recovered"),
+                acc_threshold=right.get("acc_threshold"),
+                paper_protocol_limit_n=paper_limit, robust_limit_n=robust,
+                harms=robust < bare_robust,
+                paper_protocol_ratio=paper_limit / bare_paper if bare_paper else None))
+    finally:
+        if pool is not None:
+            pool.shutdown()
+    return dict(
+        elements={x: dict(field=ELEMENTS[x].field, faithful=ELEMENTS[x].faithful,
+                          literal=ELEMENTS[x].literal, meaning=ELEMENTS[x].meaning)
+                  for x in letters},
+        push=dict(force_n=force, start_s=start, duration_s=base.push.duration),
+        timings=robust_times, no_reflex_paper_protocol_limit_n=bare_paper,
+        no_reflex_robust_limit_n=bare_robust, rows=rows, simulations=sims,
+        wall_time=time.perf_counter() - wall0)
+
+
+COLUMNS = ["row", "faithful", "push_right_withstood", "push_right_recovered",
+           "push_left_withstood", "push_left_recovered", "acc_threshold",
+           "paper_protocol_limit_n", "paper_protocol_ratio", "robust_limit_n", "harms"]
+
+
+def write_outputs(result: dict, out: Path) -> dict:
+    """ablation.csv, ablation.json and ablation.png in ``out``; their paths."""
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {"csv": out / "ablation.csv", "json": out / "ablation.json",
+             "figure": out / "ablation.png"}
+    with open(paths["csv"], "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=COLUMNS)
+        w.writeheader()
+        for r in result["rows"]:
+            w.writerow({k: r[k] for k in COLUMNS})
+    paths["json"].write_text(json.dumps(result, indent=2) + "\n")
+    plot_ablation(result, paths["figure"])
+    return {k: str(v) for k, v in paths.items()}
+
+
+def plot_ablation(result: dict, path: Path) -> None:
+    """Bars of the two limits per row, the trot's own limits and the
+    paper's figures as lines."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+    rows = result["rows"]
+    names = [r["row"] for r in rows]
+    x = np.arange(len(rows))
+    fig, ax = plt.subplots(figsize=(max(6.0, 0.75 * len(rows) + 2.5), 4.2))
+    ax.bar(x - 0.2, [r["paper_protocol_limit_n"] for r in rows], 0.4,
+           label="push at t = 2.5 s (paper protocol)", color="tab:blue")
+    ax.bar(x + 0.2, [r["robust_limit_n"] for r in rows], 0.4,
+           label=f"every timing ({len(result['timings'])} over a gait cycle)",
+           color="tab:orange")
+    ax.axhline(result["no_reflex_paper_protocol_limit_n"], color="tab:blue", ls="--", lw=1,
+               label="no reflex, t = 2.5 s")
+    ax.axhline(result["no_reflex_robust_limit_n"], color="tab:orange", ls="--", lw=1,
+               label="no reflex, every timing")
+    ax.axhline(340.0, color="0.3", ls=":", lw=1, label="the paper: 340 N with its reflex")
+    for i, r in enumerate(rows):
+        mark = ("R" if r["push_right_withstood"] else "r") + ("L" if r["push_left_withstood"]
+                                                              else "l")
+        ax.text(i, 5, mark, ha="center", va="bottom", fontsize=8, color="white")
+    ax.set_xticks(x, names, rotation=30, ha="right")
+    ax.set_ylabel("largest push withstood (N, 0.2 s)")
+    f = result["push"]["force_n"]
+    ax.set_title(f"The paper's controller, element by element (R/L: {f:g} N from the "
+                 "right/left withstood; r/l: fell)", fontsize=10)
+    ax.legend(fontsize=7, loc="upper left", ncol=2)
+    ax.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
