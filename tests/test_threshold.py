@@ -1,0 +1,57 @@
+"""The trigger threshold measured on the trot (reflex.paper.threshold: auto)."""
+
+import numpy as np
+import pytest
+
+from runner_drake.config import Scenario, with_overrides
+from runner_drake.errors import ConfigError
+from runner_drake.simulate import simulate
+from runner_drake.threshold import trot_scenario, trot_threshold
+
+SHORT = {"reflex.strategy": "paper", "simulation.settle_time": 1.0,
+         "reflex.paper.threshold_window": 0.6}
+
+
+def test_the_auto_threshold_scales_the_settled_trots_peak():
+    base = with_overrides(Scenario(), **SHORT)
+    measured = trot_threshold(base)
+    # An independent run of the same trot: the largest |filtered lateral
+    # acceleration| after settle_time, times the paper's 2500 / 2000.
+    run = simulate(with_overrides(base, **{
+        "reflex.paper.threshold": "fixed", "reflex.acc_threshold": 1e9,
+        "simulation.sim_time": 1.6}))
+    t, acc = run.logs["lateral_acc_filtered"]
+    peak = np.max(np.abs(acc[0, t >= 1.0]))
+    assert measured.trot_peak == pytest.approx(peak, rel=1e-12)
+    assert measured.threshold == pytest.approx(1.25 * peak, rel=1e-12)
+    assert trot_threshold(base) is measured                  # measured once
+    assert trot_scenario(base).push.enabled is False
+
+
+def test_a_run_reports_the_threshold_it_used_and_is_not_armed_before_settling():
+    base = with_overrides(Scenario(), **{**SHORT, "simulation.sim_time": 1.6})
+    s = simulate(base).summary
+    assert s["acc_threshold"] == pytest.approx(trot_threshold(base).threshold)
+    # A threshold under the trot's own level fires at once, but not before
+    # the trigger is armed at settle_time.
+    low = with_overrides(base, **{"reflex.paper.threshold_scale": 1.0,
+                                  "simulation.settle_time": 1.0})
+    fired = simulate(with_overrides(low, **{"reflex.paper.threshold_window": 0.3})).summary
+    assert fired["reflex_on_time"] is None or fired["reflex_on_time"] >= 1.0
+    fixed = simulate(with_overrides(base, **{"reflex.paper.threshold": "fixed"})).summary
+    assert fixed["acc_threshold"] == 2.5
+
+
+def test_a_push_before_the_trot_settles_is_refused_with_the_auto_threshold():
+    with pytest.raises(ConfigError, match="push.start = 1 s is before simulation.settle_time"):
+        with_overrides(Scenario(), **{"reflex.strategy": "paper", "push.enabled": True,
+                                      "push.start": 1.0})
+    s = with_overrides(Scenario(), **{"reflex.strategy": "paper_literal",
+                                      "push.enabled": True, "push.start": 1.0})
+    assert s.reflex.trigger_rule == "paper" and not s.reflex.auto_threshold
+
+
+def test_paper_literal_refuses_paper_fields_it_cannot_use():
+    with pytest.raises(ConfigError, match="reflex.paper.stance cannot take effect"):
+        with_overrides(Scenario(), **{"reflex.strategy": "paper_literal",
+                                      "reflex.paper.stance": "sweep"})
