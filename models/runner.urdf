@@ -91,6 +91,10 @@
       <geometry><cylinder radius="0.022" length="0.21"/></geometry>
       <material name="runner_leg"><color rgba="0.6 0.6 0.65 1"/></material>
     </visual>
+    <collision name="lf_thigh_collision">
+      <origin xyz="-0.052500 0 -0.090933" rpy="0 -2.617994 0"/>
+      <geometry><cylinder radius="0.022" length="0.21"/></geometry>
+    </collision>
   </link>
   <joint name="lf_hip_joint" type="revolute">
     <parent link="lf_lm_link"/>
@@ -111,6 +115,10 @@
       <geometry><cylinder radius="0.015" length="0.21"/></geometry>
       <material name="runner_leg"><color rgba="0.6 0.6 0.65 1"/></material>
     </visual>
+    <collision name="lf_shank_collision">
+      <origin xyz="0.052500 0 -0.090933" rpy="0 2.617994 0"/>
+      <geometry><cylinder radius="0.015" length="0.21"/></geometry>
+    </collision>
   </link>
   <joint name="lf_knee_joint" type="revolute">
     <parent link="lf_thigh"/>
@@ -180,6 +188,10 @@
       <geometry><cylinder radius="0.022" length="0.21"/></geometry>
       <material name="runner_leg"><color rgba="0.6 0.6 0.65 1"/></material>
     </visual>
+    <collision name="rf_thigh_collision">
+      <origin xyz="-0.052500 0 -0.090933" rpy="0 -2.617994 0"/>
+      <geometry><cylinder radius="0.022" length="0.21"/></geometry>
+    </collision>
   </link>
   <joint name="rf_hip_joint" type="revolute">
     <parent link="rf_lm_link"/>
@@ -200,6 +212,10 @@
       <geometry><cylinder radius="0.015" length="0.21"/></geometry>
       <material name="runner_leg"><color rgba="0.6 0.6 0.65 1"/></material>
     </visual>
+    <collision name="rf_shank_collision">
+      <origin xyz="0.052500 0 -0.090933" rpy="0 2.617994 0"/>
+      <geometry><cylinder radius="0.015" length="0.21"/></geometry>
+    </collision>
   </link>
   <joint name="rf_knee_joint" type="revolute">
     <parent link="rf_thigh"/>
@@ -269,6 +285,10 @@
       <geometry><cylinder radius="0.022" length="0.21"/></geometry>
       <material name="runner_leg"><color rgba="0.6 0.6 0.65 1"/></material>
     </visual>
+    <collision name="rh_thigh_collision">
+      <origin xyz="0.052500 0 -0.090933" rpy="0 2.617994 0"/>
+      <geometry><cylinder radius="0.022" length="0.21"/></geometry>
+    </collision>
   </link>
   <joint name="rh_hip_joint" type="revolute">
     <parent link="rh_lm_link"/>
@@ -289,6 +309,10 @@
       <geometry><cylinder radius="0.015" length="0.21"/></geometry>
       <material name="runner_leg"><color rgba="0.6 0.6 0.65 1"/></material>
     </visual>
+    <collision name="rh_shank_collision">
+      <origin xyz="-0.052500 0 -0.090933" rpy="0 -2.617994 0"/>
+      <geometry><cylinder radius="0.015" length="0.21"/></geometry>
+    </collision>
   </link>
   <joint name="rh_knee_joint" type="revolute">
     <parent link="rh_thigh"/>
@@ -358,6 +382,10 @@
       <geometry><cylinder radius="0.022" length="0.21"/></geometry>
       <material name="runner_leg"><color rgba="0.6 0.6 0.65 1"/></material>
     </visual>
+    <collision name="lh_thigh_collision">
+      <origin xyz="0.052500 0 -0.090933" rpy="0 2.617994 0"/>
+      <geometry><cylinder radius="0.022" length="0.21"/></geometry>
+    </collision>
   </link>
   <joint name="lh_hip_joint" type="revolute">
     <parent link="lh_lm_link"/>
@@ -378,6 +406,10 @@
       <geometry><cylinder radius="0.015" length="0.21"/></geometry>
       <material name="runner_leg"><color rgba="0.6 0.6 0.65 1"/></material>
     </visual>
+    <collision name="lh_shank_collision">
+      <origin xyz="-0.052500 0 -0.090933" rpy="0 -2.617994 0"/>
+      <geometry><cylinder radius="0.015" length="0.21"/></geometry>
+    </collision>
   </link>
   <joint name="lh_knee_joint" type="revolute">
     <parent link="lh_thigh"/>
@@ -560,24 +592,41 @@
     </actuator>
   </transmission>
 
-  <drake:collision_filter_group name="runner_self">
+  <!-- Self-collision: a leg's links, and the torso, never collide with each other;
+       two different legs do (the paper's condition iii, "No interference occurs
+       between any two legs", is then something a run can violate: a crossing
+       step is a contact between two legs). robot.leg_collisions: false filters
+       leg-leg pairs out. -->
+  <drake:collision_filter_group name="lf_leg">
     <drake:member link="torso"/>
     <drake:member link="lf_lm_link"/>
     <drake:member link="lf_thigh"/>
     <drake:member link="lf_shank"/>
     <drake:member link="lf_foot"/>
+    <drake:ignored_collision_filter_group name="lf_leg"/>
+  </drake:collision_filter_group>
+  <drake:collision_filter_group name="rf_leg">
+    <drake:member link="torso"/>
     <drake:member link="rf_lm_link"/>
     <drake:member link="rf_thigh"/>
     <drake:member link="rf_shank"/>
     <drake:member link="rf_foot"/>
+    <drake:ignored_collision_filter_group name="rf_leg"/>
+  </drake:collision_filter_group>
+  <drake:collision_filter_group name="rh_leg">
+    <drake:member link="torso"/>
     <drake:member link="rh_lm_link"/>
     <drake:member link="rh_thigh"/>
     <drake:member link="rh_shank"/>
     <drake:member link="rh_foot"/>
+    <drake:ignored_collision_filter_group name="rh_leg"/>
+  </drake:collision_filter_group>
+  <drake:collision_filter_group name="lh_leg">
+    <drake:member link="torso"/>
     <drake:member link="lh_lm_link"/>
     <drake:member link="lh_thigh"/>
     <drake:member link="lh_shank"/>
     <drake:member link="lh_foot"/>
-    <drake:ignored_collision_filter_group name="runner_self"/>
+    <drake:ignored_collision_filter_group name="lh_leg"/>
   </drake:collision_filter_group>
 </robot>

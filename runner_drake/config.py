@@ -183,6 +183,11 @@ class GaitConfig(_Section):
 class RobotConfig(_Section):
     """The robot model file."""
     urdf: str = _param("", doc="robot model (URDF); empty means models/runner.urdf")
+    leg_collisions: bool = _param(True, doc=(
+        "two legs collide (the URDF's thigh, shank and foot geometry; the "
+        "paper's condition iii, Section II-B: 'No interference occurs between "
+        "any two legs', so a crossing step is a contact a run shows); false "
+        "lets legs pass through each other"))
     foot_mesh_resolution: float = _param(0.0, lo=0.0, hi=0.2, doc=(
         "override of the foot's drake:mesh_resolution_hint (m); 0 keeps the "
         "URDF's value"))
@@ -267,15 +272,17 @@ class PaperConfig(_Section):
     alone give (``paper_literal`` uses all of those; docs/PAPER.md).
     """
     release: str = _param("zero_crossing", choices=("zero_crossing", "relax"), doc=(
-        "how stepping ends. 'zero_crossing' (Section IV-B: 'the amplitude of "
-        "the LM joint changes only when the joint passes through zero'): each "
+        "how stepping ends. 'zero_crossing' (Section IV-B: 'the calculation of "
+        "the knee and hip joint amplitude is executed when the joint rotative "
+        "angle is 0, likewise, the alteration of step length ... should be "
+        "executed under the same condition'): each "
         "leg's LM amplitude returns to 0 at its next zero crossing and the LM "
         "oscillators run until every amplitude is 0, then rest; 'relax': the "
         "LM oscillators relax to rest at cpg.lm_rest_rate as soon as the "
         "reflex ends"))
     threshold: str = _param("auto", choices=("auto", "fixed"), doc=(
-        "the trigger threshold. 'auto' (Section V-C: normal walking stays "
-        "within 2000 mm/s^2 and the threshold is set above it, at 2500): the "
+        "the trigger threshold. 'auto' (Section V-C: 'the acceleration is kept "
+        "within 2000mm/s^2, so the threshold is set as 2500mm/s^2'): the "
         "settled trot's largest filtered lateral acceleration times "
         "threshold_scale, measured by a trot of the same scenario without a "
         "push; the trigger is armed from simulation.settle_time. 'fixed': "
@@ -287,16 +294,19 @@ class PaperConfig(_Section):
         "how long the 'auto' threshold's trot is watched after "
         "simulation.settle_time (s): four gait cycles"))
     stance: str = _param("hold", choices=("hold", "sweep"), doc=(
-        "what a loaded leg does with the LM signal. 'hold' (Section IV: "
-        "'prevent the legs in stance from receiving the laterally moving "
-        "signal'): a stance leg keeps the lateral position it landed with, a "
+        "what a loaded leg does with the LM signal. 'hold' (Section II-B: 'the "
+        "swing phase of lateral trot must be consistent with that of the "
+        "longitudinal trot to prevent the legs in stance swing from receiving "
+        "the laterally moving signal'): a stance leg keeps the lateral position it landed with, a "
         "swing leg moves from where it lifted off to its planned foothold "
         "along its LM oscillator's half wave; 'sweep': every leg follows "
         "A x of its LM oscillator, so the loaded legs sweep back at ground level"))
     lead_screw_gain: float = _param(10.0, lo=1.0, hi=20.0, doc=(
         "the LM drive's stiffness over the trot's compliant in-plant PD "
-        "(Section II: a DC motor drives the slide through a lead screw, which "
-        "loads cannot back-drive); 1 is the compliant PD"))
+        "(Section II-A: 'The screw 2 transforms the rotational motion of the "
+        "motor 1 into the linear motion of the sliding table 3'; a lead screw "
+        "is read as not back-drivable, the factor itself is this package's "
+        "choice); 1 is the compliant PD"))
 
 
 #: The literal rule: the PaperConfig values ``paper_literal`` runs with.

@@ -158,3 +158,26 @@ def test_a_joint_naming_an_unknown_link_is_an_error(tmp_path):
 def test_a_push_on_an_unknown_link_is_an_error():
     with pytest.raises(ConfigError, match="push.body = 'tail'"):
         with_overrides(Scenario(), **{"push.body": "tail"})
+
+
+def test_two_legs_collide_and_a_leg_never_with_itself_or_the_torso():
+    """Condition iii of the paper ("No interference occurs between any two
+    legs") is a contact a run can show: every pair of geometries of two
+    different legs is a collision candidate, no pair within a leg or with
+    the torso is; robot.leg_collisions: false removes the leg pairs and keeps
+    the ground's."""
+    from runner_drake.config import with_overrides
+    counts = {}
+    for on in (True, False):
+        builder = DiagramBuilder()
+        plant, sg, model, geo, index = make_runner(
+            builder, with_overrides(Scenario(), **{"robot.leg_collisions": on}))
+        inspector = sg.model_inspector()
+        pairs = [tuple(inspector.GetName(g).split("::")[-1] for g in pair)
+                 for pair in inspector.GetCollisionCandidates()]
+        robot = [p for p in pairs if "ground_collision" not in p]
+        for a, b in robot:
+            assert a[:2] != b[:2] and "torso_collision" not in (a, b)
+        counts[on] = (len(robot), len(pairs) - len(robot))
+    # 4 legs x (thigh, shank, foot): 66 pairs less 4 x 3 within a leg.
+    assert counts[True] == (54, 13) and counts[False] == (0, 13)

@@ -67,7 +67,18 @@ def add_runner(builder, scenario=None):
         _set_foot_mesh_resolution(plant, scene_graph, model,
                                   scenario.robot.foot_mesh_resolution)
     plant.Finalize()
+    if not scenario.robot.leg_collisions:
+        _exclude_self_collisions(plant, scene_graph, model)
     return plant, scene_graph, model
+
+
+def _exclude_self_collisions(plant, scene_graph, model) -> None:
+    """No contact between any two of the robot's own geometries (the legs
+    pass through each other); contact with the ground is unchanged."""
+    from pydrake.geometry import CollisionFilterDeclaration
+    bodies = [plant.get_body(i) for i in plant.GetBodyIndices(model)]
+    scene_graph.collision_filter_manager().Apply(
+        CollisionFilterDeclaration().ExcludeWithin(plant.CollectRegisteredGeometries(bodies)))
 
 
 def check_model(plant, model, path) -> None:

@@ -14,8 +14,8 @@ from .base import PLAN_OFFSET, PLAN_STEP, PLAN_STEPS, PLANNER_LAYOUT as L, StepP
 
 
 class PaperPlanner(StepPlanner):
-    """Section IV-B: "the amplitude of the LM joint changes only when the
-    joint passes through zero", so a new amplitude is continuous.
+    """Section IV-B: the alteration of the step length "should be executed"
+    when "the joint rotative angle is 0", so a new amplitude is continuous.
 
     At each zero crossing of a leg's LM oscillator, while the reflex is
     active, the planner
@@ -38,8 +38,9 @@ class PaperPlanner(StepPlanner):
     * ``sweep`` (the literal rule): every leg's LM joint follows A x_lm of
       its oscillator, so the swing pair steps toward the push in phase with
       the trot and the loaded pair sweeps back at ground level.
-    * ``hold`` ("prevent the legs in stance from receiving the laterally
-      moving signal"): a loaded leg keeps the lateral foot offset f_0 it
+    * ``hold`` (Section II-B: the lateral swing phase follows the
+      longitudinal one "to prevent the legs in stance swing from receiving
+      the laterally moving signal"): a loaded leg keeps the lateral foot offset f_0 it
       landed with; a swing leg moves from f_0 to A along its oscillator's
       half wave, f = f_0 + (A - f_0) (p - p_0) / (1 - p_0) with the swing
       progress p = (1 + x_lm / sqrt(mu0)) / 2 and p_0 its value when the
