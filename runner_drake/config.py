@@ -301,6 +301,14 @@ class PaperConfig(_Section):
         "swing leg moves from where it lifted off to its planned foothold "
         "along its LM oscillator's half wave; 'sweep': every leg follows "
         "A x of its LM oscillator, so the loaded legs sweep back at ground level"))
+    foothold: str = _param("diagonal", choices=("diagonal", "lateral"), doc=(
+        "the pendulum of Eqs. 16-19. 'diagonal' (Section IV-B: 'the swinging "
+        "plane is perpendicular to line fixed by the supporting legs' and 'With "
+        "coordinate transformation, we can obtain the foothold in x "
+        "direction'): the CoG, its velocity and the ZMP are taken along the "
+        "horizontal normal of the stance diagonal, the capture offset found "
+        "there is turned into a lateral step by dividing by the normal's "
+        "lateral component; 'lateral': the pendulum on the lateral axis"))
     lead_screw_gain: float = _param(10.0, lo=1.0, hi=20.0, doc=(
         "the LM drive's stiffness over the trot's compliant in-plant PD "
         "(Section II-A: 'The screw 2 transforms the rotational motion of the "
@@ -310,7 +318,8 @@ class PaperConfig(_Section):
 
 
 #: The literal rule: the PaperConfig values ``paper_literal`` runs with.
-PAPER_LITERAL = dict(release="relax", threshold="fixed", stance="sweep", lead_screw_gain=1.0)
+PAPER_LITERAL = dict(release="relax", threshold="fixed", stance="sweep", foothold="lateral",
+                     lead_screw_gain=1.0)
 
 
 @dataclass

@@ -19,11 +19,11 @@ def test_the_rows_run_from_the_literal_rule_to_all_but_each():
 
 def test_the_literal_row_is_paper_literal_and_all_is_the_paper_strategy():
     base = Scenario()
-    literal = row_scenario(base, set(), "abcde")
-    full = row_scenario(base, set("abcde"), "abcde")
+    literal = row_scenario(base, set(), "abcdef")
+    full = row_scenario(base, set("abcdef"), "abcdef")
     assert full == with_overrides(base, **{"reflex.strategy": "paper"})
     assert literal.push.point == "body_com"
-    for x in "abcd":
+    for x in "abcdf":
         field = ELEMENTS[x].field.split(".")[-1]
         assert getattr(literal.reflex.paper_rules, field) == ELEMENTS[x].literal
     # The same run: the paper strategy with every element literal, and

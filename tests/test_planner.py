@@ -30,10 +30,16 @@ def planner(geometry, strategy, **fields):
     return block, Stepper(block)
 
 
-def inputs(active, direction, x, y, com=0.0, vel=0.0, zmp=0.0, feet=(0.15, -0.15, -0.15, 0.15)):
+def inputs(active, direction, x, y, com=0.0, vel=0.0, zmp=0.0, feet=(0.15, -0.15, -0.15, 0.15),
+           forward_velocity=0.0):
+    """Planner inputs; the world signals (Drake: x forward, y left) agree
+    with the lateral ones (paper lateral = -y), the feet 0.24 m fore and aft."""
+    fore = (0.24, 0.24, -0.24, -0.24)
     return dict(reflex_state=[active, direction, 0.0, np.nan], cpg_x=x, cpg_y=y,
                 com_lateral=com, com_lateral_velocity=vel, zmp_lateral=zmp,
-                feet_lateral=feet)
+                feet_lateral=feet, com=[0.0, -com, 0.35],
+                com_velocity=[forward_velocity, -vel, 0.0], zmp_forward=0.0,
+                feet_position=np.ravel([[f, -l, 0.02] for f, l in zip(fore, feet)]))
 
 
 def test_paper_strategy_steps_by_the_capture_point_at_zero_crossings(geometry):
@@ -246,3 +252,30 @@ def test_crouch_rule_by_hand():
     assert crouch_step(0.099, True, cfg, 0.002) == pytest.approx(0.1)       # no overshoot
     assert crouch_step(0.1, False, cfg, 0.002) == pytest.approx(0.1 - 0.0004)
     assert crouch_step(1e-13, False, cfg, 0.002) == 0.0
+
+
+def test_paper_diagonal_pendulum_is_the_lateral_one_turned_into_the_stance_diagonal(
+        geometry):
+    """With the CoG and ZMP on the stance diagonal and a purely lateral
+    velocity, the diagonal pendulum plans the lateral rule's step (the
+    normal's lateral component cancels); a forward velocity adds its
+    component along the normal, scaled the same way."""
+    before = [-0.01, 0.01, -0.01, 0.01, -0.01, 0.01, -0.01, 0.01]
+    after = [0.01, -0.01, 0.01, -0.01, 0.01, -0.01, 0.01, -0.01]
+    y = [-1, 1, -1, 1, -1, 1, -1, 1]          # legs 2, 4 (RF, LH) in stance
+    feet = (0.15, -0.15, -0.15, 0.15)
+    steps = {}
+    for rule, vf in (("lateral", 0.0), ("diagonal", 0.0), ("diagonal", 0.3)):
+        p, run = planner(geometry, "paper", paper__foothold=rule)
+        run.step(0.0, **inputs(1.0, 1.0, before, y, vel=0.2, feet=feet, forward_velocity=vf))
+        run.step(0.001, **inputs(1.0, 1.0, after, y, vel=0.2, feet=feet, forward_velocity=vf))
+        steps[(rule, vf)] = run.memory[p.layout.lm_step].copy()
+    np.testing.assert_allclose(steps[("diagonal", 0.0)], steps[("lateral", 0.0)], rtol=1e-12)
+    # RF (0.24, -0.15 lateral) to LH (-0.24, 0.15): u = (0.30, -0.48) / |.| in
+    # (lateral, forward), n = (0.48, 0.30) / |.|: a forward velocity v_f adds
+    # v_f n_f / n_l = 0.625 v_f to the lateral velocity the step is planned with.
+    q = p.q
+    for i in range(4):
+        t_left = (-math.atan2(y[i], after[i]) / (math.pi / 0.3) if y[i] < 0 else 0.15)
+        expected = (0.2 + 0.625 * 0.3) * math.cosh(q * t_left) / q
+        assert steps[("diagonal", 0.3)][i] == pytest.approx(min(expected, p.reach[i]), rel=1e-9)

@@ -43,9 +43,9 @@ DIAGRAM = [
 ABLATION = [
     ("--out", dict(metavar="DIR", default="ablation", help=(
         "output directory (ablation.csv, ablation.json, ablation.png); default ./ablation"))),
-    ("--elements", dict(default="abcde", metavar="LETTERS", help=(
-        "the elements to switch (default abcde: a release, b threshold, c stance, "
-        "d lead screw, e push point)"))),
+    ("--elements", dict(default="abcdef", metavar="LETTERS", help=(
+        "the elements to switch (default abcdef: a release, b threshold, c stance, "
+        "d lead screw, e push point, f foothold)"))),
     ("--force", dict(type=opt._non_negative_float, default=220.0, metavar="N",
                      help="the push each row takes from both sides (N; default 220)")),
     ("--timings", dict(type=opt._positive_int, default=6, metavar="N", help=(

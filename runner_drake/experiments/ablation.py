@@ -54,6 +54,8 @@ ELEMENTS = {e.letter: e for e in (
     Element("d", "reflex.paper.lead_screw_gain", _paper("lead_screw_gain"),
             PAPER_LITERAL["lead_screw_gain"], "lead-screw LM drive"),
     Element("e", "push.point", PushConfig().point, "body_com", "push at the CoG"),
+    Element("f", "reflex.paper.foothold", _paper("foothold"), PAPER_LITERAL["foothold"],
+            "pendulum across the stance diagonal"),
 )}
 
 
@@ -79,7 +81,7 @@ def row_scenario(base: Scenario, faithful: set, letters: str) -> Scenario:
     return with_overrides(base, **over)
 
 
-def run_ablation(base: Scenario, *, letters: str = "abcde", force: float = 220.0,
+def run_ablation(base: Scenario, *, letters: str = "abcdef", force: float = 220.0,
                  start: float = 2.5, timings: int = 6, max_force: float = 600.0,
                  jobs: int = 1, scheduler: str | None = None, progress=None) -> dict:
     """The ablation table (the module docstring) and the trot's own limits."""

@@ -68,7 +68,7 @@ from ..config import Scenario, common_step
 from ..core.block import ALL, UNCHANGED, Inputs
 from ..core.blocks import controller_period, lateral_filter, reflex_blocks, trot_blocks
 from ..core.layout import Layout
-from ..frames import LATERAL_AXIS, LEGS
+from ..frames import FORWARD_AXIS, LATERAL_AXIS, LEGS
 from .sensing import foot_positions, imu_signals, lm_state_rows
 from .zmp import ZmpEstimator, centre_of_pressure
 
@@ -83,7 +83,8 @@ def memory_name(block: str) -> str:
 #: Signals computed in Python from the plant's outputs when read (logs).
 PLANT_SIGNALS = {"lateral_acc": 1, "rpy": 3, "roll_acc": 1, "com": 3,
                  "com_velocity": 3, "com_lateral": 1, "com_lateral_velocity": 1}
-REFLEX_PLANT_SIGNALS = {"zmp_lateral": 1, "cop_lateral": 1, "feet_lateral": 4}
+REFLEX_PLANT_SIGNALS = {"zmp_lateral": 1, "zmp_forward": 1, "cop_lateral": 1,
+                        "feet_lateral": 4}
 #: State parts the diagram does not export.
 INTERNAL = {"cpg_derivative", "lm_enable", "lm_keep_running", "step_direction", "lm_gain"}
 
@@ -347,6 +348,11 @@ class _Signals:
         c = self._c
         accs = c.body_acc_port.Eval(self._context)
         return np.array([c.zmp.lateral_zmp(self._plant_context(), accs)])
+
+    def _zmp_forward(self):
+        c = self._c
+        accs = c.body_acc_port.Eval(self._context)
+        return np.array([c.zmp.lateral_zmp(self._plant_context(), accs, FORWARD_AXIS)])
 
     def _cop_lateral(self):
         c = self._c

@@ -1,4 +1,5 @@
-"""ZmpEstimator: the lateral ZMP of Eq. 15 and the measured centre of pressure."""
+"""ZmpEstimator: the ZMP of Eq. 15 (lateral and forward) and the measured
+centre of pressure."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ from pydrake.multibody.math import SpatialAcceleration
 from pydrake.multibody.plant import ContactResults
 from pydrake.systems.framework import LeafSystem
 
-from ..frames import GRAVITY, LATERAL_AXIS
+from ..frames import FORWARD_AXIS, GRAVITY, LATERAL_AXIS
 
 
 def zmp_lateral(masses, positions, accelerations, g=GRAVITY):
@@ -61,6 +62,8 @@ class ZmpEstimator(LeafSystem):
     Outputs:
         zmp_lateral (1, m): Eq. 15 from each body's CoM position and
             acceleration.
+        zmp_forward (1, m): the same along the forward axis (world; the
+            paper's y), for the pendulum plane of reflex.paper.foothold.
         cop_lateral (1, m): centre of pressure of the foot contact forces
             (NaN in flight).
     """
@@ -85,6 +88,11 @@ class ZmpEstimator(LeafSystem):
                 self.input_port_ticket(self.state_port.get_index()),
                 self.input_port_ticket(self.acc_port.get_index())})
         self.DeclareVectorOutputPort(
+            "zmp_forward", 1, self._calc_zmp_forward,
+            prerequisites_of_calc={
+                self.input_port_ticket(self.state_port.get_index()),
+                self.input_port_ticket(self.acc_port.get_index())})
+        self.DeclareVectorOutputPort(
             "cop_lateral", 1, self._calc_cop,
             prerequisites_of_calc={
                 self.input_port_ticket(self.contact_port.get_index())})
@@ -103,16 +111,22 @@ class ZmpEstimator(LeafSystem):
             a[k] = accs[int(body.index())].Shift(r, w).translational()
         return p, a
 
-    def lateral_zmp(self, plant_context, accs) -> float:
-        """Eq. 15 (m, lateral) for the state in ``plant_context``."""
+    def lateral_zmp(self, plant_context, accs, axis=LATERAL_AXIS) -> float:
+        """Eq. 15 (m) along the horizontal ``axis`` (default lateral) for the
+        state in ``plant_context``."""
         p, a = self.body_com_kinematics(plant_context, accs)
         return zmp_lateral(
-            self.masses, np.column_stack([p @ LATERAL_AXIS, p[:, 2]]),
-            np.column_stack([a @ LATERAL_AXIS, a[:, 2]]))
+            self.masses, np.column_stack([p @ axis, p[:, 2]]),
+            np.column_stack([a @ axis, a[:, 2]]))
 
     def _calc_zmp(self, context, output):
         self.plant.SetPositionsAndVelocities(self._ctx, self.state_port.Eval(context))
         output.SetAtIndex(0, self.lateral_zmp(self._ctx, self.acc_port.Eval(context)))
+
+    def _calc_zmp_forward(self, context, output):
+        self.plant.SetPositionsAndVelocities(self._ctx, self.state_port.Eval(context))
+        output.SetAtIndex(0, self.lateral_zmp(self._ctx, self.acc_port.Eval(context),
+                                              FORWARD_AXIS))
 
     def _calc_cop(self, context, output):
         output.SetAtIndex(0, centre_of_pressure(self.contact_port.Eval(context))[0])

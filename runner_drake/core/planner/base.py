@@ -82,6 +82,9 @@ class StepPlanner(Block):
         reflex_state (4): the trigger's [active, direction, t_on, t_off].
         cpg_x (8), cpg_y (8): the oscillators' outputs.
         feet_lateral (4, m): the feet's lateral positions.
+        com (3, m), com_velocity (3, m/s), zmp_forward (1, m), feet_position
+            (12, m): world CoM, its velocity, the forward ZMP and the feet
+            (the paper strategy's diagonal pendulum only).
 
     Memory: PLANNER_LAYOUT.
 
@@ -101,7 +104,8 @@ class StepPlanner(Block):
     name = "lateral_step_planner"
     strategy = ""
     inputs = {"com_lateral": 1, "com_lateral_velocity": 1, "zmp_lateral": 1,
-              "reflex_state": 4, "cpg_x": 8, "cpg_y": 8, "feet_lateral": 4}
+              "reflex_state": 4, "cpg_x": 8, "cpg_y": 8, "feet_lateral": 4,
+              "com": 3, "com_velocity": 3, "zmp_forward": 1, "feet_position": 12}
     layout = PLANNER_LAYOUT
     #: Idle with nothing to undo, the whole memory stays as it is (the
     #: improved strategies keep no zero-crossing memory while idle).

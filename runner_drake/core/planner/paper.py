@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 
+from ...frames import FORWARD_AXIS, LATERAL_AXIS
 from ..lipm import capture_point, lipm_propagate
 from ..block import Output
 from .base import PLAN_OFFSET, PLAN_STEP, PLAN_STEPS, PLANNER_LAYOUT as L, StepPlanner
@@ -32,6 +33,13 @@ class PaperPlanner(StepPlanner):
        foot reach (Eq. 1 of the slide travel), and converts it to the slide
        amplitude x_L = A / ratio (5.5 fore, 6.08 hind). A push larger than
        one step can catch is caught over several steps.
+
+    The pendulum (``reflex.paper.foothold``): ``lateral`` (the literal
+    rule) takes x_g, xd_g and x_ZMP on the lateral axis; ``diagonal`` takes
+    them along the horizontal normal of the stance diagonal, the plane the
+    paper's pendulum swings in, and divides the capture offset by the
+    normal's lateral component, the "coordinate transformation" to the
+    lateral foothold (pendulum_state).
 
     How the legs take the step (``reflex.paper.stance``):
 
@@ -80,19 +88,55 @@ class PaperPlanner(StepPlanner):
         return 0.0
 
     def step_for(self, com: float, vel: float, zmp: float, t_left: float,
-                 direction: float, reach: float) -> tuple:
-        """The capture step (m, signed, limited) and the unlimited offset (m)."""
+                 direction: float, reach: float, gain: float = 1.0) -> tuple:
+        """The capture step (m, signed, limited) and the unlimited offset (m)
+        of the pendulum state; ``gain`` turns it into a lateral step."""
         x_td, xd_td = lipm_propagate(com, vel, zmp, t_left, self.q)
-        offset = capture_point(x_td, xd_td, self.q) - x_td
+        offset = (capture_point(x_td, xd_td, self.q) - x_td) * gain
         step = direction * min(max(direction * offset, 0.0), reach)
         return step, offset
+
+    def pendulum_state(self, inputs, y) -> tuple:
+        """(CoG, CoG velocity, ZMP, lateral gain) of the pendulum the step
+        is planned with. ``lateral`` reads them on the lateral axis (gain 1).
+        ``diagonal`` reads them along the horizontal unit normal n of the
+        stance diagonal (the line through the two stance feet, legs 1-3 or
+        2-4 by the hip oscillators' y > 0), oriented to the robot's right,
+        measured from the line; the gain 1 / (n . lateral) turns an offset
+        along n into the lateral step that moves a foot by it along n. With
+        no diagonal in stance (both pairs or none) it falls back to lateral.
+        """
+        lateral = (float(inputs.get("com_lateral")[0]),
+                   float(inputs.get("com_lateral_velocity")[0]),
+                   float(inputs.get("zmp_lateral")[0]), 1.0)
+        if self.rules.foothold != "diagonal":
+            return lateral
+        stance = y[:4] > 0.0
+        if stance[0] and stance[2] and not (stance[1] or stance[3]):
+            a, b = 0, 2
+        elif stance[1] and stance[3] and not (stance[0] or stance[2]):
+            a, b = 1, 3
+        else:
+            return lateral
+        feet = inputs.get("feet_position").reshape(4, 3)
+        # Horizontal plane in (lateral, forward) coordinates.
+        def horizontal(v3):
+            return np.array([LATERAL_AXIS @ v3, FORWARD_AXIS @ v3])
+        pa, pb = horizontal(feet[a]), horizontal(feet[b])
+        u = (pb - pa) / np.linalg.norm(pb - pa)
+        n = np.array([u[1], -u[0]])
+        if n[0] < 0.0:
+            n = -n
+        com, vel = horizontal(inputs.get("com")), horizontal(inputs.get("com_velocity"))
+        zmp = np.array([float(inputs.get("zmp_lateral")[0]),
+                        float(inputs.get("zmp_forward")[0])])
+        return (float(n @ (com - pa)), float(n @ vel), float(n @ (zmp - pa)),
+                1.0 / max(n[0], 1e-3))
 
     def plan(self, s, inputs, active, direction, x, y) -> None:
         crossed = np.where(np.sign(x[4:]) != np.sign(s[L.prev_lm_x]))[0]
         if len(crossed) and active:
-            com = float(inputs.get("com_lateral")[0])
-            vel = float(inputs.get("com_lateral_velocity")[0])
-            zmp = float(inputs.get("zmp_lateral")[0])
+            com, vel, zmp, gain = self.pendulum_state(inputs, y)
         steps = {}
         for i in crossed:
             if not active:
@@ -101,7 +145,8 @@ class PaperPlanner(StepPlanner):
             t_left = self.swing_time_left(x[i], y[i])
             if t_left <= 0.0:
                 t_left = self.swing_time / 2.0
-            step, offset = self.step_for(com, vel, zmp, t_left, direction, self.reach[i])
+            step, offset = self.step_for(com, vel, zmp, t_left, direction, self.reach[i],
+                                         gain)
             steps[i] = step
             s[PLAN_OFFSET], s[PLAN_STEP] = offset, step
             s[PLAN_STEPS] += 1.0 if t_left < self.swing_time else 0.0
