@@ -3,7 +3,8 @@
 Each figure is a PNG with labelled axes and units, named after the paper's
 figure number. The simulations: the Hopf network alone (Figs. 5, 7), the
 normal trot (Fig. 17), the push with and without the reflex (Figs. 9,
-19-23) and a push of each of the 11 magnitudes of Fig. 24. ``quick`` shortens
+19-23) and a push of each of the 11 magnitudes of Fig. 24, with the paper's
+controller and without a reflex (Fig. 24 and its outcomes). ``quick`` shortens
 every run (the push at 1 s, 3 magnitudes) for tests.
 """
 
@@ -27,7 +28,13 @@ FIGURES = {
     "fig21": "fig21_roll_with_without_reflex.png",
     "fig23": "fig23_pitch_with_without_reflex.png",
     "fig24": "fig24_roll_magnitudes.png",
+    "fig24_outcomes": "fig24_outcomes.png",
 }
+
+#: The paper's Fig. 24 claim (Section V-C): the bare trot withstands up to
+#: 160 N; with the reflex every magnitude 50-340 N recovers.
+PAPER_NO_REFLEX_LIMIT = 160.0
+PAPER_REFLEX_LIMIT = 340.0
 
 LEG_NAMES = {"lf": "1 LF", "rf": "2 RF", "rh": "3 RH", "lh": "4 LH"}
 #: In a trot the diagonals 1-3 and 2-4 move together: legs 3 and 4 dashed so
@@ -50,14 +57,17 @@ class FigureRuns:
     trot: tuple
     reflex: tuple
     no_reflex: tuple
-    magnitudes: list          # [(force, summary, logs)]
+    magnitudes: list          # [(force, summary, logs)]: the paper strategy
     push: object              # PushConfig of the push experiment
+    bare_magnitudes: list = None   # [(force, summary)]: the same pushes, no reflex
     quick: bool = False       # short runs (figures --quick): marked on each figure
 
 
 def figure_scenarios(base: Scenario, *, force: float = 220.0, quick: bool = False):
     """(trot, reflex push, no-reflex push, [magnitude pushes], magnitudes)."""
     full = {"simulation.log_signals": "all"}
+    if quick:     # the push at 1 s: the paper's threshold measured on a short trot
+        full.update({"simulation.settle_time": 0.5, "reflex.paper.threshold_window": 0.5})
     start, sim = (1.0, 3.0) if quick else (2.5, 8.0)
     trot = with_overrides(base, **{**full, "simulation.sim_time": 3.0 if quick else 8.0,
                                    "push.enabled": False})
@@ -66,9 +76,12 @@ def figure_scenarios(base: Scenario, *, force: float = 220.0, quick: bool = Fals
                                    "reflex.enabled": True})
     no_reflex = with_overrides(push, **{"reflex.enabled": False})
     forces = [50.0, 195.0, 340.0] if quick else list(base.sweep.forces)
-    mags = [with_overrides(push, **{"push.magnitude": f, "simulation.log_signals": "cheap"})
+    # Fig. 24 as the paper ran it: its own controller, and the bare trot.
+    mags = [with_overrides(push, **{"push.magnitude": f, "simulation.log_signals": "cheap",
+                                    "reflex.strategy": "paper"})
             for f in forces]
-    return trot, push, no_reflex, mags, forces
+    bare = [with_overrides(m, **{"reflex.enabled": False}) for m in mags]
+    return trot, push, no_reflex, mags + bare, forces
 
 
 def run_figure_simulations(base: Scenario, *, force: float = 220.0, quick: bool = False,
@@ -77,8 +90,10 @@ def run_figure_simulations(base: Scenario, *, force: float = 220.0, quick: bool 
     trot, push, no_reflex, mags, forces = figure_scenarios(base, force=force, quick=quick)
     results = run_many([trot, push, no_reflex, *mags], jobs=jobs, progress=progress,
                        worker=summary_and_logs_of)
+    n = len(forces)
     return FigureRuns(trot=results[0], reflex=results[1], no_reflex=results[2],
-                      magnitudes=[(f, *r) for f, r in zip(forces, results[3:])],
+                      magnitudes=[(f, *r) for f, r in zip(forces, results[3:3 + n])],
+                      bare_magnitudes=[(f, r[0]) for f, r in zip(forces, results[3 + n:])],
                       push=push.push, quick=quick)
 
 
@@ -273,9 +288,54 @@ def fig24(out: Path, runs: FigureRuns) -> Path:
     ax.set_ylim(-70, 70)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("roll (deg)")
-    ax.set_title("Fig. 24: roll for each push magnitude, with the reflex")
+    ax.set_title("Fig. 24: roll for each push magnitude, the paper's controller")
     ax.legend(ncol=4, fontsize=7, loc="upper left")
     return _save(fig, out, "fig24", runs.quick)
+
+
+def _outcome(summary) -> str:
+    if summary.get("fell") is not False or summary.get("diverged"):
+        return "fell"
+    return "recovered" if summary.get("recovered") else "upright"
+
+
+def fig24_outcomes(out: Path, runs: FigureRuns) -> Path:
+    """Per magnitude of Fig. 24: recovered, upright but not recovered, or
+    fell, for the bare trot and the paper's controller, each beside the
+    paper's claim."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(8.5, 3.4))
+    forces = [f for f, _ in runs.bare_magnitudes]
+    rows = [
+        ("the paper: no reflex", {f: "recovered" if f <= PAPER_NO_REFLEX_LIMIT else "fell"
+                                  for f in forces}),
+        ("this model: no reflex", {f: _outcome(s) for f, s in runs.bare_magnitudes}),
+        ("the paper: its reflex", {f: "recovered" if f <= PAPER_REFLEX_LIMIT else "fell"
+                                   for f in forces}),
+        ("this model: paper strategy", {f: _outcome(s) for f, s, _ in runs.magnitudes}),
+    ]
+    style = {"recovered": dict(marker="o", color="tab:green", label="recovered"),
+             "upright": dict(marker="o", mfc="none", color="tab:olive",
+                             label="upright, not yet recovered"),
+             "fell": dict(marker="x", color="tab:red", label="fell")}
+    seen = set()
+    for k, (name, outcome) in enumerate(rows):
+        y = len(rows) - 1 - k
+        for f in forces:
+            kind = outcome[f]
+            st = dict(style[kind])
+            label = st.pop("label")
+            label = label if kind not in seen else None
+            seen.add(kind)
+            ax.plot([f], [y], ls="none", ms=9, mew=2, label=label, **st)
+    ax.set_yticks(range(len(rows)), [name for name, _ in reversed(rows)])
+    ax.set_xticks(forces, [f"{f:g}" for f in forces], fontsize=8)
+    ax.set_xlabel(f"push magnitude (N, {runs.push.duration:g} s from t = "
+                  f"{runs.push.start:g} s)")
+    ax.set_ylim(-0.6, len(rows) - 0.4)
+    ax.set_title("Fig. 24's pushes: the paper's claim and this model")
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.28), ncol=3)
+    return _save(fig, out, "fig24_outcomes", runs.quick)
 
 
 def make_figures(base: Scenario, out: str | Path, *, force: float = 220.0,
@@ -296,8 +356,11 @@ def make_figures(base: Scenario, out: str | Path, *, force: float = 220.0,
         "fig21": _attitude(out, runs, 0, "fig21", "Fig. 21: roll, with and without the reflex"),
         "fig23": _attitude(out, runs, 1, "fig23", "Fig. 23: pitch, with and without the reflex"),
         "fig24": fig24(out, runs),
+        "fig24_outcomes": fig24_outcomes(out, runs),
     }
     summaries = dict(reflex=runs.reflex[0], no_reflex=runs.no_reflex[0],
-                     magnitudes={f"{f:g}": s.get("fell") for f, s, _ in runs.magnitudes})
+                     magnitudes={f"{f:g}": _outcome(s) for f, s, _ in runs.magnitudes},
+                     no_reflex_magnitudes={f"{f:g}": _outcome(s)
+                                           for f, s in runs.bare_magnitudes})
     return dict(figures={k: str(v) for k, v in paths.items()}, summaries=summaries,
                 force=force, quick=quick)

@@ -130,6 +130,12 @@ def summarize(built, logs, *, wall_time, end_time, fall, diverged) -> dict:
         summary.update(push_force=p.magnitude, push_start=p.start,
                        push_duration=p.duration, push_direction_deg=p.direction_deg,
                        push_impulse=p.magnitude * p.duration)
+        # How far the push carried the robot sideways: a push at the CoG
+        # above the feet's friction (mu m g) slides the robot rather than
+        # tipping it, so a large push can be withstood by sliding.
+        lateral = -x[iq + 5]                   # torso origin, positive right
+        k0 = min(np.searchsorted(t, p.start), len(t) - 1)
+        summary["lateral_travel_m"] = float(lateral[-1] - lateral[k0])
         summary["steady_roll_deg"] = summary["roll_deg"]
         summary["steady_pitch_deg"] = summary["pitch_deg"]
         summary.update(reflex_summary(built, logs, summary))

@@ -25,7 +25,7 @@ def test_figures_quick_writes_every_paper_figure(tmp_path):
         assert path.is_file(), key
         assert path.stat().st_size > 20_000, f"{name} looks empty"
     assert set(FIGURES) == {"fig05", "fig07", "fig09", "fig17", "fig19", "fig20",
-                            "fig21", "fig23", "fig24"}
+                            "fig21", "fig23", "fig24", "fig24_outcomes"}
 
 
 def test_robust_limit_from_rows():
