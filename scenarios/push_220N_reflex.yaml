@@ -1,4 +1,4 @@
-# The paper's push (Section V-C): 220 N at the torso CoM from t = 2.5 s for
+# The paper's push (Section V-C): 220 N at the CoG from t = 2.5 s for
 # 0.2 s, to the robot's right, with the reflex (default strategy).
 push:
   enabled: true
