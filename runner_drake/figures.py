@@ -97,12 +97,14 @@ def run_figure_simulations(base: Scenario, *, force: float = 220.0, quick: bool 
                       push=push.push, quick=quick)
 
 
-def _shade_push(ax, push, label=True):
+def shade_push(ax, push, label=True):
+    """The push's time window on ``ax`` (a PushConfig), labelled with its force."""
     ax.axvspan(push.start, push.start + push.duration, color="tab:orange", alpha=0.15,
                label=f"push {push.magnitude:g} N" if label else None)
 
 
-def _shade_reflex(ax, logs, label=True):
+def shade_reflex(ax, logs, label=True):
+    """The intervals where the reflex was active (from a run's logs) on ``ax``."""
     if "reflex_state" not in logs:
         return
     t, rs = logs["reflex_state"]
@@ -183,8 +185,8 @@ def fig09(out: Path, runs: FigureRuns) -> Path:
         axes[1].plot(t[window], x[4 + i, window], LEG_STYLE[leg],
                      label=f"x{i + 5} LM {LEG_NAMES[leg]}")
     for ax in axes:
-        _shade_push(ax, p)
-        _shade_reflex(ax, logs)
+        shade_push(ax, p)
+        shade_reflex(ax, logs)
         ax.set_ylabel("x (oscillator units)")
         ax.legend(ncol=3, fontsize=7, loc="upper right")
     axes[1].set_xlabel("time (s)")
@@ -225,8 +227,8 @@ def fig19(out: Path, runs: FigureRuns, threshold: float) -> Path:
     for (summary, logs), name in ((runs.reflex, "with reflex"), (runs.no_reflex, "without reflex")):
         t, a = logs["lateral_acc_filtered"]
         ax.plot(t, a[0], label=f"filtered, {name}{' (fell)' if summary.get('fell') else ''}")
-    _shade_push(ax, runs.push)
-    _shade_reflex(ax, runs.reflex[1])
+    shade_push(ax, runs.push)
+    shade_reflex(ax, runs.reflex[1])
     ax.axhline(threshold, color="tab:red", ls="--", lw=1, label="threshold")
     ax.axhline(-threshold, color="tab:red", ls="--", lw=1)
     ax.set_xlabel("time (s)")
@@ -246,8 +248,8 @@ def fig20(out: Path, runs: FigureRuns) -> Path:
         if name in logs:
             t, v = logs[name]
             ax.plot(t, 1e3 * v[0], style, label=label)
-    _shade_push(ax, runs.push)
-    _shade_reflex(ax, logs)
+    shade_push(ax, runs.push)
+    shade_reflex(ax, logs)
     ax.set_ylim(-400, 400)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("lateral position (mm, + right)")
@@ -264,8 +266,8 @@ def _attitude(out: Path, runs: FigureRuns, row: int, key: str, title: str) -> Pa
         t, rpy = logs["rpy"]
         ax.plot(t, np.degrees(rpy[row]),
                 label=f"{name}{' (fell at %.2f s)' % summary['fall_time'] if summary.get('fell') else ''}")
-    _shade_push(ax, runs.push)
-    _shade_reflex(ax, runs.reflex[1])
+    shade_push(ax, runs.push)
+    shade_reflex(ax, runs.reflex[1])
     ax.set_ylim(-70, 70)
     ax.set_xlabel("time (s)")
     ax.set_ylabel(f"{'roll' if row == 0 else 'pitch'} (deg)")
@@ -284,7 +286,7 @@ def fig24(out: Path, runs: FigureRuns) -> Path:
         t, rpy = logs["rpy"]
         ax.plot(t, np.degrees(rpy[0]), color=cmap(k / max(1, n - 1)),
                 label=f"{force:g} N{' fell' if summary.get('fell') else ''}")
-    _shade_push(ax, runs.push, label=False)
+    shade_push(ax, runs.push, label=False)
     ax.set_ylim(-70, 70)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("roll (deg)")
