@@ -44,15 +44,17 @@ def cmd_ablation(args) -> int:
     result["files"] = write_outputs(result, Path(args.out))
     if write_json(result, args):
         return 0
-    print(f"no reflex: {result['no_reflex_paper_protocol_limit_n']:g} N at t = 2.5 s, "
-          f"{result['no_reflex_robust_limit_n']:g} N at every timing")
+    for point, lim in result["no_reflex_by_push_point"].items():
+        print(f"no reflex, push at {point}: {lim['paper_protocol_limit_n']:g} N at "
+              f"t = 2.5 s, {lim['robust_limit_n']:g} N at every timing")
     for x, e in result["elements"].items():
         print(f"  {x}: {e['meaning']} ({e['field']}: {e['literal']} -> {e['faithful']})")
     print_table(result["rows"], [
         ("row", "row"), ("push_right_withstood", f"{args.force:g} N right"),
         ("push_left_withstood", f"{args.force:g} N left"),
-        ("paper_protocol_limit_n", "t = 2.5 s (N)"), ("paper_protocol_ratio", "x no reflex"),
-        ("robust_limit_n", "every timing (N)"), ("harms", "harms"),
+        ("push_point", "push at"), ("paper_protocol_limit_n", "t = 2.5 s (N)"),
+        ("paper_protocol_ratio", "x no reflex"), ("robust_limit_n", "every timing (N)"),
+        ("no_reflex_robust_limit_n", "no reflex (N)"), ("harms", "harms"),
         ("acc_threshold", "threshold (m/s^2)")])
     for name, path in result["files"].items():
         print(f"{name}  {path}")

@@ -11,8 +11,9 @@ row it measures
 * the paper-protocol limit: the largest push at t = 2.5 s withstood with
   every smaller one on a 10 N grid (``limit --timings 1``);
 * the robust limit over ``timings`` push times spread over a gait cycle;
-* whether the reflex harms: a robust limit below the trot's own (some push
-  the trot alone withstands at every timing then falls with the reflex).
+* whether the reflex harms: a robust limit below the trot's own under the
+  same push (point), so some push the trot alone withstands at every
+  timing falls with the reflex.
 """
 
 from __future__ import annotations
@@ -97,9 +98,19 @@ def run_ablation(base: Scenario, *, letters: str = "abcdef", force: float = 220.
         return paper["max_force"], robust["max_force"], paper["simulations"] + robust[
             "simulations"]
 
+    bare = {}          # push.point -> the trot's own (paper-protocol, robust) limits
+    sims = 0
+
+    def bare_limits(point):
+        nonlocal sims
+        if point not in bare:
+            *bare[point], n = limits(with_overrides(
+                base, **{"reflex.enabled": False, "push.point": point}))
+            sims += n
+        return bare[point]
+
     try:
-        bare = with_overrides(base, **{"reflex.enabled": False})
-        bare_paper, bare_robust, sims = limits(bare)
+        bare_paper, bare_robust = bare_limits(base.push.point)
         rows = []
         for name, faithful in ablation_rows(letters):
             scenario = row_scenario(base, faithful, letters)
@@ -108,14 +119,18 @@ def run_ablation(base: Scenario, *, letters: str = "abcdef", force: float = 220.
             right, left = run_many(pushes, jobs=jobs, pool=pool, progress=progress)
             paper_limit, robust, n = limits(scenario)
             sims += n + 2
+            # Against the trot alone under the same push (point).
+            ref_paper, ref_robust = bare_limits(scenario.push.point)
             rows.append(dict(
                 row=name, faithful="".join(sorted(faithful)) or "-",
+                push_point=scenario.push.point,
                 push_right_withstood=withstood(right), push_right_recovered=right.get("recovered"),
                 push_left_withstood=withstood(left), push_left_recovered=left.get("recovered"),
                 acc_threshold=right.get("acc_threshold"),
                 paper_protocol_limit_n=paper_limit, robust_limit_n=robust,
-                harms=robust < bare_robust,
-                paper_protocol_ratio=paper_limit / bare_paper if bare_paper else None))
+                no_reflex_paper_protocol_limit_n=ref_paper, no_reflex_robust_limit_n=ref_robust,
+                harms=robust < ref_robust,
+                paper_protocol_ratio=paper_limit / ref_paper if ref_paper else None))
     finally:
         if pool is not None:
             pool.shutdown()
@@ -125,13 +140,16 @@ def run_ablation(base: Scenario, *, letters: str = "abcdef", force: float = 220.
                   for x in letters},
         push=dict(force_n=force, start_s=start, duration_s=base.push.duration),
         timings=robust_times, no_reflex_paper_protocol_limit_n=bare_paper,
-        no_reflex_robust_limit_n=bare_robust, rows=rows, simulations=sims,
-        wall_time=time.perf_counter() - wall0)
+        no_reflex_robust_limit_n=bare_robust,
+        no_reflex_by_push_point={k: dict(paper_protocol_limit_n=v[0], robust_limit_n=v[1])
+                                 for k, v in bare.items()},
+        rows=rows, simulations=sims, wall_time=time.perf_counter() - wall0)
 
 
-COLUMNS = ["row", "faithful", "push_right_withstood", "push_right_recovered",
+COLUMNS = ["row", "faithful", "push_point", "push_right_withstood", "push_right_recovered",
            "push_left_withstood", "push_left_recovered", "acc_threshold",
-           "paper_protocol_limit_n", "paper_protocol_ratio", "robust_limit_n", "harms"]
+           "paper_protocol_limit_n", "no_reflex_paper_protocol_limit_n", "paper_protocol_ratio",
+           "robust_limit_n", "no_reflex_robust_limit_n", "harms"]
 
 
 def write_outputs(result: dict, out: Path) -> dict:
@@ -165,10 +183,12 @@ def plot_ablation(result: dict, path: Path) -> None:
     ax.bar(x + 0.2, [r["robust_limit_n"] for r in rows], 0.4,
            label=f"every timing ({len(result['timings'])} over a gait cycle)",
            color="tab:orange")
-    ax.axhline(result["no_reflex_paper_protocol_limit_n"], color="tab:blue", ls="--", lw=1,
-               label="no reflex, t = 2.5 s")
-    ax.axhline(result["no_reflex_robust_limit_n"], color="tab:orange", ls="--", lw=1,
-               label="no reflex, every timing")
+    # Each row's own reference: the trot alone under the same push point.
+    for i, r in enumerate(rows):
+        for key, color, dx in (("no_reflex_paper_protocol_limit_n", "tab:blue", -0.2),
+                               ("no_reflex_robust_limit_n", "tab:orange", 0.2)):
+            ax.plot([i + dx - 0.2, i + dx + 0.2], [r[key]] * 2, color="k", lw=1.5,
+                    label=("no reflex, same push" if i == 0 and dx < 0 else None))
     ax.axhline(340.0, color="0.3", ls=":", lw=1, label="the paper: 340 N with its reflex")
     for i, r in enumerate(rows):
         mark = ("R" if r["push_right_withstood"] else "r") + ("L" if r["push_left_withstood"]
