@@ -220,9 +220,8 @@ class SimulationConfig(_Section):
                              doc="simulated time (s)")
     controller_period: float = _param(0.002, lo=0.0, hi=0.02, doc=(
         "period of the discrete controller events: IMU filter, trigger, planner, "
-        "amplitudes (s); 0 means the plant step. Part of the controller's design: "
-        "a 4 ms controller lowers the default robust limit by 15 N "
-        "(docs/RESULTS.md: Convergence)"))
+        "amplitudes (s); 0 means the plant step. Part of the controller's design, "
+        "not of the numerics"))
     implementation: str = _param("fused", choices=("fused", "diagram"), doc=(
         "how the controller runs: 'diagram', the block diagram of the paper's "
         "modules (one LeafSystem per block), or 'fused', the same blocks in one "
@@ -570,7 +569,7 @@ DRAKE_FIELDS = {
         "time_step": dict(lo=1e-4, hi=1e-2, doc=(
             "discrete plant step (s); the convergence study (docs/RESULTS.md) "
             "finds 2 ms with SAP the fastest setting that agrees with 0.25 ms on "
-            "every probe and with 0.5 ms on the robust limit (within 5 N)")),
+            "every probe")),
         "discrete_contact_approximation": dict(choices=("sap", "similar", "lagged")),
         "contact_model": dict(choices=("hydroelastic_with_fallback", "hydroelastic",
                                        "point")),

@@ -74,11 +74,11 @@ def test_reflex_recovers_from_a_120N_push_from_either_side(direction):
 
 
 def test_do_no_harm_where_the_robot_stands_without_the_reflex():
-    """80 N is withstood without the reflex at every timing (limit 85 N);
-    with the default reflex it must be too."""
+    """160 N is withstood without the reflex at every timing (the robust
+    limit is 165 N, docs/RESULTS.md); with the default reflex it must be too."""
     base = Scenario()
     for t in push_timings(base):
-        s = simulate(push_scenario(base, magnitude=80.0, start=t, after=1.5)).summary
+        s = simulate(push_scenario(base, magnitude=160.0, start=t, after=1.5)).summary
         assert not s["fell"], t
 
 
