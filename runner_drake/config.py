@@ -478,9 +478,12 @@ class ReflexConfig(_Section):
 
     def check(self) -> None:
         if self.strategy == "paper_literal":
+            # A value other than the default and the literal one is a choice
+            # the literal rule would silently ignore.
+            default = PaperConfig()
             changed = [f.name for f in dataclasses.fields(PaperConfig)
-                       if f.name in PAPER_LITERAL
-                       and getattr(self.paper, f.name) != getattr(PaperConfig(), f.name)]
+                       if getattr(self.paper, f.name) != getattr(default, f.name)
+                       and getattr(self.paper, f.name) != PAPER_LITERAL.get(f.name, object())]
             if changed:
                 raise ConfigError(
                     f"reflex.paper.{changed[0]} cannot take effect with reflex.strategy "

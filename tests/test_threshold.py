@@ -52,6 +52,11 @@ def test_a_push_before_the_trot_settles_is_refused_with_the_auto_threshold():
 
 
 def test_paper_literal_refuses_paper_fields_it_cannot_use():
-    with pytest.raises(ConfigError, match="reflex.paper.stance cannot take effect"):
-        with_overrides(Scenario(), **{"reflex.strategy": "paper_literal",
+    for field, value in (("lead_screw_gain", 3.0), ("threshold_scale", 2.0)):
+        with pytest.raises(ConfigError, match=f"reflex.paper.{field} cannot take effect"):
+            with_overrides(Scenario(), **{"reflex.strategy": "paper_literal",
+                                          f"reflex.paper.{field}": value})
+    # The literal value itself is no conflict.
+    s = with_overrides(Scenario(), **{"reflex.strategy": "paper_literal",
                                       "reflex.paper.stance": "sweep"})
+    assert s.reflex.paper_rules.stance == "sweep"
