@@ -331,7 +331,7 @@ class FastTriggerConfig(_Section):
     raw_acc_threshold: float = _param(6.0, lo=0.0, doc=(
         "also fire when the unfiltered lateral acceleration exceeds this "
         "(m/s^2); 0 disables (the paper filters first). The normal trot stays "
-        "under about 3.5 m/s^2 unfiltered"))
+        "under about 3.7 m/s^2 unfiltered"))
     raw_acc_time: float = _param(0.005, lo=0.0, hi=0.1, doc=(
         "the unfiltered acceleration must stay over raw_acc_threshold, with "
         "one sign, this long (s): a push lasts, a foot impact is a spike of a "
