@@ -507,7 +507,7 @@ class PushConfig(_Section):
         "where on the body the force acts: 'cog' the robot's centre of gravity "
         "at the standing posture (the paper, Section V-C: the force is applied "
         "'on the CoG point'), fixed in the body; 'body_com' the body's own "
-        "centre of mass (for the torso 0.037 m above the robot's CoG)"))
+        "centre of mass (for the torso 0.041 m above the robot's CoG)"))
     offset: list[float] = _param([0.0, 0.0, 0.0], doc=(
         "application point relative to push.point, body frame (m)"))
 

@@ -17,6 +17,7 @@ import numpy as np
 
 from .config import CpgConfig, Scenario, with_overrides
 from .frames import LEGS
+from .metrics import outcome
 
 FIGURES = {
     "fig05": "fig05_oscillator_output.png",
@@ -295,12 +296,6 @@ def fig24(out: Path, runs: FigureRuns) -> Path:
     return _save(fig, out, "fig24", runs.quick)
 
 
-def _outcome(summary) -> str:
-    if summary.get("fell") is not False or summary.get("diverged"):
-        return "fell"
-    return "recovered" if summary.get("recovered") else "upright"
-
-
 def fig24_outcomes(out: Path, runs: FigureRuns) -> Path:
     """Per magnitude of Fig. 24: recovered, upright but not recovered, or
     fell, for the bare trot and the paper's controller, each beside the
@@ -311,20 +306,20 @@ def fig24_outcomes(out: Path, runs: FigureRuns) -> Path:
     rows = [
         ("the paper: no reflex", {f: "recovered" if f <= PAPER_NO_REFLEX_LIMIT else "fell"
                                   for f in forces}),
-        ("this model: no reflex", {f: _outcome(s) for f, s in runs.bare_magnitudes}),
+        ("this model: no reflex", {f: outcome(s) for f, s in runs.bare_magnitudes}),
         ("the paper: its reflex", {f: "recovered" if f <= PAPER_REFLEX_LIMIT else "fell"
                                    for f in forces}),
-        ("this model: paper strategy", {f: _outcome(s) for f, s, _ in runs.magnitudes}),
+        ("this model: paper strategy", {f: outcome(s) for f, s, _ in runs.magnitudes}),
     ]
     style = {"recovered": dict(marker="o", color="tab:green", label="recovered"),
              "upright": dict(marker="o", mfc="none", color="tab:olive",
                              label="upright, not yet recovered"),
              "fell": dict(marker="x", color="tab:red", label="fell")}
     seen = set()
-    for k, (name, outcome) in enumerate(rows):
+    for k, (name, outcome_of) in enumerate(rows):
         y = len(rows) - 1 - k
         for f in forces:
-            kind = outcome[f]
+            kind = outcome_of[f] if outcome_of[f] in style else "fell"   # diverged, error
             st = dict(style[kind])
             label = st.pop("label")
             label = label if kind not in seen else None
@@ -361,8 +356,8 @@ def make_figures(base: Scenario, out: str | Path, *, force: float = 220.0,
         "fig24_outcomes": fig24_outcomes(out, runs),
     }
     summaries = dict(reflex=runs.reflex[0], no_reflex=runs.no_reflex[0],
-                     magnitudes={f"{f:g}": _outcome(s) for f, s, _ in runs.magnitudes},
-                     no_reflex_magnitudes={f"{f:g}": _outcome(s)
+                     magnitudes={f"{f:g}": outcome(s) for f, s, _ in runs.magnitudes},
+                     no_reflex_magnitudes={f"{f:g}": outcome(s)
                                            for f, s in runs.bare_magnitudes})
     return dict(figures={k: str(v) for k, v in paths.items()}, summaries=summaries,
                 force=force, quick=quick)

@@ -8,6 +8,7 @@ import numpy as np
 
 from .core.amplitudes import speed_from_hip_amplitude
 from .core.trigger import CAUSES
+from .frames import LATERAL_AXIS
 from .systems.sensing import rpy_from_quaternion
 
 
@@ -133,7 +134,7 @@ def summarize(built, logs, *, wall_time, end_time, fall, diverged) -> dict:
         # How far the push carried the robot sideways: a push at the CoG
         # above the feet's friction (mu m g) slides the robot rather than
         # tipping it, so a large push can be withstood by sliding.
-        lateral = -x[iq + 5]                   # torso origin, positive right
+        lateral = LATERAL_AXIS @ x[iq + 4:iq + 7]     # torso origin, positive right
         k0 = min(np.searchsorted(t, p.start), len(t) - 1)
         summary["lateral_travel_m"] = float(lateral[-1] - lateral[k0])
         summary["steady_roll_deg"] = summary["roll_deg"]
@@ -145,6 +146,18 @@ def summarize(built, logs, *, wall_time, end_time, fall, diverged) -> dict:
                     "reflex_active_at_end", "lateral_steps"):
             summary[key] = extra[key]
     return summary
+
+
+def outcome(summary: dict) -> str:
+    """A run's outcome in one word: 'error' (it could not be simulated),
+    'diverged', 'fell', 'recovered', or 'upright' (standing, not recovered)."""
+    if summary.get("error"):
+        return "error"
+    if summary.get("diverged"):
+        return "diverged"
+    if summary.get("fell"):
+        return "fell"
+    return "recovered" if summary.get("recovered") else "upright"
 
 
 def _first_finite(values):

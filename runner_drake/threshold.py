@@ -35,7 +35,7 @@ def trot_scenario(scenario: Scenario) -> Scenario:
         "push.enabled": False, "reflex.paper.threshold": "fixed",
         "reflex.acc_threshold": 1e9,
         "simulation.sim_time": scenario.simulation.settle_time + paper.threshold_window,
-        "simulation.log_signals": "cheap", "sweep.after": 2.5})
+        "simulation.log_signals": "cheap"})
 
 
 def trot_threshold(scenario: Scenario) -> TrotThreshold:
@@ -43,7 +43,9 @@ def trot_threshold(scenario: Scenario) -> TrotThreshold:
     simulation per distinct trot in a process. Raises ConfigError when the
     trot itself falls (there is no normal walking to measure)."""
     trot = trot_scenario(scenario)
-    key = json.dumps(to_raw(trot), sort_keys=True, default=str)
+    raw = to_raw(trot)
+    raw.pop("sweep")                     # a grid's settings never change one run
+    key = json.dumps(raw, sort_keys=True, default=str)
     if key not in _CACHE:
         from .simulate import simulate
         summary = simulate(trot).summary

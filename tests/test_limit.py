@@ -52,3 +52,22 @@ def test_nothing_withstood(monkeypatch):
     stub(monkeypatch, lambda m, t: True)
     r = limit.robust_limit(Scenario())
     assert r["max_force"] == 0.0
+
+
+def test_searches_sharing_their_runs_report_as_alone_and_run_each_push_once(monkeypatch):
+    thresholds = {2.5: 127, 2.6: 200, 2.7: 162, 2.8: 300, 2.9: 150, 3.0: 140}
+
+    def fails(m, t):
+        return m > thresholds[round(t, 3)]
+    alone_calls = stub(monkeypatch, fails)
+    alone = limit.robust_limit(Scenario())
+    calls = stub(monkeypatch, fails)
+    runs = {}
+    first = limit.robust_limit(Scenario(), timings=[2.5], results=runs)
+    n_first = len(calls)
+    shared = limit.robust_limit(Scenario(), results=runs)
+    assert first["max_force"] == 125.0 and n_first == first["simulations"]
+    for key in ("max_force", "grid_limit", "per_timing_limits", "simulations", "outcomes"):
+        assert shared[key] == alone[key], key
+    # The second search ran only what the first had not.
+    assert len(calls) == len(set(calls)) == len(runs) < n_first + len(alone_calls)

@@ -61,6 +61,22 @@ def test_fires_above_threshold_and_releases_at_the_next_touchdown():
     assert log[-1, 4] == pytest.approx(off, abs=2 * DT)
 
 
+def test_an_armed_trigger_fires_only_from_its_arm_time():
+    """The measured threshold's trigger is armed from settle_time: an
+    acceleration over the threshold all along fires exactly then; the
+    threshold given replaces reflex.acc_threshold."""
+    trig = Stepper(ReflexTrigger(reflex(trigger="paper"), DT, acc_threshold=1.0,
+                                 arm_time=1.0))
+    on = None
+    for k in range(1500):
+        t = k * DT
+        trig.step(t, lateral_acc_filtered=1.5, com_lateral_velocity=0.0, hip_y=hip_y(t))
+        if on is None and trig.output("reflex_state")[0] > 0.5:
+            on = t
+    assert on == pytest.approx(1.0)
+    assert trig.block.acc_threshold == 1.0
+
+
 def test_below_threshold_never_fires():
     log = run(reflex(trigger="paper"), pulse(1.0, 1.3, 2.49))
     assert not (log[:, 1] > 0.5).any()

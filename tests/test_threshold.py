@@ -28,16 +28,10 @@ def test_the_auto_threshold_scales_the_settled_trots_peak():
     assert trot_scenario(base).push.enabled is False
 
 
-def test_a_run_reports_the_threshold_it_used_and_is_not_armed_before_settling():
+def test_a_run_reports_the_threshold_it_used():
     base = with_overrides(Scenario(), **{**SHORT, "simulation.sim_time": 1.6})
     s = simulate(base).summary
     assert s["acc_threshold"] == pytest.approx(trot_threshold(base).threshold)
-    # A threshold under the trot's own level fires at once, but not before
-    # the trigger is armed at settle_time.
-    low = with_overrides(base, **{"reflex.paper.threshold_scale": 1.0,
-                                  "simulation.settle_time": 1.0})
-    fired = simulate(with_overrides(low, **{"reflex.paper.threshold_window": 0.3})).summary
-    assert fired["reflex_on_time"] is None or fired["reflex_on_time"] >= 1.0
     fixed = simulate(with_overrides(base, **{"reflex.paper.threshold": "fixed"})).summary
     assert fixed["acc_threshold"] == 2.5
 

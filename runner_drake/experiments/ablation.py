@@ -91,12 +91,14 @@ def run_ablation(base: Scenario, *, letters: str = "abcdef", force: float = 220.
     pool = make_pool(jobs, scheduler)
 
     def limits(scenario):
+        """(limit at ``start``, robust limit, simulations): the two searches
+        share their runs at ``start``."""
+        runs = {}
         paper = robust_limit(scenario, timings=[start], max_force=max_force, jobs=jobs,
-                             pool=pool, progress=progress)
+                             pool=pool, progress=progress, results=runs)
         robust = robust_limit(scenario, timings=robust_times, max_force=max_force,
-                              jobs=jobs, pool=pool, progress=progress)
-        return paper["max_force"], robust["max_force"], paper["simulations"] + robust[
-            "simulations"]
+                              jobs=jobs, pool=pool, progress=progress, results=runs)
+        return paper["max_force"], robust["max_force"], len(runs)
 
     bare = {}          # push.point -> the trot's own (paper-protocol, robust) limits
     sims = 0

@@ -28,21 +28,25 @@ def withstood(summary: dict) -> bool:
 
 def robust_limit(base: Scenario, *, timings=None, grid: float = 10.0,
                  resolution: float = 5.0, max_force: float = 600.0, jobs: int = 1,
-                 after: float = 2.0, progress=None, pool=None) -> dict:
+                 after: float = 2.0, progress=None, pool=None, results=None) -> dict:
     """Measures the robust limit for ``base`` (its reflex and push settings),
     on ``jobs`` local processes or on ``pool`` (an executor the caller keeps
-    open and shuts down)."""
+    open and shuts down). ``results`` ((magnitude, start) -> summary) holds
+    runs of the same ``base`` and ``after`` already made, for searches over
+    other timings to reuse; the search adds its own."""
     timings = list(timings or push_timings(base))
     wall0 = time.perf_counter()
-    results = {}        # (magnitude, timing) -> summary
+    known = {} if results is None else results      # (magnitude, timing) -> summary
+    results = {}                                    # the runs this search uses
     own = pool is None
     pool = pool if pool is not None else make_pool(jobs)
 
     def run(pairs):
-        pairs = [p for p in pairs if p not in results]
-        scen = [push_scenario(base, magnitude=m, start=t, after=after) for m, t in pairs]
-        for p, s in zip(pairs, run_many(scen, jobs=jobs, progress=progress, pool=pool)):
-            results[p] = s
+        new = [p for p in pairs if p not in known]
+        scen = [push_scenario(base, magnitude=m, start=t, after=after) for m, t in new]
+        for p, s in zip(new, run_many(scen, jobs=jobs, progress=progress, pool=pool)):
+            known[p] = s
+        results.update({p: known[p] for p in pairs})
     try:
         return _search(base, timings, grid, resolution, max_force, run, results, wall0)
     finally:
@@ -79,9 +83,10 @@ def _search(base, timings, grid, resolution, max_force, run, results, wall0):
             per_timing_5[t] = cand if withstood(results[(cand, t)]) else g
         else:
             per_timing_5[t] = g
-    from ..systems.diagram import build_diagram
+    from pydrake.systems.framework import DiagramBuilder
     from ..core.lipm import yardsticks
-    geometry = build_diagram(base).geometry
+    from ..systems.model import make_runner
+    geometry = make_runner(DiagramBuilder(), base)[3]
     return dict(
         max_force=float(max_withstood),
         grid_limit=float(grid_limit),

@@ -38,6 +38,7 @@ import numpy as np
 
 from ..config import (ConfigError, Scenario, dump_scenario, load_scenario, parse_scalar,
                       to_raw, with_overrides)
+from ..metrics import outcome
 from .runs import make_pool, push_scenario, summary_of
 
 RESULTS_FILE = "results.csv"
@@ -146,11 +147,8 @@ def run_row(base: Scenario, spec: RunSpec, engine: str = "local") -> dict:
         return row
     roll = summary.get("roll_deg") or [math.nan, math.nan]
     pitch = summary.get("pitch_deg") or [math.nan, math.nan]
-    status = ("diverged" if summary.get("diverged") else
-              "fell" if summary.get("fell") else
-              "recovered" if summary.get("recovered") else "upright")
     row.update(
-        status=status, error=summary.get("diverged_reason") or "",
+        status=outcome(summary), error=summary.get("diverged_reason") or "",
         fell=summary.get("fell"), fall_time=summary.get("fall_time"),
         recovered=summary.get("recovered"),
         max_abs_roll_deg=max(abs(roll[0]), abs(roll[1])),

@@ -68,7 +68,7 @@ from ..config import Scenario, common_step
 from ..core.block import ALL, UNCHANGED, Inputs
 from ..core.blocks import controller_period, lateral_filter, reflex_blocks, trot_blocks
 from ..core.layout import Layout
-from ..frames import FORWARD_AXIS, LATERAL_AXIS, LEGS
+from ..frames import LATERAL_AXIS, LEGS
 from .sensing import foot_positions, imu_signals, lm_state_rows
 from .zmp import ZmpEstimator, centre_of_pressure
 
@@ -344,15 +344,15 @@ class _Signals:
     def _feet_lateral(self):
         return self.get("feet") @ LATERAL_AXIS
 
-    def _zmp_lateral(self):
+    def _zmp(self):
         c = self._c
-        accs = c.body_acc_port.Eval(self._context)
-        return np.array([c.zmp.lateral_zmp(self._plant_context(), accs)])
+        return c.zmp.horizontal_zmp(self._plant_context(), c.body_acc_port.Eval(self._context))
+
+    def _zmp_lateral(self):
+        return self.get("zmp")[:1]
 
     def _zmp_forward(self):
-        c = self._c
-        accs = c.body_acc_port.Eval(self._context)
-        return np.array([c.zmp.lateral_zmp(self._plant_context(), accs, FORWARD_AXIS)])
+        return self.get("zmp")[1:]
 
     def _cop_lateral(self):
         c = self._c

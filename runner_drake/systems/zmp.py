@@ -4,10 +4,10 @@ centre of pressure."""
 from __future__ import annotations
 
 import numpy as np
-from pydrake.common.value import Value
+from pydrake.common.value import AbstractValue, Value
 from pydrake.multibody.math import SpatialAcceleration
 from pydrake.multibody.plant import ContactResults
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from ..frames import FORWARD_AXIS, GRAVITY, LATERAL_AXIS
 
@@ -82,16 +82,19 @@ class ZmpEstimator(LeafSystem):
             "body_spatial_accelerations", Value([SpatialAcceleration()]))
         self.contact_port = self.DeclareAbstractInputPort(
             "contact_results", Value(ContactResults()))
-        self.DeclareVectorOutputPort(
-            "zmp_lateral", 1, self._calc_zmp,
+        # Both ZMP outputs come from one evaluation of the bodies' kinematics.
+        self._zmp = self.DeclareCacheEntry(
+            "zmp [lateral, forward] (m)",
+            ValueProducer(allocate=lambda: AbstractValue.Make(np.zeros(2)),
+                          calc=self._calc_zmp),
             prerequisites_of_calc={
                 self.input_port_ticket(self.state_port.get_index()),
                 self.input_port_ticket(self.acc_port.get_index())})
-        self.DeclareVectorOutputPort(
-            "zmp_forward", 1, self._calc_zmp_forward,
-            prerequisites_of_calc={
-                self.input_port_ticket(self.state_port.get_index()),
-                self.input_port_ticket(self.acc_port.get_index())})
+        for k, name in enumerate(("zmp_lateral", "zmp_forward")):
+            self.DeclareVectorOutputPort(
+                name, 1, lambda context, output, k=k: output.SetAtIndex(
+                    0, self._zmp.Eval(context)[k]),
+                prerequisites_of_calc={self._zmp.ticket()})
         self.DeclareVectorOutputPort(
             "cop_lateral", 1, self._calc_cop,
             prerequisites_of_calc={
@@ -111,22 +114,17 @@ class ZmpEstimator(LeafSystem):
             a[k] = accs[int(body.index())].Shift(r, w).translational()
         return p, a
 
-    def lateral_zmp(self, plant_context, accs, axis=LATERAL_AXIS) -> float:
-        """Eq. 15 (m) along the horizontal ``axis`` (default lateral) for the
-        state in ``plant_context``."""
+    def horizontal_zmp(self, plant_context, accs) -> np.ndarray:
+        """Eq. 15 (m) along the lateral and the forward axis, [lateral,
+        forward], for the state in ``plant_context``."""
         p, a = self.body_com_kinematics(plant_context, accs)
-        return zmp_lateral(
-            self.masses, np.column_stack([p @ axis, p[:, 2]]),
-            np.column_stack([a @ axis, a[:, 2]]))
+        return np.array([zmp_lateral(self.masses, np.column_stack([p @ axis, p[:, 2]]),
+                                     np.column_stack([a @ axis, a[:, 2]]))
+                         for axis in (LATERAL_AXIS, FORWARD_AXIS)])
 
-    def _calc_zmp(self, context, output):
+    def _calc_zmp(self, context, value):
         self.plant.SetPositionsAndVelocities(self._ctx, self.state_port.Eval(context))
-        output.SetAtIndex(0, self.lateral_zmp(self._ctx, self.acc_port.Eval(context)))
-
-    def _calc_zmp_forward(self, context, output):
-        self.plant.SetPositionsAndVelocities(self._ctx, self.state_port.Eval(context))
-        output.SetAtIndex(0, self.lateral_zmp(self._ctx, self.acc_port.Eval(context),
-                                              FORWARD_AXIS))
+        value.set_value(self.horizontal_zmp(self._ctx, self.acc_port.Eval(context)))
 
     def _calc_cop(self, context, output):
         output.SetAtIndex(0, centre_of_pressure(self.contact_port.Eval(context))[0])

@@ -38,20 +38,6 @@ _STEP, _HELD = L.lm_step.start, L.lm_held.start
 
 
 @numba.njit(cache=True)
-def at_rest(s) -> bool:
-    """No step, offset, hold, force limit, plan or crouch left from stepping
-    in the planner memory ``s``."""
-    if s[PLAN_STEPS] != 0.0 or s[BODY_DROP] != 0.0:
-        return False
-    for i in range(4):
-        if (s[_SLIDE + i] != 0.0 or s[_OFFSET + i] != 0.0 or s[_HOLD + i] != 0.0
-                or s[_LIMIT + i] != UNLIMITED or s[_STEP + i] != 0.0
-                or s[_HELD + i] != 0.0):
-            return False
-    return True
-
-
-@numba.njit(cache=True)
 def lm_moving(s) -> bool:
     """Some leg still has an LM amplitude, a planned step or a held offset
     in the planner memory ``s`` (the LM oscillators must run on)."""
@@ -60,6 +46,18 @@ def lm_moving(s) -> bool:
                 or s[_HELD + i] != 0.0):
             return True
     return False
+
+
+@numba.njit(cache=True)
+def at_rest(s) -> bool:
+    """No step, offset, hold, force limit, plan or crouch left from stepping
+    in the planner memory ``s``."""
+    if s[PLAN_STEPS] != 0.0 or s[BODY_DROP] != 0.0 or lm_moving(s):
+        return False
+    for i in range(4):
+        if s[_HOLD + i] != 0.0 or s[_LIMIT + i] != UNLIMITED:
+            return False
+    return True
 
 
 def clip(v, lo, hi):
