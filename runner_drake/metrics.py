@@ -77,8 +77,11 @@ def summarize(built, logs, *, wall_time, end_time, fall, diverged) -> dict:
     tr, rpy = logs["rpy"]
     tf, acc_f = logs["lateral_acc_filtered"]
     steady = t >= sim.settle_time
-    steady_r = tr >= sim.settle_time
-    steady_f = tf >= sim.settle_time
+    # The judged window: after the start-up transient, or from an earlier push.
+    t_judged = min(sim.settle_time, scenario.push.start) if scenario.push.enabled \
+        else sim.settle_time
+    steady_r = tr >= t_judged
+    steady_f = tf >= t_judged
 
     # Gait frequency from the measured LF hip joint angle.
     hip = x[built.index.position[("lf", "hip")], :]
@@ -115,8 +118,8 @@ def summarize(built, logs, *, wall_time, end_time, fall, diverged) -> dict:
         forward_speed=forward_speed,
         expected_forward_speed=float(expected_speed),
         hip_amplitude_rad=float(mapping.hip_amplitude0),
-        max_filtered_lateral_acc=(float(np.max(np.abs(acc_f[0, steady_f])))
-                                  if steady_f.any() else None),
+        peak_filtered_lateral_acc=(float(np.max(np.abs(acc_f[0, steady_f])))
+                                   if steady_f.any() else None),
         roll_deg=_band(np.degrees(rpy[0, steady_r])),
         pitch_deg=_band(np.degrees(rpy[1, steady_r])),
         yaw_drift_deg=float(np.degrees(yaw[-1] - yaw[0])) if yaw.size else None,
@@ -137,8 +140,6 @@ def summarize(built, logs, *, wall_time, end_time, fall, diverged) -> dict:
         lateral = LATERAL_AXIS @ x[iq + 4:iq + 7]     # torso origin, positive right
         k0 = min(np.searchsorted(t, p.start), len(t) - 1)
         summary["lateral_travel_m"] = float(lateral[-1] - lateral[k0])
-        summary["steady_roll_deg"] = summary["roll_deg"]
-        summary["steady_pitch_deg"] = summary["pitch_deg"]
         summary.update(reflex_summary(built, logs, summary))
     elif scenario.reflex.enabled:
         extra = reflex_summary(built, logs, summary)
@@ -166,20 +167,14 @@ def _first_finite(values):
 
 
 def reflex_summary(built, logs, summary) -> dict:
-    """Push and reflex keys of the summary (see docs/USAGE.md): peak filtered
-    lateral acceleration, reflex on/off times, lateral steps, whole-run
-    attitude ranges and ``recovered``."""
+    """Push and reflex keys of the summary (see docs/USAGE.md): the reflex's
+    trigger, on/off times and lateral steps, and ``recovered``."""
     scenario = built.scenario
     sim = scenario.simulation
     t_r, rpy = logs["rpy"]
     t_f, acc_f = logs["lateral_acc_filtered"]
     push = scenario.push
     out = {}
-    after = t_f >= (push.start if push.enabled else 0.0)
-    out["peak_filtered_lateral_acc"] = (float(np.max(np.abs(acc_f[0, after])))
-                                        if after.any() else None)
-    out["roll_deg"] = _band(np.degrees(rpy[0]))
-    out["pitch_deg"] = _band(np.degrees(rpy[1]))
     active_end = False
     reflex_on = reflex_off = None
     steps = 0

@@ -55,6 +55,6 @@ def trot_threshold(scenario: Scenario) -> TrotThreshold:
                 f"{'fell' if summary['fell'] else 'diverged'} at "
                 f"{summary['sim_time']:.3f} s, so there is no normal walking to set "
                 "the threshold above (use reflex.paper.threshold = 'fixed')")
-        peak = float(summary["max_filtered_lateral_acc"])
+        peak = float(summary["peak_filtered_lateral_acc"])
         _CACHE[key] = TrotThreshold(peak * scenario.reflex.paper.threshold_scale, peak)
     return _CACHE[key]

@@ -6,6 +6,7 @@ import json
 import subprocess
 import sys
 import types
+from pathlib import Path
 
 import pytest
 
@@ -25,7 +26,7 @@ def test_trot_json_summary(tmp_path):
     assert main(["trot", "--sim-time", "1.0", "--json", str(path), "--quiet"]) == 0
     summary = json.loads(path.read_text())
     for key in ("fell", "fall_time", "sim_time", "wall_time", "real_time_factor",
-                "gait_frequency_hz", "forward_speed", "max_filtered_lateral_acc",
+                "gait_frequency_hz", "forward_speed", "peak_filtered_lateral_acc",
                 "roll_deg", "pitch_deg", "yaw_drift_deg"):
         assert key in summary
     assert summary["sim_time"] == pytest.approx(1.0)
@@ -322,3 +323,41 @@ def test_config_prints_the_resolved_scenario_that_loads_back(tmp_path):
     assert load_scenario(path) == with_overrides(
         Scenario(), **{"cpg.coupling_lambda": 5.0, "reflex.crouch.depth": 0.05})
 
+
+
+def _documented_summary_keys() -> set[str]:
+    """The keys in the first column of docs/USAGE.md's "Summary keys" table."""
+    import re
+    text = (Path(__file__).parents[1] / "docs" / "USAGE.md").read_text()
+    table = text.split("## Summary keys", 1)[1].split("\n## ", 1)[0]
+    keys = set()
+    for line in table.splitlines():
+        if line.startswith("| `"):
+            keys.update(re.findall(r"`([a-z_0-9]+)`", line.split("|")[1]))
+    return keys
+
+
+def test_every_summary_key_is_documented_and_the_headline_gives_units(tmp_path, capsys):
+    """One name per quantity, each in the documented schema; the terminal
+    headline prints each value with its unit."""
+    from runner_drake.cli.tables import PUSH_HEADLINE, TROT_HEADLINE, UNITS
+    documented = _documented_summary_keys()
+    summaries = []
+    for argv in (["trot", "--sim-time", "1.0"], ["push", "--sim-time", "3.0"]):
+        path = tmp_path / f"{argv[0]}.json"
+        assert main([*argv, "--json", str(path), "--quiet"]) == 0
+        summaries.append(json.loads(path.read_text()))
+    for summary in summaries:
+        assert set(summary) - {"replay"} <= documented, set(summary) - documented
+    assert "max_filtered_lateral_acc" not in documented | set(summaries[0])
+    assert not any(k.startswith("steady_") for k in summaries[1])
+    assert set(PUSH_HEADLINE) | set(TROT_HEADLINE) <= set(UNITS)
+    capsys.readouterr()
+    assert main(["push", "--sim-time", "3.0", "--quiet"]) == 0
+    lines = {line.split()[0]: line.split(None, 1)[1] for line in
+             capsys.readouterr().out.splitlines() if line.strip()}
+    assert lines["push_force"] == "220 N"
+    assert lines["push_start"] == "2.5 s"
+    assert lines["peak_filtered_lateral_acc"].endswith(" m/s^2")
+    assert lines["roll_deg"].startswith("[") and lines["roll_deg"].endswith("] deg")
+    assert lines["fall_time"] == "-"

@@ -24,7 +24,7 @@ def test_gait_frequency_within_3_percent(trot):
 
 
 def test_filtered_lateral_acc_below_normal_walking_bound(trot):
-    assert trot.summary["max_filtered_lateral_acc"] < 2.0
+    assert trot.summary["peak_filtered_lateral_acc"] < 2.0
 
 
 def test_roll_and_pitch_within_3_degree_bands(trot):

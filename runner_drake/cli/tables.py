@@ -8,7 +8,7 @@ from pathlib import Path
 
 TROT_HEADLINE = ["fell", "fall_time", "sim_time", "wall_time", "real_time_factor",
                  "gait_frequency_hz", "forward_speed", "expected_forward_speed",
-                 "max_filtered_lateral_acc", "roll_deg", "pitch_deg", "yaw_drift_deg",
+                 "peak_filtered_lateral_acc", "roll_deg", "pitch_deg", "yaw_drift_deg",
                  "reflex_firings"]
 PUSH_HEADLINE = ["push_force", "push_direction_deg", "push_start", "push_duration",
                  "fell", "fall_time", "recovered", "peak_filtered_lateral_acc",
@@ -22,6 +22,24 @@ BENCH_HEADLINE = ["trot_rtf", "push_rtf", "plant_only_rtf", "overhead_ratio",
 SWEEP_HEADLINE = ["results", "total", "done", "new_runs", "skipped", "outcomes"]
 MAP_HEADLINE = ["figure", "results", "robust_limits", "tipping_force_narrow",
                 "tipping_force_spread", "tipping_force_spread_crouched", "done"]
+
+# The unit of each headline key; "" for counts, words and flags.
+UNITS = {
+    "fell": "", "fall_time": "s", "sim_time": "s", "wall_time": "s", "real_time_factor": "x",
+    "gait_frequency_hz": "Hz", "forward_speed": "m/s", "expected_forward_speed": "m/s",
+    "peak_filtered_lateral_acc": "m/s^2", "roll_deg": "deg", "pitch_deg": "deg",
+    "yaw_drift_deg": "deg", "reflex_firings": "", "push_force": "N",
+    "push_direction_deg": "deg", "push_start": "s", "push_duration": "s", "recovered": "",
+    "reflex_on_time": "s", "reflex_fired_by": "", "reflex_off_time": "s",
+    "lateral_steps": "", "max_force": "N", "grid_limit": "N", "simulations": "",
+    "per_timing_limits": "N", "reflex_enabled": "", "strategy": "", "trot_rtf": "x",
+    "push_rtf": "x", "plant_only_rtf": "x", "overhead_ratio": "", "acc_threshold": "m/s^2",
+    "idle_controller_overhead_ratio": "", "time_step": "s", "contact_approximation": "",
+    "repeats": "", "results": "", "total": "", "done": "", "new_runs": "", "skipped": "",
+    "outcomes": "", "figure": "", "robust_limits": "", "tipping_force_narrow": "N",
+    "tipping_force_spread": "N", "tipping_force_spread_crouched": "N",
+    "lateral_travel_m": "m",
+}
 
 COMPARE_COLUMNS = [("controller", "controller"), ("fell", "fell"), ("fall_time", "fall t (s)"),
                    ("recovered", "recovered"),
@@ -90,4 +108,7 @@ def _emit(summary: dict, args, headline: list[str]) -> None:
             value = headline_value(summary.get(key))
             if key == "recovered" and summary.get(key) is None and summary.get("recovery_note"):
                 value = f"not judged: {summary['recovery_note']}"
+            unit = UNITS.get(key, "")
+            if unit and value != "-" and not value.startswith("not judged"):
+                value = f"{value} {unit}"
             print(f"{key:28s} {value}")
