@@ -204,13 +204,82 @@ class GroundConfig(_Section):
                              doc="ground Coulomb friction (static = dynamic)")
 
 
+SENSING_MODES = ("onboard", "truth")
+
+
 @dataclass
 class SensingConfig(_Section):
-    """Body sensing (paper Section V-C)."""
+    """Body sensing (paper Section V-C) and what the controller measures.
+
+    ``mode: onboard``: the controller sees only what the robot's own sensors
+    give (systems/sensors.py): a torso IMU (Drake's Accelerometer and
+    Gyroscope, sampled at ``imu_rate``, with seeded Gaussian noise, a bias
+    and a latency) and joint encoders (quantised positions, differenced
+    velocities), through a state estimator (core/estimator.py).
+    ``mode: truth``: the controller reads the simulator's state and body
+    accelerations directly, for comparison.
+    """
     lateral_filter_cutoff_hz: float = _param(1.67, lo=0.0, lo_open=True, doc=(
         "Butterworth low-pass cut-off (Hz); paper: the walking frequency 1.67 Hz"))
     lateral_filter_order: int = _param(2, choices=(1, 2, 3, 4), doc=(
         "Butterworth order; the paper does not give it"))
+    mode: str = _param("truth", choices=SENSING_MODES, doc=(
+        "'onboard': the controller sees the IMU and the encoders through the "
+        "state estimator; 'truth': the simulator's state and accelerations"))
+    imu_rate: float = _param(500.0, lo=10.0, hi=10000.0, doc=(
+        "IMU sample rate (Hz); the estimator runs at this rate"))
+    accel_noise: float = _param(0.04, lo=0.0, hi=10.0, doc=(
+        "accelerometer white noise, each axis (m/s^2 rms per sample)"))
+    gyro_noise: float = _param(0.005, lo=0.0, hi=1.0, doc=(
+        "gyroscope white noise, each axis (rad/s rms per sample)"))
+    accel_bias: float = _param(0.0, lo=-5.0, hi=5.0, doc=(
+        "constant accelerometer bias (m/s^2) on each of the IMU's three axes"))
+    latency: float = _param(0.005, lo=0.0, hi=0.1, doc=(
+        "IMU latency (s): a sample reaches the estimator this long after it "
+        "was taken; a multiple of 0.1 ms"))
+    seed: int = _param(0, lo=0, hi=2 ** 31 - 1, doc="seed of the sensor noise")
+    encoder_resolution: float = _param(3.835e-4, lo=0.0, hi=0.1, doc=(
+        "revolute joint encoder resolution (rad), 0 = exact; default 2 pi / "
+        "2^14, a 14-bit absolute encoder"))
+    linear_encoder_resolution: float = _param(1e-5, lo=0.0, hi=0.01, doc=(
+        "LM (prismatic) joint encoder resolution (m), 0 = exact"))
+    attitude_gain: float = _param(0.2, lo=0.0, hi=100.0, doc=(
+        "complementary (Mahony) attitude filter gain (rad/s per unit of "
+        "gravity-direction error): the accelerometer's pull on the gyro-"
+        "integrated attitude. The torso's own accelerations in the trot (up "
+        "to 0.6 g sideways) average out over 1 / gain seconds; a 220 N push "
+        "(1 g for 0.2 s) tilts the estimate by about gain x 0.14 rad"))
+    attitude_accel_gate: float = _param(0.8, lo=0.0, hi=5.0, lo_open=True, doc=(
+        "the accelerometer corrects the attitude only while the horizontal "
+        "part of its specific force is under this many g: the trot's own "
+        "accelerations (at most 0.6 g at the torso) pass, a hard push's do not"))
+    velocity_process_noise: float = _param(1.0, lo=0.0, lo_open=True, doc=(
+        "the velocity Kalman filter's process noise density ((m/s^2)/sqrt(Hz)): "
+        "how fast trust in the IMU-propagated torso velocity decays"))
+    velocity_measurement_noise: float = _param(0.05, lo=0.0, lo_open=True, doc=(
+        "the velocity Kalman filter's leg-odometry noise (m/s rms)"))
+    velocity_innovation_gate: float = _param(3.0, lo=0.0, lo_open=True, doc=(
+        "leg odometry further than this many standard deviations from the "
+        "IMU's prediction is refused (a slipping foot)"))
+    contact_margin: float = _param(0.01, lo=0.0, hi=0.2, lo_open=True, doc=(
+        "a foot is estimated loaded when it is within this height (m) of the "
+        "lowest foot, in the estimated gravity-aligned torso frame"))
+
+    @property
+    def imu_period(self) -> float:
+        return 1.0 / self.imu_rate
+
+    def check(self) -> None:
+        if self.mode != "onboard":
+            return
+        ticks = self.latency / 1e-4
+        if abs(ticks - round(ticks)) > 1e-6:
+            raise ConfigError(
+                f"sensing.latency = {self.latency:g} s is not a multiple of 0.1 ms")
+        if abs(1e6 / self.imu_rate - round(1e6 / self.imu_rate)) > 1e-6:
+            raise ConfigError(
+                f"sensing.imu_rate = {self.imu_rate:g} Hz does not give a sample "
+                "period of whole microseconds")
 
 
 @dataclass
@@ -626,6 +695,12 @@ class Scenario(_Section):
                 f"simulation.controller_period = {period:g} s and "
                 f"plant_config.time_step = {step:g} s have no common step of at "
                 "least 0.1 ms: make the controller period a multiple of the plant step")
+        if self.sensing.mode == "onboard" and \
+                common_step(step, self.sensing.imu_period) < 1e-4 - 1e-12:
+            raise ConfigError(
+                f"sensing.imu_rate = {self.sensing.imu_rate:g} Hz and "
+                f"plant_config.time_step = {step:g} s have no common step of at "
+                "least 0.1 ms")
 
     # Drake's config structs neither compare nor pickle: a scenario does both
     # through its plain values (to_raw), which rebuild it exactly.

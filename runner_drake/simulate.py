@@ -27,6 +27,9 @@ def make_simulator(built: RunnerDiagram):
     simulator = Simulator(built.diagram)
     ApplySimulatorConfig(built.scenario.simulator_config, simulator)
     context = simulator.get_mutable_context()
+    if built.noise_sources:
+        from .systems.sensors import seed_noise
+        seed_noise(built.noise_sources, built.diagram, context, built.scenario.sensing.seed)
     plant = built.plant
     plant_context = plant.GetMyMutableContextFromRoot(context)
     torso = plant.GetBodyByName("torso", built.model)

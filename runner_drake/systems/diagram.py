@@ -62,6 +62,8 @@ class RunnerDiagram:
     #: The fused controller's state is logged by one logger and split into
     #: the named signals here: (logger, {name: slice}).
     state_log: tuple | None = None
+    #: The sensors' noise sources (onboard sensing), seeded by make_simulator.
+    noise_sources: list = field(default_factory=list)
 
     def logs(self, root_context) -> dict:
         """name -> (times, data[n_signals, n_samples]) for the finished run."""
@@ -75,6 +77,9 @@ class RunnerDiagram:
             t, data = log.sample_times(), log.data()
             for name, rows in slices.items():
                 out[name] = (t.copy(), data[rows].copy())
+        if self.scenario.sensing.mode == "onboard" and "rpy" in out:
+            # The controller's attitude is the estimate; "rpy" is the truth.
+            out["rpy_estimated"] = out.pop("rpy")
         if "rpy" not in out:
             out["rpy"] = self.rpy_from_state_log(*out["plant_state"])
         return out
@@ -251,6 +256,43 @@ def simulate_network(config, sim_time: float, *, n: int = 8, mu=None,
     return data.sample_times(), data.data()[:n], data.data()[n:]
 
 
+def _connect_onboard(builder, scenario, plant, model, torso, geometry, controller, systems,
+                     reflex_on):
+    """Sensors -> estimator -> controller (sensing.mode: onboard); returns the
+    noise sources. No plant output reaches the controller."""
+    from pydrake.common.value import AbstractValue
+    from pydrake.multibody.plant import ContactResults
+    from pydrake.systems.primitives import ConstantValueSource
+    from .estimator import OnboardEstimator
+    from .sensors import JointEncoders, add_imu
+    from .zmp import CentreOfPressure
+    sensing = scenario.sensing
+    force, rate, sources = add_imu(builder, plant, torso, sensing)
+    encoders = systems["joint_encoders"] = builder.AddNamedSystem(
+        "joint_encoders", JointEncoders(plant, model, sensing.imu_period,
+                                        sensing.encoder_resolution,
+                                        sensing.linear_encoder_resolution))
+    builder.Connect(plant.get_state_output_port(), encoders.get_input_port())
+    estimator = systems["state_estimator"] = builder.AddNamedSystem(
+        "state_estimator", OnboardEstimator(plant, model, sensing, geometry.standing_height))
+    builder.Connect(force, estimator.GetInputPort("specific_force"))
+    builder.Connect(rate, estimator.GetInputPort("body_rate"))
+    builder.Connect(encoders.get_output_port(), estimator.GetInputPort("encoders"))
+    for name in ("state", "body_spatial_accelerations", "generalized_acceleration"):
+        if controller.HasInputPort(name):
+            builder.Connect(estimator.GetOutputPort(name), controller.GetInputPort(name))
+    if reflex_on:
+        # The controller's own CoP output (a log signal) has no contact to
+        # read; the measured CoP is logged from an observer outside it.
+        empty = builder.AddNamedSystem("no_contact_results", ConstantValueSource(
+            AbstractValue.Make(ContactResults())))
+        builder.Connect(empty.get_output_port(), controller.GetInputPort("contact_results"))
+        cop = systems["centre_of_pressure"] = builder.AddNamedSystem(
+            "centre_of_pressure", CentreOfPressure())
+        builder.Connect(plant.get_contact_results_output_port(), cop.get_input_port())
+    return sources
+
+
 def build_diagram(scenario: Scenario, *, meshcat=None, progress=None,
                   fused_class=None) -> RunnerDiagram:
     """Builds Runner + controller + push + fall monitor + logs for ``scenario``
@@ -272,8 +314,6 @@ def build_diagram(scenario: Scenario, *, meshcat=None, progress=None,
             scenario, plant, model, geometry, index, leaf_class=fused_class,
             acc_threshold=acc_threshold)
         controller = builder.AddSystem(controller_diagram)
-        builder.Connect(plant.get_generalized_acceleration_output_port(),
-                        controller.GetInputPort("generalized_acceleration"))
         systems["fused_controller"] = leaf
         blocks = {"hopf_network": leaf.network, "joint_mapping": leaf.mapping,
                   **leaf.blocks}
@@ -283,12 +323,21 @@ def build_diagram(scenario: Scenario, *, meshcat=None, progress=None,
         controller = builder.AddSystem(controller_diagram)
         blocks = {name: system.block for name, system in systems.items()
                   if isinstance(system, BlockSystem)}
-    builder.Connect(plant.get_state_output_port(), controller.GetInputPort("state"))
-    builder.Connect(plant.get_body_spatial_accelerations_output_port(),
-                    controller.GetInputPort("body_spatial_accelerations"))
-    if reflex_on:
-        builder.Connect(plant.get_contact_results_output_port(),
-                        controller.GetInputPort("contact_results"))
+    noise_sources = []
+    if scenario.sensing.mode == "onboard":
+        # The controller sees the robot's sensors through the estimator only.
+        noise_sources = _connect_onboard(builder, scenario, plant, model, torso, geometry,
+                                         controller, systems, reflex_on)
+    else:
+        builder.Connect(plant.get_state_output_port(), controller.GetInputPort("state"))
+        builder.Connect(plant.get_body_spatial_accelerations_output_port(),
+                        controller.GetInputPort("body_spatial_accelerations"))
+        if controller.HasInputPort("generalized_acceleration"):
+            builder.Connect(plant.get_generalized_acceleration_output_port(),
+                            controller.GetInputPort("generalized_acceleration"))
+        if reflex_on:
+            builder.Connect(plant.get_contact_results_output_port(),
+                            controller.GetInputPort("contact_results"))
     builder.Connect(controller.GetOutputPort("desired_state"),
                     plant.get_desired_state_input_port(model))
     systems["controller"] = controller
@@ -332,11 +381,17 @@ def build_diagram(scenario: Scenario, *, meshcat=None, progress=None,
         exported = [name for name in exported if name not in leaf.layout]
     for name in exported:
         if everything or name not in PYTHON_SIGNALS:
+            if name == "cop_lateral" and "centre_of_pressure" in systems:
+                continue        # measured outside the controller (onboard)
             log(name, controller.GetOutputPort(name))
+    if "state_estimator" in systems:
+        log("estimator_memory", systems["state_estimator"].GetOutputPort("estimator_memory"))
+        if everything and "centre_of_pressure" in systems:
+            log("cop_lateral", systems["centre_of_pressure"].get_output_port())
 
     diagram = builder.Build()
     diagram.set_name("runner")
     return RunnerDiagram(
         diagram=diagram, plant=plant, scene_graph=scene_graph, model=model,
         geometry=geometry, index=index, scenario=scenario, loggers=loggers,
-        systems=systems, blocks=blocks, state_log=state_log)
+        systems=systems, blocks=blocks, state_log=state_log, noise_sources=noise_sources)

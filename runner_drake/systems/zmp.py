@@ -128,3 +128,21 @@ class ZmpEstimator(LeafSystem):
 
     def _calc_cop(self, context, output):
         output.SetAtIndex(0, centre_of_pressure(self.contact_port.Eval(context))[0])
+
+
+class CentreOfPressure(LeafSystem):
+    """The measured lateral CoP, outside the controller: with onboard sensing
+    the controller never sees contact results, and the logs take
+    ``cop_lateral`` from here.
+
+    Input: contact_results (abstract): the plant's.
+    Output: cop_lateral (1, m, world, positive right; NaN in flight).
+    """
+
+    def __init__(self):
+        super().__init__()
+        self.contact_port = self.DeclareAbstractInputPort(
+            "contact_results", Value(ContactResults()))
+        self.DeclareVectorOutputPort(
+            "cop_lateral", 1, lambda context, output: output.SetAtIndex(
+                0, centre_of_pressure(self.contact_port.Eval(context))[0]))

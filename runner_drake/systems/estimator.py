@@ -1,0 +1,145 @@
+"""The onboard state estimate as the plant's signals (``sensing.mode: onboard``).
+
+``OnboardEstimator`` runs the core StateEstimator (core/estimator.py) on
+the IMU and the encoders and serves its estimate under the names and sizes
+of the plant outputs the controller reads, so either controller shell runs
+unchanged on it:
+
+Inputs:
+    specific_force (3, m/s^2, torso frame), body_rate (3, rad/s, torso
+        frame): the IMU (systems/sensors.py).
+    encoders (2 nj): the joint encoders' [positions; velocities].
+
+State and outputs (updated every IMU period; state output ports, so reading
+them runs no Python):
+    state (nq + nv): the estimated plant state: the torso's quaternion and
+        position, the encoders' joint positions, the torso's angular velocity
+        (world) and velocity (world), the encoders' joint velocities.
+    generalized_acceleration (nv): the torso's estimated angular and linear
+        acceleration (world) at the floating joint's entries, 0 elsewhere.
+    estimator_memory: the core block's memory (ESTIMATOR_LAYOUT), for logs.
+
+Output computed when read (the paper strategy's Eq. 15 ZMP only):
+    body_spatial_accelerations (abstract list, one per plant body): every
+        body moves with the torso as one rigid body: the torso's estimated
+        spatial acceleration shifted to the body's origin. Onboard nothing
+        measures each link's acceleration, so Eq. 15 sums the bodies' masses
+        at their estimated positions with that shared motion.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.common.value import Value
+from pydrake.math import RigidTransform
+from pydrake.multibody.math import SpatialAcceleration
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from ..config import SensingConfig
+from ..core.block import Inputs
+from ..core.estimator import StateEstimator
+from ..frames import LEGS
+from .sensors import joint_rows
+
+
+class OnboardEstimator(LeafSystem):
+    __doc__ = __doc__
+
+    def __init__(self, plant, model, sensing: SensingConfig, standing_height: float):
+        super().__init__()
+        self.plant = plant
+        self.nq, self.nv = plant.num_positions(), plant.num_velocities()
+        torso = plant.GetBodyByName("torso", model)
+        self.torso_index = int(torso.index())
+        self.iq = torso.floating_positions_start()
+        self.iv = torso.floating_velocities_start_in_v()
+        self.q_rows, self.v_rows, _ = joint_rows(plant, model)
+        self.nj = len(self.q_rows)
+        self.feet = [plant.GetBodyByName(f"{leg}_foot", model) for leg in LEGS]
+        self.bodies = [plant.get_body(i) for i in plant.GetBodyIndices(model)]
+        self.num_bodies = plant.num_bodies()
+        # Kinematics of the encoders' angles with the torso at the origin.
+        self._kin = plant.CreateDefaultContext()
+        plant.SetFreeBodyPose(self._kin, torso, RigidTransform())
+        self._est = plant.CreateDefaultContext()
+        feet0 = self.feet_in_torso(plant.GetPositions(self._kin)[self.q_rows])
+        foot_height = standing_height + float(np.mean(feet0.reshape(4, 3)[:, 2]))
+
+        self.block = StateEstimator(
+            sensing.imu_period, attitude_gain=sensing.attitude_gain,
+            accel_gate=sensing.attitude_accel_gate,
+            process_noise=sensing.velocity_process_noise,
+            measurement_noise=sensing.velocity_measurement_noise,
+            innovation_gate=sensing.velocity_innovation_gate,
+            contact_margin=sensing.contact_margin, foot_height=foot_height,
+            position0=[0.0, 0.0, standing_height], initial_quaternion=[1.0, 0.0, 0.0, 0.0])
+        self.layout = self.block.layout
+
+        # The prior: standing still at the origin.
+        x0 = np.zeros(self.nq + self.nv)
+        x0[:self.nq] = plant.GetPositions(self._kin)
+        x0[self.iq:self.iq + 4] = [1.0, 0.0, 0.0, 0.0]
+        x0[self.iq + 4:self.iq + 7] = [0.0, 0.0, standing_height]
+
+        self.force_port = self.DeclareVectorInputPort("specific_force", 3)
+        self.rate_port = self.DeclareVectorInputPort("body_rate", 3)
+        self.encoder_port = self.DeclareVectorInputPort("encoders", 2 * self.nj)
+        self._x = self.DeclareDiscreteState(BasicVector(x0))
+        self._vd = self.DeclareDiscreteState(BasicVector(np.zeros(self.nv)))
+        self._m = self.DeclareDiscreteState(BasicVector(self.block.memory0))
+        self.DeclareStateOutputPort("state", self._x)
+        self.DeclareStateOutputPort("generalized_acceleration", self._vd)
+        self.DeclareStateOutputPort("estimator_memory", self._m)
+        self.DeclareAbstractOutputPort(
+            "body_spatial_accelerations",
+            lambda: Value([SpatialAcceleration()] * self.num_bodies),
+            self._calc_body_accelerations,
+            prerequisites_of_calc={self.xd_ticket()})
+        self.DeclarePeriodicDiscreteUpdateEvent(sensing.imu_period, 0.0, self._update)
+
+    def feet_in_torso(self, joint_positions) -> np.ndarray:
+        """(12,) the foot origins in the torso frame for these joint positions."""
+        q = self.plant.GetPositions(self._kin)
+        q[self.q_rows] = joint_positions
+        self.plant.SetPositions(self._kin, q)
+        return np.concatenate([f.EvalPoseInWorld(self._kin).translation() for f in self.feet])
+
+    def _update(self, context, discrete_state):
+        f_B = self.force_port.Eval(context)
+        if np.linalg.norm(f_B) < 0.5 * 9.81:
+            return          # no sample has arrived yet (the latency's first samples)
+        enc = self.encoder_port.Eval(context)
+        q_j, v_j = enc[:self.nj], enc[self.nj:]
+        memory = context.get_discrete_state(self._m).get_value()
+        m, _ = self.block.step(memory, context.get_time(), Inputs(
+            specific_force=f_B, body_rate=self.rate_port.Eval(context),
+            feet_in_torso=self.feet_in_torso(q_j)))
+        L = self.layout
+        x = context.get_discrete_state(self._x).get_value().copy()
+        x[self.iq:self.iq + 4] = m[L.quaternion]
+        x[self.iq + 4:self.iq + 7] = m[L.position]
+        x[self.q_rows] = q_j
+        iv = self.nq + self.iv
+        x[iv:iv + 3] = m[L.angular_velocity]
+        x[iv + 3:iv + 6] = m[L.velocity]
+        x[self.v_rows] = v_j
+        vd = np.zeros(self.nv)
+        vd[self.iv:self.iv + 3] = m[L.angular_acceleration]
+        vd[self.iv + 3:self.iv + 6] = m[L.acceleration]
+        discrete_state.set_value(self._x, x)
+        discrete_state.set_value(self._vd, vd)
+        discrete_state.set_value(self._m, m)
+
+    def _calc_body_accelerations(self, context, value):
+        x = context.get_discrete_state(self._x).get_value()
+        vd = context.get_discrete_state(self._vd).get_value()
+        self.plant.SetPositionsAndVelocities(self._est, x)
+        iv = self.nq + self.iv
+        w = x[iv:iv + 3]
+        A_torso = SpatialAcceleration(vd[self.iv:self.iv + 3], vd[self.iv + 3:self.iv + 6])
+        p_torso = x[self.iq + 4:self.iq + 7]
+        accs = [SpatialAcceleration()] * self.num_bodies
+        for body in self.bodies:
+            offset = body.EvalPoseInWorld(self._est).translation() - p_torso
+            accs[int(body.index())] = A_torso.Shift(offset, w)
+        value.set_value(accs)

@@ -1,0 +1,154 @@
+"""The robot's own sensors (``sensing.mode: onboard``): a torso IMU and joint
+encoders, the only place where the simulator's truth enters the onboard
+controller.
+
+IMU (:func:`add_imu`), all compiled Drake systems (no Python per sample):
+    Drake's ``Accelerometer`` (specific force, gravity included, torso frame)
+    and ``Gyroscope`` (body rate, torso frame), fixed at the torso origin and
+    fed by the plant's body poses, velocities and accelerations;
+    + seeded Gaussian white noise (``RandomSource`` x ``sensing.accel_noise``
+      / ``gyro_noise``, a new sample each IMU period) and a constant bias on
+      the accelerometer (``sensing.accel_bias``, each axis);
+    -> sampled and held at ``sensing.imu_rate`` (``ZeroOrderHold``);
+    -> delayed by ``sensing.latency`` (``DiscreteTimeDelay``, updating at the
+       largest step dividing the IMU period and the latency).
+    Outputs: specific_force (3, m/s^2), body_rate (3, rad/s).
+
+Joint encoders (:class:`JointEncoders`): every joint's position quantised to
+its resolution (``sensing.encoder_resolution`` rad for the revolute hips and
+knees, ``sensing.linear_encoder_resolution`` m for the LM slides) at the IMU
+period, velocities by differencing two samples, as a robot gets them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.common import RandomDistribution, RandomGenerator
+from pydrake.math import RigidTransform
+from pydrake.multibody.tree import JointIndex as DrakeJointIndex
+from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import (Adder, ConstantVectorSource, DiscreteTimeDelay,
+                                        Gain, RandomSource, ZeroOrderHold)
+from pydrake.systems.sensors import Accelerometer, Gyroscope
+
+from ..config import SensingConfig, common_step
+
+
+def joint_rows(plant, model):
+    """(position rows, velocity rows, revolute flags) of the robot's joints
+    in the plant's state, the floating base left out: the encoders' order."""
+    q_rows, v_rows, revolute = [], [], []
+    for i in plant.GetJointIndices(model):
+        joint = plant.get_joint(DrakeJointIndex(int(i)))
+        if joint.num_positions() != 1 or joint.num_velocities() != 1:
+            continue
+        q_rows.append(joint.position_start())
+        v_rows.append(plant.num_positions() + joint.velocity_start())
+        revolute.append(joint.type_name() == "revolute")
+    return np.array(q_rows), np.array(v_rows), np.array(revolute)
+
+
+class JointEncoders(LeafSystem):
+    """Joint encoders: quantised positions and differenced velocities.
+
+    Input: state (nq + nv), the plant's (the encoders read the joints).
+    State and output ``encoders`` (2 nj): [positions (nj; rad or m), velocities
+    (nj; rad/s or m/s)], in :func:`joint_rows` order, updated every ``period``;
+    the velocity is (q[k] - q[k-1]) / period of the quantised positions.
+    """
+
+    def __init__(self, plant, model, period: float, resolution: float,
+                 linear_resolution: float):
+        super().__init__()
+        self.q_rows, self.v_rows, revolute = joint_rows(plant, model)
+        self.nj = len(self.q_rows)
+        self.period = period
+        self.resolution = np.where(revolute, resolution, linear_resolution)
+        nx = plant.num_positions() + plant.num_velocities()
+        self.state_port = self.DeclareVectorInputPort("state", nx)
+        q0 = plant.GetPositions(plant.CreateDefaultContext())
+        x0 = np.concatenate([self.quantise(q0[self.q_rows]), np.zeros(self.nj)])
+        group = self.DeclareDiscreteState(BasicVector(x0))
+        self.DeclareStateOutputPort("encoders", group)
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+        self.DeclareInitializationDiscreteUpdateEvent(self._initialise)
+
+    def quantise(self, q):
+        """Each position rounded to its joint's resolution (0: exact)."""
+        res = self.resolution
+        return np.where(res > 0, np.round(q / np.where(res > 0, res, 1.0)) * res, q)
+
+    def _initialise(self, context, discrete_state):
+        q = self.quantise(self.state_port.Eval(context)[self.q_rows])
+        discrete_state.set_value(0, np.concatenate([q, np.zeros(self.nj)]))
+
+    def _update(self, context, discrete_state):
+        old = context.get_discrete_state(0).get_value()
+        q = self.quantise(self.state_port.Eval(context)[self.q_rows])
+        discrete_state.set_value(0, np.concatenate([q, (q - old[:self.nj]) / self.period]))
+
+
+def add_imu(builder: DiagramBuilder, plant, torso, sensing: SensingConfig, *,
+            name: str = "imu"):
+    """The torso IMU chain of the module docstring in ``builder``: returns
+    (specific_force port, body_rate port, [the noise sources]) ."""
+    period = sensing.imu_period
+    gravity = plant.gravity_field().gravity_vector()
+    accel = builder.AddNamedSystem(f"{name}_accelerometer",
+                                   Accelerometer(torso, RigidTransform(), gravity))
+    gyro = builder.AddNamedSystem(f"{name}_gyroscope", Gyroscope(torso, RigidTransform()))
+    for sensor in (accel, gyro):
+        builder.Connect(plant.get_body_poses_output_port(),
+                        sensor.get_body_poses_input_port())
+        builder.Connect(plant.get_body_spatial_velocities_output_port(),
+                        sensor.get_body_velocities_input_port())
+    builder.Connect(plant.get_body_spatial_accelerations_output_port(),
+                    accel.get_body_accelerations_input_port())
+
+    sources = []
+    ports = []
+    for label, sensor, sigma, bias in (("specific_force", accel, sensing.accel_noise,
+                                        sensing.accel_bias),
+                                       ("body_rate", gyro, sensing.gyro_noise, 0.0)):
+        port = sensor.get_measurement_output_port()
+        if sigma > 0 or bias != 0:
+            adder = builder.AddNamedSystem(f"{name}_{label}_sum", Adder(2, 3))
+            builder.Connect(port, adder.get_input_port(0))
+            if sigma > 0:
+                noise = builder.AddNamedSystem(f"{name}_{label}_noise", RandomSource(
+                    RandomDistribution.kGaussian, 3, period))
+                gain = builder.AddNamedSystem(f"{name}_{label}_noise_gain",
+                                              Gain(sigma, 3))
+                builder.Connect(noise.get_output_port(), gain.get_input_port())
+                builder.Connect(gain.get_output_port(), adder.get_input_port(1))
+                sources.append(noise)
+            else:
+                zero = builder.AddNamedSystem(f"{name}_{label}_no_noise",
+                                              ConstantVectorSource(np.zeros(3)))
+                builder.Connect(zero.get_output_port(), adder.get_input_port(1))
+            if bias != 0:
+                offset = builder.AddNamedSystem(f"{name}_{label}_bias",
+                                                ConstantVectorSource(np.full(3, bias)))
+                bias_sum = builder.AddNamedSystem(f"{name}_{label}_biased", Adder(2, 3))
+                builder.Connect(adder.get_output_port(), bias_sum.get_input_port(0))
+                builder.Connect(offset.get_output_port(), bias_sum.get_input_port(1))
+                adder = bias_sum
+            port = adder.get_output_port()
+        hold = builder.AddNamedSystem(f"{name}_{label}_sample", ZeroOrderHold(period, 3))
+        builder.Connect(port, hold.get_input_port())
+        port = hold.get_output_port()
+        if sensing.latency > 0:
+            step = common_step(period, sensing.latency)
+            delay = builder.AddNamedSystem(f"{name}_{label}_latency", DiscreteTimeDelay(
+                step, int(round(sensing.latency / step)), 3))
+            builder.Connect(port, delay.get_input_port())
+            port = delay.get_output_port()
+        ports.append(port)
+    return ports[0], ports[1], sources
+
+
+def seed_noise(sources, root_diagram, root_context, seed: int) -> None:
+    """Seeds each noise source from ``seed`` (the same seed, the same noise)."""
+    generator = RandomGenerator(seed)
+    for source in sources:
+        source.SetRandomContext(source.GetMyMutableContextFromRoot(root_context), generator)

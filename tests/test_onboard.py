@@ -1,0 +1,96 @@
+"""Diagram-level: the controller on onboard sensing (sensors -> estimator ->
+controller), in both shells."""
+
+import numpy as np
+import pytest
+
+from runner_drake.config import Scenario, with_overrides
+from runner_drake.core.estimator import ESTIMATOR_LAYOUT as L
+from runner_drake.simulate import simulate
+from runner_drake.systems.diagram import build_diagram
+from runner_drake.systems.sensing import rpy_from_quaternion
+
+
+def onboard(**over):
+    return with_overrides(Scenario(), **{"sensing.mode": "onboard", **over})
+
+
+@pytest.mark.parametrize("implementation", ["fused", "diagram"])
+def test_no_truth_signal_reaches_the_controller(implementation):
+    """Every controller input is fed by the estimator (or by an empty
+    contact-results constant); the estimator by the IMU chain and the
+    encoders; only the sensors read the plant."""
+    built = build_diagram(onboard(**{"simulation.implementation": implementation}))
+    diagram, plant = built.diagram, built.plant
+    controller, estimator = built.systems["controller"], built.systems["state_estimator"]
+    sources = {}
+    for (dst, dst_port), (src, _) in diagram.connection_map().items():
+        sources.setdefault(dst.get_name(), set()).add(src.get_name())
+    assert sources[controller.get_name()] <= {"state_estimator", "no_contact_results"}
+    assert "state_estimator" in sources[controller.get_name()]
+    connected = {int(dst_port) for (dst, dst_port) in diagram.connection_map()
+                 if dst.get_name() == controller.get_name()}
+    assert connected == set(range(controller.num_input_ports()))
+    assert plant.get_name() not in sources["state_estimator"]
+    readers_of_plant = {dst for dst, srcs in sources.items() if plant.get_name() in srcs}
+    assert readers_of_plant <= {"imu_accelerometer", "imu_gyroscope", "joint_encoders",
+                                "centre_of_pressure", "lateral_push", "fall_monitor",
+                                "scene_graph"} | {n for n in readers_of_plant
+                                                  if n.startswith("log_")}
+
+
+def test_the_estimate_follows_the_truth_on_the_trot():
+    """On the 6 s trot with the default noise and latency: attitude within
+    0.5 deg rms of the truth, the lateral (world y) velocity within 0.05 m/s
+    rms, the height within 1 cm, each foot loaded about as often as in a
+    trot (the truth: 62-65 % of the samples)."""
+    result = simulate(onboard(**{"simulation.sim_time": 6.0}))
+    t, x = result.logs["plant_state"]
+    tm, m = result.logs["estimator_memory"]
+    plant, model = result.built.plant, result.built.model
+    torso = plant.GetBodyByName("torso", model)
+    iq = torso.floating_positions_start()
+    iv = plant.num_positions() + torso.floating_velocities_start_in_v()
+    k = np.searchsorted(t, tm).clip(0, len(t) - 1)
+    sel = tm > 0.5
+    rpy_true = np.array([rpy_from_quaternion(*q) for q in x[iq:iq + 4, k[sel]].T])
+    rpy_est = np.array([rpy_from_quaternion(*q) for q in m[L.quaternion][:, sel].T])
+    err = np.degrees(rpy_est - rpy_true)
+    assert np.all(np.sqrt(np.mean(err ** 2, axis=0)) < 0.5), err
+    vy = m[L.velocity][1, sel] - x[iv + 4, k[sel]]
+    assert np.sqrt(np.mean(vy ** 2)) < 0.05
+    dz = m[L.position][2, sel] - x[iq + 6, k[sel]]
+    assert np.sqrt(np.mean(dz ** 2)) < 0.01
+    loaded = m[L.loaded][:, sel].mean(axis=1)
+    assert np.all((loaded > 0.5) & (loaded < 0.75)), loaded
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_the_trot_never_fires_the_reflex_with_sensor_noise(seed):
+    s = simulate(onboard(**{"sensing.seed": seed})).summary
+    assert not s["fell"] and s["reflex_firings"] == 0, s
+
+
+@pytest.mark.parametrize("direction", [0.0, 180.0])
+def test_the_220N_push_is_recovered_on_onboard_sensing(direction):
+    """The paper's push with the default reflex, from either side: it fires
+    within the latency and a sample of the push (truth: 2.506 s)."""
+    s = simulate(onboard(**{"push.enabled": True, "simulation.sim_time": 8.0,
+                            "push.direction_deg": direction})).summary
+    assert s["recovered"], s
+    latency = Scenario().sensing.latency
+    assert 2.5 + latency <= s["reflex_on_time"] <= 2.5 + latency + 0.02
+
+
+def test_onboard_and_truth_differ_only_in_what_the_controller_sees():
+    """Same plant, same push: the onboard run's controller attitude log is
+    the estimate, the summary judges the truth."""
+    over = {"push.enabled": True, "simulation.sim_time": 3.0,
+            "simulation.log_signals": "all"}
+    result = simulate(onboard(**over))
+    assert "rpy_estimated" in result.logs
+    t, rpy = result.logs["rpy"]
+    t_e, rpy_e = result.logs["rpy_estimated"]
+    assert not np.array_equal(rpy[:, -len(t_e):], rpy_e)
+    n = min(len(t), len(t_e))
+    assert np.max(np.abs(np.degrees(rpy[:, -n:] - rpy_e[:, -n:]))) < 3.0
