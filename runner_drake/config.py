@@ -191,6 +191,21 @@ class RobotConfig(_Section):
     foot_mesh_resolution: float = _param(0.0, lo=0.0, hi=0.2, doc=(
         "override of the foot's drake:mesh_resolution_hint (m); 0 keeps the "
         "URDF's value"))
+    payload_mass: float = _param(0.0, lo=0.0, hi=30.0, doc=(
+        "a payload (kg) welded to the torso at payload_offset, a 0.2 x 0.2 x "
+        "0.05 m box: part of the world, not of the controller's model (which "
+        "stays the URDF's robot)"))
+    payload_offset: list[float] = _param([0.0, 0.0, 0.085], doc=(
+        "the payload's centre in the torso frame (m; x forward, y left, z up); "
+        "default on the torso's top face"))
+    effort_scale: float = _param(1.0, lo=0.05, hi=2.0, doc=(
+        "every actuator's effort limit is the URDF's times this (weaker or "
+        "stronger motors than the controller's model assumes)"))
+
+    def check(self) -> None:
+        if len(self.payload_offset) != 3:
+            raise ConfigError(f"robot.payload_offset must have 3 entries, got "
+                              f"{self.payload_offset!r}")
 
     @property
     def urdf_path(self) -> Path:
@@ -199,9 +214,17 @@ class RobotConfig(_Section):
 
 @dataclass
 class GroundConfig(_Section):
-    """The flat, rigid hydroelastic ground."""
+    """The rigid hydroelastic ground: flat, tilted or rough."""
     friction: float = _param(0.8, lo=0.0, hi=3.0, lo_open=True,
                              doc="ground Coulomb friction (static = dynamic)")
+    slope_deg: float = _param(0.0, lo=-20.0, hi=20.0, doc=(
+        "the ground tilted about the walking direction (deg; positive: the "
+        "robot's left side higher); the robot starts standing on it"))
+    roughness: float = _param(0.0, lo=0.0, hi=0.05, doc=(
+        "rough ground (m): a seeded field of flat rigid tiles whose tops lie "
+        "uniformly in [0, roughness] above the ground; 0 is flat ground"))
+    tile_size: float = _param(0.2, lo=0.05, hi=2.0, doc="the rough ground's tile edge (m)")
+    seed: int = _param(0, lo=0, hi=2 ** 31 - 1, doc="seed of the rough ground's heights")
 
 
 SENSING_MODES = ("onboard", "truth")

@@ -218,9 +218,11 @@ def reflex_summary(built, logs, summary) -> dict:
     window = t_r >= (t_r[-1] - sim.recovery_window) if t_r.size else t_r
     calm = (t_f >= (t_f[-1] - sim.recovery_window)) if t_f.size else t_f
     ran_long_enough = summary["sim_time"] >= summary["requested_sim_time"] - 1e-9
+    # On a tilted ground the trot's roll band is about the slope's roll.
+    level_roll = np.degrees(rpy[0, window]) - scenario.ground.slope_deg
     upright_band = bool(
         window.any()
-        and np.max(np.abs(np.degrees(rpy[0, window]))) <= sim.recovery_roll_deg
+        and np.max(np.abs(level_roll)) <= sim.recovery_roll_deg
         and np.max(np.abs(np.degrees(rpy[1, window]))) <= sim.recovery_pitch_deg)
     quiet = bool(calm.any() and np.max(np.abs(acc_f[0, calm])) <= scenario.reflex.acc_threshold)
     out["recovered"], out["recovery_note"] = recovery_verdict(

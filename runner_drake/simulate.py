@@ -6,12 +6,12 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.math import RigidTransform
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
 from .config import Scenario
 from .metrics import summarize
 from .systems.diagram import RunnerDiagram, build_diagram
+from .systems.model import start_pose
 
 
 @dataclass
@@ -33,9 +33,7 @@ def make_simulator(built: RunnerDiagram):
     plant = built.plant
     plant_context = plant.GetMyMutableContextFromRoot(context)
     torso = plant.GetBodyByName("torso", built.model)
-    plant.SetFreeBodyPose(
-        plant_context, torso,
-        RigidTransform([0.0, 0.0, built.geometry.standing_height]))
+    plant.SetFreeBodyPose(plant_context, torso, start_pose(built.scenario, built.geometry))
     return simulator
 
 

@@ -13,7 +13,6 @@ from __future__ import annotations
 import statistics
 import time
 
-from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource
@@ -21,6 +20,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from ..config import Scenario, with_overrides
 from ..simulate import simulate
+from ..systems.model import start_pose
 from ..systems.fused import FusedController
 from ..systems.model import make_runner
 from ..systems.push import LateralPush
@@ -55,7 +55,7 @@ def plant_only_wall_time(scenario: Scenario, desired_log) -> float:
     ctx = sim.get_mutable_context()
     plant.SetFreeBodyPose(plant.GetMyMutableContextFromRoot(ctx),
                           plant.GetBodyByName("torso", model),
-                          RigidTransform([0.0, 0.0, geometry.standing_height]))
+                          start_pose(scenario, geometry))
     sim.Initialize()
     wall0 = time.perf_counter()
     sim.AdvanceTo(float(t[-1]))

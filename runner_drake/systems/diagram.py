@@ -27,7 +27,8 @@ from ..config import Scenario
 from ..core.blocks import lateral_filter, reflex_blocks, trot_blocks
 from .adapter import BlockSystem
 from .fused import INTERNAL, PLANT_SIGNALS, REFLEX_PLANT_SIGNALS, fused_controller
-from .model import JointIndex, RunnerGeometry, make_runner
+from .model import (ControllerModel, JointIndex, RunnerGeometry, controller_model,
+                    make_runner, start_pose)
 from .monitor import FallMonitor
 from .push import LateralPush
 from .sensing import (CenterOfMass, FootKinematics, TorsoImu, lm_joint_state_selector,
@@ -64,6 +65,8 @@ class RunnerDiagram:
     state_log: tuple | None = None
     #: The sensors' noise sources (onboard sensing), seeded by make_simulator.
     noise_sources: list = field(default_factory=list)
+    #: The robot as the controller knows it (systems.model.controller_model).
+    controller_model: ControllerModel | None = None
 
     def logs(self, root_context) -> dict:
         """name -> (times, data[n_signals, n_samples]) for the finished run."""
@@ -256,7 +259,7 @@ def simulate_network(config, sim_time: float, *, n: int = 8, mu=None,
     return data.sample_times(), data.data()[:n], data.data()[n:]
 
 
-def _connect_onboard(builder, scenario, plant, model, torso, geometry, controller, systems,
+def _connect_onboard(builder, scenario, plant, model, torso, known, controller, systems,
                      reflex_on):
     """Sensors -> estimator -> controller (sensing.mode: onboard); returns the
     noise sources. No plant output reaches the controller."""
@@ -274,7 +277,10 @@ def _connect_onboard(builder, scenario, plant, model, torso, geometry, controlle
                                         sensing.linear_encoder_resolution))
     builder.Connect(plant.get_state_output_port(), encoders.get_input_port())
     estimator = systems["state_estimator"] = builder.AddNamedSystem(
-        "state_estimator", OnboardEstimator(plant, model, sensing, geometry.standing_height))
+        "state_estimator", OnboardEstimator(
+            known.plant, known.model, sensing, start_pose(scenario, known.geometry),
+            foot_height=float(np.mean([leg.foot_radius
+                                       for leg in known.geometry.legs.values()]))))
     builder.Connect(force, estimator.GetInputPort("specific_force"))
     builder.Connect(rate, estimator.GetInputPort("body_rate"))
     builder.Connect(encoders.get_output_port(), estimator.GetInputPort("encoders"))
@@ -301,6 +307,9 @@ def build_diagram(scenario: Scenario, *, meshcat=None, progress=None,
     builder = DiagramBuilder()
     plant, scene_graph, model, geometry, index = make_runner(builder, scenario)
     torso = plant.GetBodyByName("torso", model)
+    # The controller's blocks are built from the robot as the controller knows
+    # it (the URDF's on flat ground), whatever the world's payload or ground.
+    known = controller_model(scenario, plant, model, geometry, index)
     log_dt = scenario.simulation.log_period or scenario.plant_config.time_step
     reflex_on = scenario.reflex.enabled
     systems = {}
@@ -311,22 +320,23 @@ def build_diagram(scenario: Scenario, *, meshcat=None, progress=None,
 
     if scenario.simulation.implementation == "fused":
         controller_diagram, leaf, exported = fused_controller(
-            scenario, plant, model, geometry, index, leaf_class=fused_class,
-            acc_threshold=acc_threshold)
+            scenario, known.plant, known.model, known.geometry, known.index,
+            leaf_class=fused_class, acc_threshold=acc_threshold)
         controller = builder.AddSystem(controller_diagram)
         systems["fused_controller"] = leaf
         blocks = {"hopf_network": leaf.network, "joint_mapping": leaf.mapping,
                   **leaf.blocks}
     else:
         controller_diagram, exported = _block_controller(
-            scenario, plant, model, geometry, index, systems, acc_threshold)
+            scenario, known.plant, known.model, known.geometry, known.index, systems,
+            acc_threshold)
         controller = builder.AddSystem(controller_diagram)
         blocks = {name: system.block for name, system in systems.items()
                   if isinstance(system, BlockSystem)}
     noise_sources = []
     if scenario.sensing.mode == "onboard":
         # The controller sees the robot's sensors through the estimator only.
-        noise_sources = _connect_onboard(builder, scenario, plant, model, torso, geometry,
+        noise_sources = _connect_onboard(builder, scenario, plant, model, torso, known,
                                          controller, systems, reflex_on)
     else:
         builder.Connect(plant.get_state_output_port(), controller.GetInputPort("state"))
@@ -394,4 +404,5 @@ def build_diagram(scenario: Scenario, *, meshcat=None, progress=None,
     return RunnerDiagram(
         diagram=diagram, plant=plant, scene_graph=scene_graph, model=model,
         geometry=geometry, index=index, scenario=scenario, loggers=loggers,
-        systems=systems, blocks=blocks, state_log=state_log, noise_sources=noise_sources)
+        systems=systems, blocks=blocks, state_log=state_log, noise_sources=noise_sources,
+        controller_model=known)

@@ -45,7 +45,8 @@ from .sensors import joint_rows
 class OnboardEstimator(LeafSystem):
     __doc__ = __doc__
 
-    def __init__(self, plant, model, sensing: SensingConfig, standing_height: float):
+    def __init__(self, plant, model, sensing: SensingConfig, start: RigidTransform,
+                 foot_height: float):
         super().__init__()
         self.plant = plant
         self.nq, self.nv = plant.num_positions(), plant.num_velocities()
@@ -62,8 +63,10 @@ class OnboardEstimator(LeafSystem):
         self._kin = plant.CreateDefaultContext()
         plant.SetFreeBodyPose(self._kin, torso, RigidTransform())
         self._est = plant.CreateDefaultContext()
-        feet0 = self.feet_in_torso(plant.GetPositions(self._kin)[self.q_rows])
-        foot_height = standing_height + float(np.mean(feet0.reshape(4, 3)[:, 2]))
+        # The prior: standing still where the robot starts (``start``, the
+        # torso's pose at t = 0: a robot aligns its IMU while it stands).
+        quaternion = start.rotation().ToQuaternion().wxyz()
+        position = start.translation()
 
         self.block = StateEstimator(
             sensing.imu_period, attitude_gain=sensing.attitude_gain,
@@ -72,14 +75,13 @@ class OnboardEstimator(LeafSystem):
             measurement_noise=sensing.velocity_measurement_noise,
             innovation_gate=sensing.velocity_innovation_gate,
             contact_margin=sensing.contact_margin, foot_height=foot_height,
-            position0=[0.0, 0.0, standing_height], initial_quaternion=[1.0, 0.0, 0.0, 0.0])
+            position0=position, initial_quaternion=quaternion)
         self.layout = self.block.layout
 
-        # The prior: standing still at the origin.
         x0 = np.zeros(self.nq + self.nv)
         x0[:self.nq] = plant.GetPositions(self._kin)
-        x0[self.iq:self.iq + 4] = [1.0, 0.0, 0.0, 0.0]
-        x0[self.iq + 4:self.iq + 7] = [0.0, 0.0, standing_height]
+        x0[self.iq:self.iq + 4] = quaternion
+        x0[self.iq + 4:self.iq + 7] = position
 
         self.force_port = self.DeclareVectorInputPort("specific_force", 3)
         self.rate_port = self.DeclareVectorInputPort("body_rate", 3)

@@ -9,6 +9,7 @@ those facts.
 from __future__ import annotations
 
 import logging
+import os
 from xml.etree import ElementTree
 from dataclasses import dataclass, field
 
@@ -42,10 +43,14 @@ logging.getLogger("drake").addFilter(_NoDeformableHalfSpaceWarning())
 JOINT_KINDS = ("lm", "hip", "knee")
 
 
-def add_runner(builder, scenario=None):
+def add_runner(builder, scenario=None, *, world: bool = True):
     """Adds the MultibodyPlant (Runner + ground) and its SceneGraph, as the
     scenario's ``plant_config``, ``robot`` and ``ground`` say (default: a
     default Scenario).
+
+    ``world``: the world as the scenario makes it (payload, effort scale,
+    tilted or rough ground); ``False``: the robot as its controller knows it,
+    the URDF's on flat ground (the controller's model; :func:`make_runner`).
 
     Returns (plant, scene_graph, model_instance). The plant is finalized. A
     model file Drake cannot parse is a ConfigError naming robot.urdf.
@@ -62,7 +67,10 @@ def add_runner(builder, scenario=None):
         raise ConfigError(f"robot.urdf = {str(path)!r}: Drake cannot load it: {first}") \
             from None
     check_model(plant, model, path)
-    _add_ground(plant, scenario.ground.friction)
+    if world:
+        _add_world(plant, model, scenario)
+    else:
+        _add_ground(plant, scenario.ground.friction)
     if scenario.robot.foot_mesh_resolution > 0:
         _set_foot_mesh_resolution(plant, scene_graph, model,
                                   scenario.robot.foot_mesh_resolution)
@@ -115,19 +123,155 @@ def check_model(plant, model, path) -> None:
                     "actuator needs a SimpleTransmission and effort > 0)")
 
 
-def _add_ground(plant, friction: float) -> None:
-    """A rigid hydroelastic half-space at z = 0, and a visual box (Meshcat does
-    not draw half-spaces)."""
+def _add_ground(plant, friction: float, X_WG=None) -> None:
+    """A rigid hydroelastic half-space at z = 0 of the ground frame ``X_WG``
+    (default the world's), and a visual box (Meshcat does not draw
+    half-spaces)."""
+    X_WG = X_WG if X_WG is not None else RigidTransform()
     props = ProximityProperties()
     AddRigidHydroelasticProperties(props)
     props.AddProperty("material", "coulomb_friction",
                       CoulombFriction(friction, friction))
     world = plant.world_body()
-    plant.RegisterCollisionGeometry(world, RigidTransform(), HalfSpace(),
-                                    "ground_collision", props)
+    plant.RegisterCollisionGeometry(world, X_WG, HalfSpace(), "ground_collision", props)
     plant.RegisterVisualGeometry(
-        world, RigidTransform([0.0, 0.0, -0.0101]), Box(60.0, 12.0, 0.02),
+        world, X_WG.multiply(RigidTransform([0.0, 0.0, -0.0101])), Box(60.0, 12.0, 0.02),
         "ground_visual", np.array([0.55, 0.6, 0.55, 1.0]))
+
+
+def differs_from_model(scenario) -> bool:
+    """Whether the world differs from the controller's model of it."""
+    r, g = scenario.robot, scenario.ground
+    return r.payload_mass > 0 or r.effort_scale != 1.0 or g.slope_deg != 0 or g.roughness > 0
+
+
+def ground_frame(scenario) -> RigidTransform:
+    """The ground's frame in world: tilted by ground.slope_deg about the
+    walking direction (x), through the origin."""
+    from pydrake.math import RotationMatrix
+    return RigidTransform(RotationMatrix.MakeXRotation(np.radians(scenario.ground.slope_deg)),
+                          np.zeros(3))
+
+
+def start_pose(scenario, geometry) -> RigidTransform:
+    """The torso's pose at t = 0: standing on the ground (tilted with it),
+    above the rough ground's highest tile."""
+    X_WG = ground_frame(scenario)
+    lift = scenario.ground.roughness + (0.002 if scenario.ground.roughness > 0 else 0.0)
+    return X_WG.multiply(RigidTransform([0.0, 0.0, geometry.standing_height + lift]))
+
+
+def _add_world(plant, model, scenario) -> None:
+    """The world of the scenario: the ground (tilted, rough), the payload
+    and the actuators' effort limits."""
+    from pydrake.multibody.tree import SpatialInertia
+    robot, ground = scenario.robot, scenario.ground
+    X_WG = ground_frame(scenario)
+    _add_ground(plant, ground.friction, X_WG)
+    if ground.roughness > 0:
+        _add_tiles(plant, ground, X_WG)
+    if robot.payload_mass > 0:
+        size = (0.2, 0.2, 0.05)
+        payload = plant.AddRigidBody("payload", model, SpatialInertia.SolidBoxWithMass(
+            robot.payload_mass, *size))
+        plant.WeldFrames(plant.GetBodyByName("torso", model).body_frame(),
+                         payload.body_frame(), RigidTransform(robot.payload_offset))
+        plant.RegisterVisualGeometry(payload, RigidTransform(), Box(*size), "payload_visual",
+                                     np.array([0.8, 0.5, 0.2, 1.0]))
+    if robot.effort_scale != 1.0:
+        for i in plant.GetJointActuatorIndices():     # (per model: empty before Finalize)
+            actuator = plant.get_mutable_joint_actuator(i)
+            actuator.set_effort_limit(actuator.effort_limit() * robot.effort_scale)
+
+
+#: The rough ground's extent (m) in the ground frame: (x range, y range),
+#: the robot's path (a 10 s trot covers 2 m).
+TILE_FIELD = ((-0.5, 3.5), (-1.0, 1.0))
+
+
+def tile_heights(ground) -> np.ndarray:
+    """The rough ground's tile top heights (m), [x index, y index], seeded."""
+    (x0, x1), (y0, y1) = TILE_FIELD
+    nx, ny = (int(round((b - a) / ground.tile_size)) for a, b in TILE_FIELD)
+    return np.random.default_rng(ground.seed).uniform(0.0, ground.roughness, (nx, ny))
+
+
+def tile_mesh(ground):
+    """(vertices (n, 3), triangles (m, 3)) of the rough ground's surface in
+    the ground frame: each tile's flat top and the step faces between tiles
+    and at the field's edge down to z = 0, facing outward."""
+    h = tile_heights(ground)
+    (x0, _), (y0, _) = TILE_FIELD
+    s = ground.tile_size
+    nx, ny = h.shape
+    verts, tris = [], []
+
+    def quad(a, b, c, d):            # counter-clockwise seen from outside
+        k = len(verts)
+        verts.extend([a, b, c, d])
+        tris.extend([(k, k + 1, k + 2), (k, k + 2, k + 3)])
+
+    def height(i, j):
+        return h[i, j] if 0 <= i < nx and 0 <= j < ny else 0.0
+
+    for i in range(nx):
+        for j in range(ny):
+            xa, xb, ya, yb, z = x0 + i * s, x0 + (i + 1) * s, y0 + j * s, y0 + (j + 1) * s, h[i, j]
+            quad((xa, ya, z), (xb, ya, z), (xb, yb, z), (xa, yb, z))
+            # The step to the +x and the +y neighbour (or to the ground at
+            # the edge), facing the lower side; the -x / -y edges of the
+            # field as well.
+            zx = height(i + 1, j)
+            if zx < z:
+                quad((xb, ya, zx), (xb, yb, zx), (xb, yb, z), (xb, ya, z))
+            elif zx > z:
+                quad((xb, yb, z), (xb, ya, z), (xb, ya, zx), (xb, yb, zx))
+            zy = height(i, j + 1)
+            if zy < z:
+                quad((xb, yb, zy), (xa, yb, zy), (xa, yb, z), (xb, yb, z))
+            elif zy > z:
+                quad((xa, yb, z), (xb, yb, z), (xb, yb, zy), (xa, yb, zy))
+            if i == 0 and z > 0:
+                quad((xa, yb, 0.0), (xa, ya, 0.0), (xa, ya, z), (xa, yb, z))
+            if j == 0 and z > 0:
+                quad((xa, ya, 0.0), (xb, ya, 0.0), (xb, ya, z), (xa, ya, z))
+    return np.array(verts, float), np.array(tris, int)
+
+
+def _tile_obj(ground) -> str:
+    """The rough ground's surface as an OBJ file (written once per field, in
+    the temporary directory) for Drake's Mesh."""
+    import hashlib
+    import tempfile
+    from pathlib import Path
+    key = hashlib.sha1(repr((ground.roughness, ground.tile_size, ground.seed,
+                             TILE_FIELD)).encode()).hexdigest()[:16]
+    path = Path(tempfile.gettempdir()) / "runner_drake_ground" / f"tiles_{key}.obj"
+    if not path.exists():
+        verts, tris = tile_mesh(ground)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        lines = [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in verts]
+        lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in tris]
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text("\n".join(lines) + "\n")
+        tmp.replace(path)
+    return str(path)
+
+
+def _add_tiles(plant, ground, X_WG) -> None:
+    """Flat rigid tiles, tops uniformly in [0, roughness] above the ground,
+    over TILE_FIELD (seeded): one rigid hydroelastic surface mesh (Drake 1.51
+    crashed copying its geometry engine with a few hundred separate boxes)."""
+    from pydrake.geometry import Mesh
+    props = ProximityProperties()
+    AddRigidHydroelasticProperties(props)
+    props.AddProperty("material", "coulomb_friction",
+                      CoulombFriction(ground.friction, ground.friction))
+    mesh = Mesh(_tile_obj(ground))
+    world = plant.world_body()
+    plant.RegisterCollisionGeometry(world, X_WG, mesh, "rough_ground_collision", props)
+    plant.RegisterVisualGeometry(world, X_WG, mesh, "rough_ground_visual",
+                                 np.array([0.6, 0.62, 0.55, 1.0]))
 
 
 def _set_foot_mesh_resolution(plant, scene_graph, model, hint: float) -> None:
@@ -286,9 +430,34 @@ class JointIndex:
         return JointIndex(pos, vel, act, len(actuated), gains)
 
 
-def make_runner(builder, scenario=None):
+def make_runner(builder, scenario=None, *, world: bool = True):
     """:func:`add_runner` plus the geometry and joint index read from it."""
-    plant, scene_graph, model = add_runner(builder, scenario)
+    plant, scene_graph, model = add_runner(builder, scenario, world=world)
     geometry = RunnerGeometry.from_plant(plant, scene_graph, model)
     index = JointIndex.from_plant(plant, model)
     return plant, scene_graph, model, geometry, index
+
+
+@dataclass
+class ControllerModel:
+    """The robot as its controller knows it: the URDF's, on flat ground. When
+    the world differs (a payload, an effort scale, a tilted or rough ground)
+    this is a plant of its own, kept alive with the builder that made it;
+    otherwise the world's plant itself."""
+    plant: object
+    model: object
+    geometry: "RunnerGeometry"
+    index: "JointIndex"
+    builder: object = None
+
+
+def controller_model(scenario, plant, model, geometry, index) -> ControllerModel:
+    """The controller's model for the world plant ``plant`` (same joints, same
+    state layout: the payload is welded)."""
+    if not differs_from_model(scenario):
+        return ControllerModel(plant, model, geometry, index)
+    from pydrake.systems.framework import DiagramBuilder
+    builder = DiagramBuilder()
+    m_plant, _, m_model, m_geometry, m_index = make_runner(builder, scenario, world=False)
+    assert m_plant.num_positions() == plant.num_positions()
+    return ControllerModel(m_plant, m_model, m_geometry, m_index, builder)
