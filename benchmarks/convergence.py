@@ -14,7 +14,7 @@ import sys
 
 from tqdm import tqdm
 
-from runner_drake.config import Scenario
+from runner_drake.config import Scenario, set_overrides, with_overrides
 from runner_drake.experiments.convergence import run_study, settings, table
 
 
@@ -30,8 +30,10 @@ def main(argv=None):
     ap.add_argument("--approximations", default="sap,similar,lagged")
     ap.add_argument("--meshes", type=floats, default=[0.0])
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="override a scenario field, e.g. --set sensing.mode=truth")
     args = ap.parse_args(argv)
-    base = Scenario()
+    base = with_overrides(Scenario(), **set_overrides(args.set))
     chosen = settings(args.time_steps, args.approximations.split(","), args.meshes)
     limit_settings = ([st for st in chosen
                        if st.contact_approximation == base.plant_config.discrete_contact_approximation

@@ -15,7 +15,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from runner_drake.config import Scenario, with_overrides
+from runner_drake.config import Scenario, set_overrides, with_overrides
 from runner_drake.experiments.sweep import grid, run_sweep
 
 
@@ -45,8 +45,10 @@ def main(argv=None) -> int:
     ap.add_argument("--forces", type=lambda t: [float(v) for v in t.split(",")],
                     default=FORCES, help="push magnitudes of the grid (N); "
                     "default 60,120,180,240 (the 16-run grid)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="override a scenario field, e.g. --set sensing.mode=truth")
     args = ap.parse_args(argv)
-    base = grid_scenario(args.forces)
+    base = with_overrides(grid_scenario(args.forces), **set_overrides(args.set))
     runs = len(grid(base))
     one, two = [], []
     for _ in range(args.repeats):

@@ -246,7 +246,7 @@ class SensingConfig(_Section):
         "Butterworth low-pass cut-off (Hz); paper: the walking frequency 1.67 Hz"))
     lateral_filter_order: int = _param(2, choices=(1, 2, 3, 4), doc=(
         "Butterworth order; the paper does not give it"))
-    mode: str = _param("truth", choices=SENSING_MODES, doc=(
+    mode: str = _param("onboard", choices=SENSING_MODES, doc=(
         "'onboard': the controller sees the IMU and the encoders through the "
         "state estimator; 'truth': the simulator's state and accelerations"))
     imu_rate: float = _param(500.0, lo=10.0, hi=10000.0, doc=(
@@ -752,6 +752,18 @@ def to_raw(config) -> dict:
 
 def _scenario_from_raw(raw: dict) -> "Scenario":
     return _convert(Scenario, raw, "")
+
+
+def set_overrides(items) -> dict:
+    """key -> value of ``--set KEY=VALUE`` items (values read by
+    :func:`parse_scalar`); an item without ``=`` is an error."""
+    overrides = {}
+    for item in items:
+        if "=" not in item:
+            raise ConfigError(f"--set expects KEY=VALUE, got {item!r}")
+        key, value = item.split("=", 1)
+        overrides[key.strip()] = parse_scalar(value.strip())
+    return overrides
 
 
 def common_step(a: float, b: float) -> float:

@@ -253,3 +253,35 @@ def recovery_verdict(*, fell, diverged, ran_long_enough, active_end, upright_ban
         return None, (f"needs {window:g} s after {what}; the run ended "
                       f"{max(after, 0.0):.2f} s after")
     return bool(upright_band and quiet), None
+
+
+def estimation_errors(result, window=None) -> dict:
+    """The onboard estimate against the truth in a run (``result``: a
+    simulate RunResult with sensing.mode onboard), after 0.5 s or over
+    ``window`` (t0, t1): rms and max errors of roll, pitch, yaw (deg), the
+    torso velocity along each world axis (m/s) and its height (m); each
+    foot's estimated loaded fraction; how often leg odometry was accepted."""
+    from .core.estimator import ESTIMATOR_LAYOUT as L
+    t, x = result.logs["plant_state"]
+    tm, m = result.logs["estimator_memory"]
+    plant, model = result.built.plant, result.built.model
+    torso = plant.GetBodyByName("torso", model)
+    iq = torso.floating_positions_start()
+    iv = plant.num_positions() + torso.floating_velocities_start_in_v()
+    k = np.searchsorted(t, tm).clip(0, len(t) - 1)
+    sel = tm > 0.5 if window is None else (tm >= window[0]) & (tm < window[1])
+    true_rpy = np.array([rpy_from_quaternion(*q) for q in x[iq:iq + 4, k[sel]].T])
+    est_rpy = np.array([rpy_from_quaternion(*q) for q in m[L.quaternion][:, sel].T])
+    out = {}
+    for i, name in enumerate(("roll_deg", "pitch_deg", "yaw_deg")):
+        e = np.degrees(est_rpy[:, i] - true_rpy[:, i])
+        out[name] = dict(rms=float(np.sqrt(np.mean(e ** 2))), max=float(np.max(np.abs(e))))
+    for i, axis in enumerate("xyz"):
+        e = m[L.velocity][i, sel] - x[iv + 3 + i, k[sel]]
+        out[f"velocity_{axis}_mps"] = dict(rms=float(np.sqrt(np.mean(e ** 2))),
+                                           max=float(np.max(np.abs(e))))
+    e = m[L.position][2, sel] - x[iq + 6, k[sel]]
+    out["height_m"] = dict(rms=float(np.sqrt(np.mean(e ** 2))), max=float(np.max(np.abs(e))))
+    out["loaded_fraction"] = [float(v) for v in m[L.loaded][:, sel].mean(axis=1)]
+    out["odometry_accepted_fraction"] = float(m[L.odometry_used][0, sel].mean())
+    return out

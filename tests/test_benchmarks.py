@@ -16,7 +16,19 @@ def run(script, *args, timeout=600):
 
 def test_every_script_is_covered_here():
     assert {p.name for p in BENCHMARKS.glob("*.py")} == {
-        "bench.py", "convergence.py", "profile_push.py", "sweep_scaling.py"}
+        "bench.py", "convergence.py", "estimator_accuracy.py", "profile_push.py",
+        "sweep_scaling.py"}
+
+
+def test_estimator_accuracy_script(tmp_path):
+    out = tmp_path / "accuracy.json"
+    done = run("estimator_accuracy.py", "--sim-time", "1.0", "--set", "push.start=0.6",
+               "--set", "push.duration=0.1", "--json", str(out))
+    assert done.returncode == 0, done.stderr
+    result = json.loads(out.read_text())
+    assert set(result) == {"trot", "push", "push_window", "sensing"}
+    assert result["trot"]["roll_deg"]["rms"] < 1.0
+    assert "push:" in done.stdout
 
 
 def test_profile_push_help_and_summary(tmp_path):

@@ -54,6 +54,13 @@ def test_trot_json_summary(tmp_path):
     (["figures", "--force", "-1"], "must be a finite number >= 0"),
     (["diagram", "--out", "d.txt"], "suffix must be .svg"),
     (["compare", "--jobs", "x"], "is not an integer"),
+    (["push", "--set", "sensing.latency=0.00505"], "sensing.latency = 0.00505 s is not a "
+                                                  "multiple of 0.1 ms"),
+    (["trot", "--set", "sensing.imu_rate=333"], "sensing.imu_rate = 333 Hz"),
+    (["trot", "--set", "sensing.mode=perfect"], "sensing.mode = 'perfect' is not allowed"),
+    (["trot", "--set", "ground.roughness=0.2"], "ground.roughness = 0.2 is out of range"),
+    (["trot", "--set", "robot.effort_scale=0"], "robot.effort_scale = 0.0 is out of range"),
+    (["robustness", "--conditions", "latency_7ms"], "neither a condition nor a group"),
 ])
 def test_bad_arguments_exit_2_with_a_message(args, message):
     r = run_cli(*args)
@@ -108,6 +115,9 @@ FLAGS = {
     "ablation": COMMON | {"--out", "--elements", "--force", "--timings", "--max-force",
                           "--jobs", "--scheduler"},
     "diagram": {"--scenario", "--set", "--out", "--max-depth", "--no-reflex", "--fused"},
+    "robustness": COMMON | {"--out", "--conditions", "--controllers", "--force",
+                            "--timings", "--no-limits", "--limit-grid", "--max-force",
+                            "--resume", "--list", "--jobs", "--scheduler"},
     "bench": COMMON | {"--repeats"},
     "config": {"--scenario", "--set"},
 }

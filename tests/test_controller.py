@@ -17,8 +17,12 @@ PUSH = {"push.enabled": True, "push.magnitude": 220.0, "push.start": 2.5,
 def _runs(**overrides):
     """(block diagram, fused) runs of one scenario, logged at every plant
     step (the block diagram's RK2 steps split at publish times that fall
-    between plant steps, so only then are the two integrations the same)."""
-    base = with_overrides(Scenario(), **{"simulation.log_period": 0.0, **overrides})
+    between plant steps, so only then are the two integrations the same).
+    The controller reads the simulator's truth unless ``overrides`` say
+    otherwise, so the firing times below are the trigger's own (no sensor
+    latency)."""
+    base = with_overrides(Scenario(), **{"simulation.log_period": 0.0,
+                                         "sensing.mode": "truth", **overrides})
     block = simulate(with_overrides(base, **{"simulation.implementation": "diagram"}))
     fused = simulate(with_overrides(base, **{"simulation.implementation": "fused"}))
     return block, fused
@@ -38,6 +42,19 @@ def test_fused_equals_the_block_diagram_through_a_220N_push_and_recovery():
     block, fused = _runs(**PUSH, **{"simulation.sim_time": 3.4})
     assert block.summary["reflex_on_time"] == pytest.approx(2.506)
     assert not fused.summary["fell"]
+    _assert_same(block, fused)
+
+
+def test_fused_equals_the_block_diagram_on_onboard_sensing():
+    """The same sensors and estimator feed either shell: the same run. (A
+    latency of 4 ms, two IMU samples: the default 5 ms delay line updates
+    every 1 ms, between plant steps, which splits the block diagram's RK2
+    steps as an off-step log period does.)"""
+    block, fused = _runs(**PUSH, **{"simulation.sim_time": 3.0, "sensing.mode": "onboard",
+                                    "sensing.latency": 0.004})
+    # Later than the truth-fed 2.506 s by the latency and at most three
+    # 2 ms samples: the IMU's hold, the estimator's tick, the controller's.
+    assert 2.506 + 0.004 <= fused.summary["reflex_on_time"] <= 2.506 + 0.004 + 0.006 + 1e-9
     _assert_same(block, fused)
 
 

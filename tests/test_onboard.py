@@ -5,10 +5,9 @@ import numpy as np
 import pytest
 
 from runner_drake.config import Scenario, with_overrides
-from runner_drake.core.estimator import ESTIMATOR_LAYOUT as L
+from runner_drake.metrics import estimation_errors
 from runner_drake.simulate import simulate
 from runner_drake.systems.diagram import build_diagram
-from runner_drake.systems.sensing import rpy_from_quaternion
 
 
 def onboard(**over):
@@ -43,26 +42,13 @@ def test_the_estimate_follows_the_truth_on_the_trot():
     """On the 6 s trot with the default noise and latency: attitude within
     0.5 deg rms of the truth, the lateral (world y) velocity within 0.05 m/s
     rms, the height within 1 cm, each foot loaded about as often as in a
-    trot (the truth: 62-65 % of the samples)."""
-    result = simulate(onboard(**{"simulation.sim_time": 6.0}))
-    t, x = result.logs["plant_state"]
-    tm, m = result.logs["estimator_memory"]
-    plant, model = result.built.plant, result.built.model
-    torso = plant.GetBodyByName("torso", model)
-    iq = torso.floating_positions_start()
-    iv = plant.num_positions() + torso.floating_velocities_start_in_v()
-    k = np.searchsorted(t, tm).clip(0, len(t) - 1)
-    sel = tm > 0.5
-    rpy_true = np.array([rpy_from_quaternion(*q) for q in x[iq:iq + 4, k[sel]].T])
-    rpy_est = np.array([rpy_from_quaternion(*q) for q in m[L.quaternion][:, sel].T])
-    err = np.degrees(rpy_est - rpy_true)
-    assert np.all(np.sqrt(np.mean(err ** 2, axis=0)) < 0.5), err
-    vy = m[L.velocity][1, sel] - x[iv + 4, k[sel]]
-    assert np.sqrt(np.mean(vy ** 2)) < 0.05
-    dz = m[L.position][2, sel] - x[iq + 6, k[sel]]
-    assert np.sqrt(np.mean(dz ** 2)) < 0.01
-    loaded = m[L.loaded][:, sel].mean(axis=1)
-    assert np.all((loaded > 0.5) & (loaded < 0.75)), loaded
+    trot (62-65 % of the samples with the true attitude)."""
+    err = estimation_errors(simulate(onboard(**{"simulation.sim_time": 6.0})))
+    for name in ("roll_deg", "pitch_deg", "yaw_deg"):
+        assert err[name]["rms"] < 0.5, (name, err[name])
+    assert err["velocity_y_mps"]["rms"] < 0.05
+    assert err["height_m"]["rms"] < 0.01
+    assert all(0.5 < f < 0.75 for f in err["loaded_fraction"]), err["loaded_fraction"]
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])

@@ -61,6 +61,42 @@ def cmd_ablation(args) -> int:
     return 0
 
 
+def cmd_robustness(args) -> int:
+    from ..errors import ConfigError
+    from ..experiments.robustness import (CONDITIONS, CONTROLLERS, run_robustness, select,
+                                          write_outputs)
+    from .tables import print_table
+    if args.list:
+        for c in CONDITIONS:
+            print(f"{c.name:16s} {c.group}: {c.setting}")
+        return 0
+    controllers = [c.strip() for c in args.controllers.split(",") if c.strip()]
+    bad = [c for c in controllers if c not in CONTROLLERS]
+    if bad or not controllers:
+        raise ConfigError(f"--controllers {args.controllers!r}: choose from "
+                          f"{', '.join(CONTROLLERS)}")
+    conditions = select(args.conditions)
+    scenario = _scenario(args)
+    with Progress(args, "sim", desc="robustness") as bar:
+        result = run_robustness(
+            scenario, args.out, conditions=conditions, controllers=controllers,
+            force=args.force, timings=args.timings, limits=not args.no_limits,
+            grid=args.limit_grid, max_force=args.max_force, resume=args.resume,
+            jobs=args.jobs, scheduler=args.scheduler, progress=bar.add)
+    result["files"] = write_outputs(result, args.out, force=args.force)
+    if write_json(result, args):
+        return 0
+    print_table(result["rows"], [
+        ("condition", "condition"), ("controller", "controller"),
+        ("outcomes", f"{args.force:g} N at each timing"),
+        ("recovered", "recovered"), ("fell", "fell"),
+        ("robust_limit_n", "robust limit (N)"), ("limit_at_cap", "at the cap")])
+    print("outcomes: R recovered, U upright (not recovered), F fell, D diverged, E error")
+    for name, path in result["files"].items():
+        print(f"{name}  {path}")
+    return 0
+
+
 def cmd_bench(args) -> int:
     from ..experiments.bench import benchmark
     scenario = _scenario(args)

@@ -8,8 +8,7 @@ import argparse
 from . import options as opt
 from .diagram import cmd_config, cmd_diagram
 from .experiments import (MAP_FORCES, MAP_PHASES, cmd_ablation, cmd_bench, cmd_figures,
-                          cmd_limit, cmd_map,
-                          cmd_sweep)
+                          cmd_limit, cmd_map, cmd_robustness, cmd_sweep)
 from .simulate import cmd_compare, cmd_push, cmd_trot
 
 
@@ -53,6 +52,30 @@ ABLATION = [
     ("--max-force", dict(type=opt._positive_float, default=600.0, metavar="N",
                          help="stop each limit search here (N; default 600)")),
 ]
+ROBUSTNESS = [
+    ("--out", dict(metavar="DIR", default="robustness", help=(
+        "output directory (robustness.csv, robustness.json, robustness.png, "
+        "scenario.yaml, provenance.json); default ./robustness"))),
+    ("--conditions", dict(metavar="LIST", help=(
+        "conditions or groups to run, comma separated (default all; "
+        "runner-drake robustness --list names them)"))),
+    ("--controllers", dict(default="default,paper,none", metavar="LIST", help=(
+        "default (the scenario's reflex), paper (the paper's controller), none "
+        "(no reflex); default all three"))),
+    ("--force", dict(type=opt._non_negative_float, default=220.0, metavar="N",
+                     help="the push at each timing (N; default 220)")),
+    ("--timings", dict(type=opt._positive_int, default=6, metavar="N", help=(
+        "push times over a gait cycle (default 6)"))),
+    ("--no-limits", dict(action="store_true", help=(
+        "skip the robust-limit searches (the 220 N outcomes only)"))),
+    ("--limit-grid", dict(type=opt._positive_float, default=20.0, metavar="N", help=(
+        "the limit search's grid (N; default 20, resolution half of it)"))),
+    ("--max-force", dict(type=opt._positive_float, default=400.0, metavar="N",
+                         help="stop each limit search here (N; default 400)")),
+    ("--resume", dict(action="store_true", help=(
+        "complete an interrupted table: run only the missing rows"))),
+    ("--list", dict(action="store_true", help="list the conditions and exit")),
+]
 BENCH = [("--repeats", dict(type=opt._positive_int, default=3, metavar="N", help=(
     "runs per figure; medians are reported (default 3)")))]
 
@@ -86,6 +109,9 @@ def build_parser() -> argparse.ArgumentParser:
     command("ablation", cmd_ablation,
             "the paper's controller element by element: 220 N outcomes and limits",
             opt.COMMON, ABLATION, opt.JOBS, opt.SCHEDULER)
+    command("robustness", cmd_robustness,
+            "controllers against a world and sensors unlike the defaults, one at a time",
+            opt.COMMON, ROBUSTNESS, opt.JOBS, opt.SCHEDULER)
     command("figures", cmd_figures, "the paper's figures, from simulations (PNG)",
             opt.COMMON, FIGURES, opt.JOBS)
     command("diagram", cmd_diagram, "render the block diagram (Graphviz)",

@@ -3,7 +3,7 @@ command's flags written into its fields."""
 
 from __future__ import annotations
 
-from ..config import ConfigError, Scenario, load_scenario, parse_scalar, with_overrides
+from ..config import ConfigError, Scenario, load_scenario, set_overrides, with_overrides
 
 # (argument, scenario key) of the flags that set one field when given.
 PUSH_FIELDS = (("force", "push.magnitude"), ("start", "push.start"),
@@ -16,13 +16,7 @@ GRID_FIELDS = (("forces", "sweep.forces"), ("directions", "sweep.directions_deg"
 
 def _set_keys(args) -> dict:
     """key -> value of the --set overrides (a bad item is an error)."""
-    overrides = {}
-    for item in args.set:
-        if "=" not in item:
-            raise ConfigError(f"--set expects KEY=VALUE, got {item!r}")
-        key, value = item.split("=", 1)
-        overrides[key.strip()] = parse_scalar(value.strip())
-    return overrides
+    return set_overrides(args.set)
 
 
 def _given(args, fields) -> dict:

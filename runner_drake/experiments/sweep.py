@@ -232,15 +232,8 @@ def run_sweep(base: Scenario, out_dir: str | Path, *, resume: bool = False,
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     table = ResultsTable(out_dir / RESULTS_FILE)
-    existing = table.read() if table.path.is_file() else []
-    if existing and not resume:
-        raise ConfigError(f"{table.path} already has {len(existing)} rows: pass "
-                          "--resume to complete it, or choose another --out")
+    existing = open_table(base, table.path, table.read, table.rewrite, resume)
     scenario_file = out_dir / "scenario.yaml"
-    if existing:
-        _check_same_scenario(base, existing, scenario_file)
-    if resume and table.path.is_file():
-        table.rewrite(existing)                  # drops a torn last line
     done = {r["run_id"] for r in existing}
     specs = [s for s in grid(base) if s.run_id not in done]
     total = len(done) + len(specs)
@@ -262,6 +255,23 @@ def run_sweep(base: Scenario, out_dir: str | Path, *, resume: bool = False,
     return dict(results=str(table.path), total=total, done=count,
                 new_runs=len(specs), skipped=len(done), outcomes=outcomes,
                 scenario=str(scenario_file))
+
+
+def open_table(base: Scenario, path: Path, read, rewrite, resume: bool) -> list[dict]:
+    """The rows already in the table at ``path`` (``read()``), checked: rows
+    without ``resume`` are an error (nothing is overwritten by accident),
+    rows of another scenario are refused (naming the fields that differ,
+    from the folder's scenario.yaml); on resume the table is rewritten
+    (``rewrite(rows)``) without a torn last line."""
+    existing = read() if path.is_file() else []
+    if existing and not resume:
+        raise ConfigError(f"{path} already has {len(existing)} rows: pass "
+                          "--resume to complete it, or choose another --out")
+    if existing:
+        _check_same_scenario(base, existing, path.parent / "scenario.yaml")
+    if resume and path.is_file():
+        rewrite(existing)
+    return existing
 
 
 PROVENANCE_FILE = "provenance.json"
