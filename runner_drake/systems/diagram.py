@@ -284,6 +284,16 @@ def _connect_onboard(builder, scenario, plant, model, torso, known, controller, 
     builder.Connect(force, estimator.GetInputPort("specific_force"))
     builder.Connect(rate, estimator.GetInputPort("body_rate"))
     builder.Connect(encoders.get_output_port(), estimator.GetInputPort("encoders"))
+    lag = int(round(sensing.latency / sensing.imu_period))
+    if lag > 0:
+        from pydrake.systems.primitives import DiscreteTimeDelay
+        align = builder.AddNamedSystem("encoder_alignment", DiscreteTimeDelay(
+            sensing.imu_period, lag, 2 * encoders.nj))
+        builder.Connect(encoders.get_output_port(), align.get_input_port())
+        builder.Connect(align.get_output_port(), estimator.GetInputPort("aligned_encoders"))
+    else:
+        builder.Connect(encoders.get_output_port(),
+                        estimator.GetInputPort("aligned_encoders"))
     for name in ("state", "body_spatial_accelerations", "generalized_acceleration"):
         if controller.HasInputPort(name):
             builder.Connect(estimator.GetOutputPort(name), controller.GetInputPort(name))

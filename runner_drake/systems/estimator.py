@@ -9,6 +9,10 @@ Inputs:
     specific_force (3, m/s^2, torso frame), body_rate (3, rad/s, torso
         frame): the IMU (systems/sensors.py).
     encoders (2 nj): the joint encoders' [positions; velocities].
+    aligned_encoders (2 nj): the same delayed by the IMU's latency (to the
+        IMU period), so that leg odometry and the IMU it is fused with
+        describe the same instant; the state's joint entries take the fresh
+        ones.
 
 State and outputs (updated every IMU period; state output ports, so reading
 them runs no Python):
@@ -86,6 +90,7 @@ class OnboardEstimator(LeafSystem):
         self.force_port = self.DeclareVectorInputPort("specific_force", 3)
         self.rate_port = self.DeclareVectorInputPort("body_rate", 3)
         self.encoder_port = self.DeclareVectorInputPort("encoders", 2 * self.nj)
+        self.aligned_port = self.DeclareVectorInputPort("aligned_encoders", 2 * self.nj)
         self._x = self.DeclareDiscreteState(BasicVector(x0))
         self._vd = self.DeclareDiscreteState(BasicVector(np.zeros(self.nv)))
         self._m = self.DeclareDiscreteState(BasicVector(self.block.memory0))
@@ -112,10 +117,11 @@ class OnboardEstimator(LeafSystem):
             return          # no sample has arrived yet (the latency's first samples)
         enc = self.encoder_port.Eval(context)
         q_j, v_j = enc[:self.nj], enc[self.nj:]
+        q_aligned = self.aligned_port.Eval(context)[:self.nj]
         memory = context.get_discrete_state(self._m).get_value()
         m, _ = self.block.step(memory, context.get_time(), Inputs(
             specific_force=f_B, body_rate=self.rate_port.Eval(context),
-            feet_in_torso=self.feet_in_torso(q_j)))
+            feet_in_torso=self.feet_in_torso(q_aligned)))
         L = self.layout
         x = context.get_discrete_state(self._x).get_value().copy()
         x[self.iq:self.iq + 4] = m[L.quaternion]
