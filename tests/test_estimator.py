@@ -169,3 +169,28 @@ def test_the_estimator_block_tracks_a_torso_moving_over_planted_feet():
     assert np.allclose(m[L.velocity], v, atol=0.01)
     assert m[L.position][1] == pytest.approx(-0.3 * 0.5, abs=0.02)
     assert m[L.odometry_used][0] == 1.0
+
+
+def test_the_estimator_ignores_gravity_while_odometry_is_refused():
+    """After a refused odometry sample (a slip: the body accelerates in a way
+    nothing else measures) the accelerometer does not pull the attitude; the
+    gyro alone moves it. And a tick with a zero specific force (a moment of
+    free fall) still integrates the gyro."""
+    block = _estimator(attitude_gain=5.0)
+    L = ESTIMATOR_LAYOUT
+    tilted = rotation(0.2, 0.0).T @ UP                   # says: rolled 0.2 rad
+    m = block.memory0.copy()
+    m[L.started] = 1.0
+    m[L.feet_previous] = FEET.reshape(-1)
+    m[L.odometry_used] = 0.0
+    m2, _ = block.step(m, 0.0, Inputs(specific_force=tilted, body_rate=np.zeros(3),
+                                      feet_in_torso=FEET.reshape(-1)))
+    assert np.allclose(m2[L.quaternion], [1.0, 0.0, 0.0, 0.0])
+    m[L.odometry_used] = 1.0
+    m3, _ = block.step(m, 0.0, Inputs(specific_force=tilted, body_rate=np.zeros(3),
+                                      feet_in_torso=FEET.reshape(-1)))
+    assert rpy_of(m3[L.quaternion])[0] > 0.0
+    m4, _ = block.step(m, 0.0, Inputs(specific_force=np.zeros(3),
+                                      body_rate=np.array([1.0, 0.0, 0.0]),
+                                      feet_in_torso=FEET.reshape(-1)))
+    assert rpy_of(m4[L.quaternion])[0] == pytest.approx(DT)

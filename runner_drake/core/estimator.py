@@ -255,7 +255,10 @@ def estimator_step(m, f_B, w_B, feet_B, dt, attitude_gain, accel_gate, process_n
                    alpha_blend):
     """One sample of the estimator (module docstring) on the memory ``m``
     (ESTIMATOR_LAYOUT), in place."""
-    q = attitude_step(m[_Q:_Q + 4].copy(), w_B, f_B, dt, attitude_gain, accel_gate)
+    # While leg odometry is refused (a foot slipping: the body accelerates in
+    # a way nothing else measures) the accelerometer is not read as gravity.
+    gain = attitude_gain if m[_USED] > 0.5 else 0.0
+    q = attitude_step(m[_Q:_Q + 4].copy(), w_B, f_B, dt, gain, accel_gate)
     R = quaternion_matrix(q)
     w_W = R @ w_B
     a_W = R @ f_B

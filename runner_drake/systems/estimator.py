@@ -113,12 +113,12 @@ class OnboardEstimator(LeafSystem):
 
     def _update(self, context, discrete_state):
         f_B = self.force_port.Eval(context)
-        if np.linalg.norm(f_B) < 0.5 * 9.81:
-            return          # no sample has arrived yet (the latency's first samples)
+        memory = context.get_discrete_state(self._m).get_value()
+        if memory[self.layout.started][0] < 0.5 and not np.any(f_B):
+            return          # no sample has arrived yet (the latency's first ticks)
         enc = self.encoder_port.Eval(context)
         q_j, v_j = enc[:self.nj], enc[self.nj:]
         q_aligned = self.aligned_port.Eval(context)[:self.nj]
-        memory = context.get_discrete_state(self._m).get_value()
         m, _ = self.block.step(memory, context.get_time(), Inputs(
             specific_force=f_B, body_rate=self.rate_port.Eval(context),
             feet_in_torso=self.feet_in_torso(q_aligned)))
