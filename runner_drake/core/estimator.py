@@ -10,7 +10,8 @@ Three rules, each a function, and the block that runs them at the IMU rate:
       w_c = k_p (f_B / |f_B|) x (R_WB^T e_z),
   applied only while the horizontal part of R_WB f_B is under gate g (a
   push's acceleration is not gravity; the trot's footfalls reach 0.6 g
-  sideways, a 220 N push 1 g). Roll and pitch are observable this way; yaw
+  sideways, a 220 N push 1 g) and the last leg-odometry sample was
+  accepted (a slipping foot: the body accelerates unmeasured). Roll and pitch are observable this way; yaw
   is the integrated gyro.
 * **Foot contact** (:func:`loaded_feet`): a foot is loaded when, in the
   gravity-aligned torso frame (the estimated R_WB applied to the encoders'

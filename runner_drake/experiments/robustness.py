@@ -257,11 +257,9 @@ def heat_map(rows: list[dict], path: str | Path, *, force: float = 220.0) -> str
                     ax.text(j, i, text, ha="center", va="center", fontsize=8,
                             color="black")
         fig.colorbar(im, ax=ax, shrink=0.6)
-    if not has_limits:
-        axes[0, 0].set_ylabel("condition")
     fig.suptitle("Robustness: one condition changed at a time from the defaults",
                  fontsize=11)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 0.97))
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return str(path)
