@@ -66,6 +66,7 @@ class OnboardEstimator(LeafSystem):
         # Kinematics of the encoders' angles with the torso at the origin.
         self._kin = plant.CreateDefaultContext()
         plant.SetFreeBodyPose(self._kin, torso, RigidTransform())
+        self._q_kin = plant.GetPositions(self._kin)
         self._est = plant.CreateDefaultContext()
         # The prior: standing still where the robot starts (``start``, the
         # torso's pose at t = 0: a robot aligns its IMU while it stands).
@@ -106,7 +107,7 @@ class OnboardEstimator(LeafSystem):
 
     def feet_in_torso(self, joint_positions) -> np.ndarray:
         """(12,) the foot origins in the torso frame for these joint positions."""
-        q = self.plant.GetPositions(self._kin)
+        q = self._q_kin                  # the torso at the origin, joints set here
         q[self.q_rows] = joint_positions
         self.plant.SetPositions(self._kin, q)
         return np.concatenate([f.EvalPoseInWorld(self._kin).translation() for f in self.feet])

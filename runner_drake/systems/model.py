@@ -191,7 +191,6 @@ TILE_FIELD = ((-0.5, 3.5), (-1.0, 1.0))
 
 def tile_heights(ground) -> np.ndarray:
     """The rough ground's tile top heights (m), [x index, y index], seeded."""
-    (x0, x1), (y0, y1) = TILE_FIELD
     nx, ny = (int(round((b - a) / ground.tile_size)) for a, b in TILE_FIELD)
     return np.random.default_rng(ground.seed).uniform(0.0, ground.roughness, (nx, ny))
 
