@@ -6,11 +6,11 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
 from ..frames import LEGS, SIDE
 from .block import ALL, MEMORY, Block, Output
+from .compiled import compiled
 from .layout import Layout
 
 
@@ -64,7 +64,6 @@ HIP_LAYOUT = Layout(mu=8, prev_hip_x=4)
 _HIP_X = HIP_LAYOUT.prev_hip_x.start
 
 
-@numba.njit(cache=True)
 def hip_update(memory, active, x_hip, mu0, mu_stepping):
     """HipAmplitude's rule, one update: (new memory (HIP_LAYOUT), whether mu
     changed). Idle with every hip at mu0: only the x memory moves. Otherwise
@@ -87,6 +86,10 @@ def hip_update(memory, active, x_hip, mu0, mu_stepping):
             s[_HIP_X + i] = x_hip[i]
     return s, changed
 
+
+hip_update = compiled(hip_update)
+
+
 KNEE_IDLE, KNEE_DONE, KNEE_LIFT = 0, 1, 2
 
 
@@ -96,7 +99,6 @@ _KNEE_Y = KNEE_LAYOUT.prev_hip_y.start
 _KNEE_LIFT = KNEE_LAYOUT.knee_lift.start
 
 
-@numba.njit(cache=True)
 def knee_update(memory, active, y_hip, a_k0):
     """KneeAmplitude's rule without the Eqs. 11-13 part, one update: (new
     memory (KNEE_LAYOUT), what): KNEE_IDLE (idle, nothing to undo: only the
@@ -120,6 +122,10 @@ def knee_update(memory, active, y_hip, a_k0):
     for i in range(4):
         s[_KNEE_Y + i] = y_hip[i]
     return s, what
+
+
+knee_update = compiled(knee_update)
+
 
 # ----------------------------------------------------------------------------
 # The blocks.

@@ -3,11 +3,11 @@ and the HopfNetwork block."""
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
 from ..errors import ConfigError
 from .block import Block, Output
+from .compiled import compiled
 
 
 def coupling_matrix(k_t, coupling_lambda: float, num_oscillators: int = 8):
@@ -70,10 +70,9 @@ def hopf_rates(x, y, mu, K, a, b, tau, w_st, w_sw, lm_on, rate, out):
     return out
 
 
-_hopf_rates_jit = numba.njit(cache=True)(hopf_rates)
+_hopf_rates_jit = compiled(hopf_rates)
 
 
-@numba.njit(cache=True)
 def heun_hopf_steps(s, k1, mu, K, a, b, tau, w_st, w_sw, lm_on, rate, steps):
     """Integrates the network from [x; y] = ``s`` over the step lengths
     ``steps`` (s) by Heun's RK2, Drake's RungeKutta2Integrator:
@@ -92,6 +91,9 @@ def heun_hopf_steps(s, k1, mu, K, a, b, tau, w_st, w_sw, lm_on, rate, steps):
     end = _hopf_rates_jit(s[:n], s[n:], mu, K, a, b, tau, w_st, w_sw, lm_on, rate,
                           np.empty(2 * n))
     return s, end
+
+
+heun_hopf_steps = compiled(heun_hopf_steps)
 
 
 def _floats(v, n):

@@ -55,10 +55,10 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
 from .block import ALL, Block, Output
+from .compiled import compiled
 from .layout import Layout
 
 GRAVITY = 9.81
@@ -78,18 +78,18 @@ ESTIMATOR_LAYOUT = Layout(
 )
 
 
-# Each rule is one numba-compiled function (the estimator runs at every IMU
-# sample), callable from Python as it is.
-_jit = numba.njit(cache=True)
+# Each rule is one function, compiled by numba (the estimator runs at every IMU
+# sample) and callable from Python as it is.
 
 
-@_jit
 def _cross(a, b):
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
                      a[0] * b[1] - a[1] * b[0]])
 
 
-@_jit
+_cross = compiled(_cross)
+
+
 def quaternion_matrix(q):
     """R(q) for a unit quaternion (w, x, y, z)."""
     w, x, y, z = q[0], q[1], q[2], q[3]
@@ -100,7 +100,9 @@ def quaternion_matrix(q):
     return R
 
 
-@_jit
+quaternion_matrix = compiled(quaternion_matrix)
+
+
 def quaternion_multiply(a, b):
     """The Hamilton product a b of quaternions (w, x, y, z)."""
     return np.array([a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
@@ -109,7 +111,9 @@ def quaternion_multiply(a, b):
                      a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]])
 
 
-@_jit
+quaternion_multiply = compiled(quaternion_multiply)
+
+
 def rotation_quaternion(w_B, dt):
     """The quaternion of a rotation by the body rate ``w_B`` held for ``dt``."""
     angle = math.sqrt(w_B[0] ** 2 + w_B[1] ** 2 + w_B[2] ** 2) * dt
@@ -119,7 +123,9 @@ def rotation_quaternion(w_B, dt):
     return np.array([math.cos(angle / 2), k * w_B[0], k * w_B[1], k * w_B[2]])
 
 
-@_jit
+rotation_quaternion = compiled(rotation_quaternion)
+
+
 def level_quaternion(f_B):
     """The yaw-free attitude whose "up" is the specific force ``f_B`` (an
     accelerometer at rest)."""
@@ -130,7 +136,9 @@ def level_quaternion(f_B):
     return np.array([cp * cr, cp * sr, sp * cr, -sp * sr])
 
 
-@_jit
+level_quaternion = compiled(level_quaternion)
+
+
 def attitude_step(q, w_B, f_B, dt, gain, gate):
     """The complementary filter's step: q_WB after ``dt`` (module docstring).
     The accelerometer corrects only while the horizontal part of the
@@ -146,7 +154,9 @@ def attitude_step(q, w_B, f_B, dt, gain, gate):
     return q / math.sqrt(np.sum(q * q))
 
 
-@_jit
+attitude_step = compiled(attitude_step)
+
+
 def loaded_feet(feet_W, margin):
     """1 for each foot (rows of ``feet_W``, gravity-aligned, relative to the
     torso) within ``margin`` (m) of the lowest, else 0."""
@@ -154,7 +164,9 @@ def loaded_feet(feet_W, margin):
     return (z <= z.min() + margin).astype(np.float64)
 
 
-@_jit
+loaded_feet = compiled(loaded_feet)
+
+
 def leg_odometry(w_W, feet_W, feet_rate_W, loaded):
     """(the torso velocity (world) that keeps the loaded feet still: the mean
     of -(w_W x r_i + dr_i) over them, whether any foot is loaded)."""
@@ -169,7 +181,9 @@ def leg_odometry(w_W, feet_W, feet_rate_W, loaded):
     return v / n, True
 
 
-@_jit
+leg_odometry = compiled(leg_odometry)
+
+
 def velocity_step(v, P, a_W, v_leg, have_leg, dt, process_noise, measurement_noise, gate):
     """One predict (IMU) and update (leg odometry, if ``have_leg``) of the
     per-axis velocity Kalman filter: (v, P, accepted). The odometry is
@@ -186,6 +200,9 @@ def velocity_step(v, P, a_W, v_leg, have_leg, dt, process_noise, measurement_noi
         return v, P, False
     K = P / S
     return v + K * innovation, (1.0 - K) * P, True
+
+
+velocity_step = compiled(velocity_step)
 
 
 class StateEstimator(Block):
@@ -250,7 +267,6 @@ _POS, _ACC, _ALPHA, _FEET = (_L[k].start for k in ("position", "acceleration",
 _LOADED, _USED, _STARTED = (_L[k].start for k in ("loaded", "odometry_used", "started"))
 
 
-@_jit
 def estimator_step(m, f_B, w_B, feet_B, dt, attitude_gain, accel_gate, process_noise,
                    measurement_noise, innovation_gate, contact_margin, foot_height,
                    alpha_blend):
@@ -289,3 +305,6 @@ def estimator_step(m, f_B, w_B, feet_B, dt, attitude_gain, accel_gate, process_n
     m[_FEET:_FEET + 12] = feet_B.reshape(-1)
     m[_LOADED:_LOADED + 4] = loaded
     m[_USED] = 1.0 if accepted else 0.0
+
+
+estimator_step = compiled(estimator_step)

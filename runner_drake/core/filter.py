@@ -13,12 +13,12 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 from scipy import signal
 
 from ..errors import ConfigError
 from .block import ALL, Block, Output
+from .compiled import compiled
 from .layout import Layout
 
 
@@ -42,7 +42,6 @@ def discrete_butterworth(cutoff_hz: float, order: int, period: float):
     return Ad, Bd, Cd, Dd
 
 
-@numba.njit(cache=True)
 def filter_step(A, B, C, x, u, x_next):
     """One step x_next = A x + B u; returns y = C x_next (the output after
     the update, as a discrete LinearSystem's output reads then)."""
@@ -56,6 +55,9 @@ def filter_step(A, B, C, x, u, x_next):
     for i in range(n):
         y += C[i] * x_next[i]
     return y
+
+
+filter_step = compiled(filter_step)
 
 
 class LateralFilter(Block):

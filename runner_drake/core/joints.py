@@ -5,12 +5,13 @@ kinematics."""
 from __future__ import annotations
 
 import math
-import numba
+
 import numpy as np
 
 from ..frames import IS_FORE, KNEE_SIGN, LEGS
 from .amplitudes import hip_amplitude
 from .block import Block, Output
+from .compiled import compiled
 
 #: Eq. 1: lateral foot displacement per unit slide travel x_L.
 FORE_LINKAGE_RATIO = 5.5
@@ -50,7 +51,6 @@ LEG_COLUMNS = ("i_hip", "i_knee", "i_lm", "knee_sign", "ratio", "lm_lo", "lm_hi"
  HIP_TO_FOOT, REST_THETA, REST_GAMMA) = range(len(LEG_COLUMNS))
 
 
-@numba.njit(cache=True)
 def crouch_offsets(l_h, l_k, d, rest_theta, rest_gamma, knee_sign, drop):
     """(hip, knee) offsets (rad) that lower the hip by ``drop`` (m) with the
     foot kept under it: two-link inverse kinematics of the leg (thigh l_h,
@@ -72,7 +72,9 @@ def crouch_offsets(l_h, l_k, d, rest_theta, rest_gamma, knee_sign, drop):
     return -knee_sign * dt, -knee_sign * (dt + ds)
 
 
-@numba.njit(cache=True)
+crouch_offsets = compiled(crouch_offsets)
+
+
 def joint_targets(P, hip_scale, unit, x, y, dx, dy, mu, knee_amplitude,
                   lm_slide_amplitude, lm_foot_offset, leg_hold, lm_gain, lm_force_limit,
                   lm_joint_state, drop, out):
@@ -126,6 +128,9 @@ def joint_targets(P, hip_scale, unit, x, y, dx, dy, mu, knee_amplitude,
         out[i_lm] = q_lm
         out[na + i_lm] = v_lm
     return out
+
+
+joint_targets = compiled(joint_targets)
 
 
 def _rest_angles(leg):

@@ -11,10 +11,10 @@ from __future__ import annotations
 import math
 from collections import namedtuple
 
-import numba
 import numpy as np
 
 from .block import ALL, MEMORY, Block, Output
+from .compiled import compiled
 from .layout import Layout
 
 #: The trigger's memory: the reflex state (its first four parts, the
@@ -44,7 +44,6 @@ TriggerParams = namedtuple("TriggerParams", (
     "arm_time"))
 
 
-@numba.njit(cache=True)
 def trigger_update(memory, t, acc, vel, raw, has_raw, roll, has_roll, hip_y, fast, p):
     """The trigger's rules (ReflexTrigger's docstring), one update: (new
     memory, whether reflex_state changed).
@@ -104,6 +103,9 @@ def trigger_update(memory, t, acc, vel, raw, has_raw, roll, has_roll, hip_y, fas
         if a != b and not (a != a and b != b):              # NaN == NaN here
             changed = True
     return x, changed
+
+
+trigger_update = compiled(trigger_update)
 
 
 class ReflexTrigger(Block):

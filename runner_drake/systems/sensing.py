@@ -5,12 +5,12 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 from pydrake.common.value import Value
 from pydrake.multibody.math import SpatialAcceleration
 from pydrake.systems.framework import LeafSystem
 
+from ..core.compiled import compiled
 from ..frames import LATERAL_AXIS, LEGS
 
 
@@ -106,14 +106,16 @@ def _rpy_tuple(w, x, y, z):
     return roll, pitch, yaw
 
 
-_rpy_jit = numba.njit(cache=True)(_rpy_tuple)
+_rpy_jit = compiled(_rpy_tuple)
 
 
-@numba.njit(cache=True)
 def _imu_jit(q, alpha_W, a_W):
     roll, pitch, yaw = _rpy_jit(q[0], q[1], q[2], q[3])
     c, s = math.cos(yaw), math.sin(yaw)
     return (s * a_W[0] - c * a_W[1], c * alpha_W[0] + s * alpha_W[1], roll, pitch, yaw)
+
+
+_imu_jit = compiled(_imu_jit)
 
 
 def rpy_from_quaternion(w, x, y, z) -> np.ndarray:

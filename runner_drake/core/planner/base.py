@@ -6,11 +6,11 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
 from ...frames import GRAVITY, LEGS, SIDE
 from ..block import ALL, MEMORY, UNCHANGED, Block, Output
+from ..compiled import compiled
 from ..joints import UNLIMITED, linkage_ratio
 from ..layout import Layout
 from ..lipm import foot_reach, lipm_frequency
@@ -37,7 +37,6 @@ _HOLD, _LIMIT = L.leg_hold.start, L.lm_force_limit.start
 _STEP, _HELD = L.lm_step.start, L.lm_held.start
 
 
-@numba.njit(cache=True)
 def lm_moving(s) -> bool:
     """Some leg still has an LM amplitude, a planned step or a held offset
     in the planner memory ``s`` (the LM oscillators must run on)."""
@@ -48,7 +47,9 @@ def lm_moving(s) -> bool:
     return False
 
 
-@numba.njit(cache=True)
+lm_moving = compiled(lm_moving)
+
+
 def at_rest(s) -> bool:
     """No step, offset, hold, force limit, plan or crouch left from stepping
     in the planner memory ``s``."""
@@ -58,6 +59,9 @@ def at_rest(s) -> bool:
         if s[_HOLD + i] != 0.0 or s[_LIMIT + i] != UNLIMITED:
             return False
     return True
+
+
+at_rest = compiled(at_rest)
 
 
 def clip(v, lo, hi):
