@@ -73,8 +73,8 @@ def test_applied_at_the_robots_cog_by_default(plant):
 
 
 def test_switches_only_at_the_window_edges(plant):
-    """The force is state switched by timed events: over a 1 ms plant's
-    800 steps the push runs Python only at 0.2, 0.4 and 0.6 s."""
+    """The force is state switched by timed events: over a 2 ms plant's 325
+    steps the push runs Python only at 0.2 and 0.4 s."""
     calls = []
 
     class Counted(LateralPush):
@@ -90,10 +90,37 @@ def test_switches_only_at_the_window_edges(plant):
                     plant2.get_applied_spatial_force_input_port())
     sim = Simulator(builder.Build())
     sim.AdvanceTo(0.65)
-    np.testing.assert_allclose(calls, [0.2, 0.4, 0.6])
+    np.testing.assert_allclose(calls, [0.2, 0.4])
 
 
 def test_disabled_push_is_zero(plant):
     push = LateralPush(plant, PushConfig(enabled=False))
     _, vec = force(push, 2.6)
     np.testing.assert_allclose(vec, 0.0)
+
+
+def test_the_plant_feels_the_force_for_duration_from_one_step_after_start():
+    """The plant's step and the switch are unrestricted updates of one
+    context: the step from ``start`` does not feel the force, the step from
+    ``start + h`` does, the one from ``start + duration`` still does, the
+    next does not. Seen as the jumps of the torso's lateral acceleration
+    (about 220 N over the 14 kg torso and what the legs take)."""
+    from runner_drake.config import Scenario, with_overrides
+    from runner_drake.simulate import simulate
+    s = with_overrides(Scenario(), **{
+        "push.enabled": True, "push.start": 0.6, "push.duration": 0.1,
+        "reflex.enabled": False, "sensing.mode": "truth",
+        "simulation.log_period": 0.0, "simulation.sim_time": 0.75})
+    run = simulate(s)
+    h = s.plant_config.time_step
+    t, x = run.logs["plant_state"]
+    torso = run.built.plant.GetBodyByName("torso", run.built.model)
+    vy = x[run.built.plant.num_positions() + torso.floating_velocities_start_in_v() + 4]
+    step_acc = np.diff(vy) / h                    # of the step from t[k]
+    k = {round(tk / h): i for i, tk in enumerate(t[:-1])}
+    start, end = round(s.push.start / h), round((s.push.start + s.push.duration) / h)
+    jump = step_acc[k[start + 1]] - step_acc[k[start]]
+    assert jump < -8.0                             # pushed to the right (world -y)
+    assert abs(step_acc[k[start]] - step_acc[k[start - 1]]) < 2.0
+    assert step_acc[k[end + 1]] - step_acc[k[end]] > 8.0
+    assert abs(step_acc[k[end]] - step_acc[k[end - 1]]) < 2.0

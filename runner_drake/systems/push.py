@@ -33,6 +33,10 @@ def application_point(plant, body, point: str) -> np.ndarray:
     return X_WB.inverse().multiply(p_WCoG)
 
 
+#: The period of an event that fires once (s).
+_ONCE = 1e9
+
+
 class LateralPush(LeafSystem):
     """A constant horizontal force on one body for a time window.
 
@@ -42,12 +46,18 @@ class LateralPush(LeafSystem):
     paper's "on the CoG point"; ``body_com``: the body's own CoM) and offset
     from that point (m, body frame; default 0).
 
-    State: the applied force, switched by timed events only (an unrestricted
-    update every ``duration`` seconds from ``start``: on at ``start``, off
-    from ``start + duration``), so the outputs are state ports that cost no
-    Python per plant step. Unrestricted updates run before the plant's
-    discrete update at the same time, so the plant's step from ``start`` is
-    the first to feel the force.
+    State: the applied force, switched by two timed events, so the outputs
+    are state ports that cost no Python per plant step. The switches fall
+    on the discrete plant's own step times (``start`` and ``start +
+    duration`` rounded to the plant's step h, each computed as k h as Drake
+    computes the plant's sample times), so that no switch splits a step of
+    the block diagram's continuous state and the order is the same whatever
+    the rounding of the times: the plant's step from t is an unrestricted
+    update computed from the same context as a switch at t, so the steps
+    from ``start + h`` to ``start + duration``, ``duration / h`` of them,
+    feel the force (tested). A continuous plant (h = 0) is switched at
+    ``start`` and ``start + duration``. The ``force`` log at t shows the
+    force the plant's step from t reads.
 
     Outputs:
         spatial_forces (abstract list of ExternallyAppliedSpatialForce): to
@@ -67,13 +77,18 @@ class LateralPush(LeafSystem):
             self.force_W = np.zeros(3)
         self.t0 = config.start
         self.t1 = config.start + config.duration
+        h = plant.time_step()
+        # One event each, on the plant's step grid (a period far longer than
+        # any run, so each fires once).
+        self.switch_times = ((round(self.t0 / h) * h, round(self.t1 / h) * h) if h > 0
+                             else (self.t0, self.t1))
         self._spatial_index = self.DeclareAbstractState(Value(self._spatial(np.zeros(3))))
         self._force_index = self.DeclareDiscreteState(3)
         self.DeclareStateOutputPort("spatial_forces", self._spatial_index)
         self.DeclareStateOutputPort("force", self._force_index)
         if config.enabled:
-            self.DeclarePeriodicUnrestrictedUpdateEvent(
-                config.duration, config.start, self._switch)
+            for t_switch in self.switch_times:
+                self.DeclarePeriodicUnrestrictedUpdateEvent(_ONCE, t_switch, self._switch)
 
     def force_at(self, t: float) -> np.ndarray:
         return self.force_W if self.t0 <= t < self.t1 else np.zeros(3)
@@ -86,9 +101,7 @@ class LateralPush(LeafSystem):
         return [f]
 
     def _switch(self, context, state):
-        # The window test uses the event time; the small tolerance keeps the
-        # switch-off at start + duration from reading as still inside.
-        t = context.get_time()
-        f_W = self.force_W if self.t0 - 1e-9 <= t < self.t1 - 1e-9 else np.zeros(3)
+        on = context.get_time() < self.switch_times[1]
+        f_W = self.force_W if on else np.zeros(3)
         state.get_mutable_abstract_state(self._spatial_index).set_value(self._spatial(f_W))
         state.get_mutable_discrete_state(self._force_index).SetFromVector(f_W)
