@@ -28,7 +28,15 @@ def _runs(**overrides):
     return block, fused
 
 
-def _assert_same(block, fused, tol=1e-7):
+def _assert_same(block, fused, tol=1e-9):
+    """Every summary event and logged signal the same. The shells run the
+    same block rules; they differ only in the order of floating-point sums
+    (Drake's RK2 integrator against the fused Heun steps: 1e-15 a step,
+    tests/test_cpg.py). On runs that stay upright the closed loop keeps that
+    difference near 3e-12 (measured through the 220 N recovery and the
+    paper strategy's 150 N one); 1e-9 leaves a margin for another
+    platform's libm. A fall's chaos would grow it exponentially, so no
+    equality check runs through one."""
     for key in ("fell", "fall_time", "reflex_on_time", "reflex_off_time", "reflex_firings"):
         assert block.summary.get(key) == fused.summary.get(key), key
     assert set(block.logs) == set(fused.logs)
@@ -40,7 +48,10 @@ def _assert_same(block, fused, tol=1e-7):
 
 def test_fused_equals_the_block_diagram_through_a_220N_push_and_recovery():
     block, fused = _runs(**PUSH, **{"simulation.sim_time": 3.4})
-    assert block.summary["reflex_on_time"] == pytest.approx(2.506)
+    # The fast trigger's time (derived from the logged acceleration in
+    # tests/test_push_experiment.py): the third 2 ms tick over its threshold,
+    # the first being the tick after the push's first plant step.
+    assert block.summary["reflex_on_time"] == pytest.approx(2.5 + 3 * 0.002)
     assert not fused.summary["fell"]
     _assert_same(block, fused)
 
@@ -58,18 +69,20 @@ def test_fused_equals_the_block_diagram_on_onboard_sensing():
     _assert_same(block, fused)
 
 
-def test_fused_equals_the_block_diagram_for_the_paper_strategy_falling():
-    # The paper strategy plans with the Eq. 15 ZMP (body accelerations).
-    block, fused = _runs(**PUSH, **{"simulation.sim_time": 3.0,
-                                    "reflex.strategy": "paper",
-                                    "reflex.trigger": "paper"})
-    assert fused.summary["fell"]
+def test_fused_equals_the_block_diagram_for_the_paper_strategy_recovering():
+    # The paper strategy plans with the Eq. 15 ZMP (body accelerations); at
+    # 150 N its trigger fires late, on the filtered acceleration, and the
+    # robot recovers.
+    block, fused = _runs(**{**PUSH, "push.magnitude": 150.0, "simulation.sim_time": 5.0,
+                            "reflex.strategy": "paper", "reflex.trigger": "paper"})
+    assert fused.summary["recovered"] is True
+    assert fused.summary["reflex_fired_by"] == "filtered acceleration"
     _assert_same(block, fused)
 
 
 def test_fused_equals_the_block_diagram_without_the_reflex():
     block, fused = _runs(**{"reflex.enabled": False, "simulation.sim_time": 1.0})
-    _assert_same(block, fused, tol=1e-9)
+    _assert_same(block, fused)
     assert "reflex_state" not in fused.logs
 
 
@@ -77,7 +90,8 @@ def test_fused_runs_the_logic_at_a_slower_controller_period():
     # 4 ms logic, 2 ms plant and Hopf steps: as the block diagram.
     block, fused = _runs(**PUSH, **{"simulation.sim_time": 2.8,
                                     "simulation.controller_period": 0.004})
-    assert fused.summary["reflex_on_time"] == pytest.approx(2.508)
+    # The ticks at 2.504 and 2.508 see the push (5 ms is two 4 ms ticks).
+    assert fused.summary["reflex_on_time"] == pytest.approx(2.504 + 0.004)
     _assert_same(block, fused)
 
 

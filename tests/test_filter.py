@@ -50,3 +50,26 @@ def test_step_response_equals_drakes_zero_order_hold_of_the_textbook_filter():
             (Cd @ x)[0], abs=1e-12)
     # A step settles to 1 with the 2nd-order Butterworth's 4.3 % overshoot.
     assert block.output("lateral_acc_filtered")[0] == pytest.approx(1.0, abs=1e-3)
+
+
+@pytest.mark.parametrize("implementation", ["diagram", "fused"])
+@pytest.mark.parametrize("period,order,cutoff", [(0.002, 2, 1.67), (0.004, 3, 2.5)])
+def test_the_built_diagrams_filter_has_the_configured_cutoff_and_order(
+        implementation, period, order, cutoff):
+    """The filter each shell runs: scipy's analog Butterworth of the
+    configured order and cut-off, zero-order-hold discretised at the
+    controller period, compared by frequency response."""
+    from scipy import signal
+    from runner_drake.config import Scenario, with_overrides
+    from runner_drake.systems.diagram import build_diagram
+    s = with_overrides(Scenario(), **{
+        "simulation.implementation": implementation, "simulation.controller_period": period,
+        "sensing.lateral_filter_order": order, "sensing.lateral_filter_cutoff_hz": cutoff})
+    f = build_diagram(s).blocks["lateral_acc_filter"]
+    assert f.period == period
+    assert f.A.shape == (order, order)
+    b, a = signal.butter(order, 2 * math.pi * cutoff, analog=True)
+    bd, ad, _ = signal.cont2discrete((b, a), period, method="zoh")
+    freqs = np.array([0.1, 1.0, cutoff, 5.0, 20.0])
+    _, expected = signal.freqz(bd.ravel(), ad, worN=freqs, fs=1.0 / period)
+    np.testing.assert_allclose([f.response(x) for x in freqs], expected, rtol=1e-8, atol=1e-12)

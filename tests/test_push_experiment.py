@@ -103,3 +103,78 @@ def test_the_summary_says_what_fired_the_reflex(over, cause):
         "push.enabled": True, "simulation.sim_time": 2.7, **over})).summary
     assert s["reflex_fired_by"] == cause
     assert s["reflex_on_time"] >= 2.5
+
+
+# The trigger in the loop: its firing time derived from its rule applied to
+# the logged signals. The controller's tick at t (a discrete update) reads
+# the plant after the plant's step at t, the state the logs record at t + h
+# (a log at t samples the context before that step; see FallMonitor): the
+# input of the tick at t[i] is the sample logged at t[i + 1].
+
+def _logged_push(**over):
+    """The 220 N push on the simulator's truth (the trigger's inputs are then
+    the logged IMU signals, no sensor latency between them), every signal
+    logged at every plant step."""
+    s = with_overrides(Scenario(), **{
+        "push.enabled": True, "sensing.mode": "truth", "simulation.log_period": 0.0,
+        "simulation.log_signals": "all", **over})
+    assert s.simulation.controller_period == s.plant_config.time_step
+    return s, simulate(s)
+
+
+def test_the_fast_trigger_fires_at_the_tick_its_rule_gives_on_the_logged_acceleration():
+    """Fast trigger: |lateral_acc| over fast.raw_acc_threshold with one sign
+    for fast.raw_acc_time, counted in controller periods."""
+    s, run = _logged_push(**{"simulation.sim_time": 2.6})
+    h = s.simulation.controller_period
+    fast = s.reflex.fast
+    t, raw = run.logs["lateral_acc"]
+    raw = raw[0]
+    ticks_needed = int(np.ceil(fast.raw_acc_time / h - 1e-9))      # 5 ms at 2 ms: 3
+    run_length, fired_at = 0, None
+    for k in range(1, len(t)):
+        seen = raw[k]                         # the input of the tick at t[k] - h
+        same_sign = run_length == 0 or np.sign(seen) == np.sign(raw[k - 1])
+        run_length = (run_length + 1 if same_sign else 1) if abs(seen) > fast.raw_acc_threshold else 0
+        if run_length >= ticks_needed:
+            fired_at = t[k] - h
+            break
+    assert fired_at is not None
+    assert run.summary["reflex_fired_by"] == "raw acceleration"
+    assert run.summary["reflex_on_time"] == pytest.approx(fired_at, abs=1e-9)
+    # The push's first plant step is the one from push.start; its acceleration
+    # reaches the trigger at the next tick, then the persistence's ticks.
+    assert fired_at == pytest.approx(s.push.start + ticks_needed * h, abs=1e-9)
+
+
+def test_the_paper_trigger_fires_where_an_independent_butterworth_crosses_the_threshold():
+    """The paper's trigger: the filtered lateral acceleration over the
+    threshold measured on the trot. The filter here is scipy's analog
+    Butterworth of order 2 at the walking frequency 1.67 Hz (the paper's
+    cut-off), discretised by a zero-order hold at the controller period,
+    run over the logged unfiltered acceleration from rest."""
+    from scipy import signal
+    s, run = _logged_push(**{"simulation.sim_time": 2.8, "reflex.trigger": "paper",
+                             "reflex.strategy": "paper"})
+    assert (s.sensing.lateral_filter_order, s.sensing.lateral_filter_cutoff_hz) == (2, 1.67)
+    h = s.simulation.controller_period
+    b, a = signal.butter(2, 2 * np.pi * 1.67, analog=True)
+    A, B, C, _, _ = signal.cont2discrete(signal.tf2ss(b, a), h, method="zoh")
+    t, raw = run.logs["lateral_acc"]
+    threshold = run.summary["acc_threshold"]
+    arm = s.simulation.settle_time
+    # Tick i filters its input raw[i + 1] (x <- A x + B u, y = C x); the
+    # trigger reads the filter's output as it was before the tick, y of
+    # tick i - 1.
+    x = np.zeros((2, 1))
+    previous_y, fired_at = 0.0, None
+    for i in range(len(t) - 1):
+        if t[i] >= arm and abs(previous_y) > threshold:
+            fired_at = t[i]
+            break
+        x = A @ x + B * raw[0, i + 1]
+        previous_y = float((C @ x)[0, 0])
+    assert run.summary["reflex_fired_by"] == "filtered acceleration"
+    assert run.summary["reflex_on_time"] == pytest.approx(fired_at, abs=1e-9)
+    # 0.1-0.3 s after the push: the filter's delay the fast trigger removes.
+    assert 0.1 < fired_at - s.push.start < 0.3

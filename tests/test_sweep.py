@@ -5,7 +5,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 
 import pytest
 
@@ -92,25 +91,35 @@ def _cli(*args):
     return [sys.executable, "-m", "runner_drake.cli", "sweep", *args]
 
 
+# A sweep that SIGKILLs itself the moment its third row is on disk: the kill
+# lands mid-sweep, at a known row, whatever the machine's speed.
+KILLED_AFTER_3_ROWS = """
+import os, signal, sys
+from runner_drake.experiments import sweep
+append = sweep.ResultsTable.append
+def append_then_die(self, row):
+    append(self, row)
+    if len(self.read()) == 3:
+        os.kill(os.getpid(), signal.SIGKILL)
+sweep.ResultsTable.append = append_then_die
+from runner_drake.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
 def test_fig24_grid_killed_midway_then_resumed(tmp_path):
     """runner-drake sweep --forces 50:340:11: 11 rows per reflex setting;
-    SIGKILL after some rows, --resume completes it, nothing lost or doubled."""
+    SIGKILL after the third row, --resume completes it, nothing lost or
+    doubled."""
     out = tmp_path / "fig24"
     args = ["--forces", "50:340:11", "--out", str(out), "--quiet", *SHORT]
-    # One process first, so rows land one at a time and the kill comes early.
-    proc = subprocess.Popen(_cli(*args, "--jobs", "1"), stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE, start_new_session=True)
+    # One process, so rows land one at a time.
+    killed = subprocess.run([sys.executable, "-c", KILLED_AFTER_3_ROWS, "sweep", *args,
+                             "--jobs", "1"], capture_output=True, text=True, timeout=600)
+    assert killed.returncode == -signal.SIGKILL, killed.stderr
     path = out / "results.csv"
-    deadline = time.time() + 240
-    while time.time() < deadline and proc.poll() is None:
-        if path.is_file() and len(ResultsTable(path).read()) >= 3:
-            break
-        time.sleep(0.2)
-    assert proc.poll() is None, proc.stderr.read().decode()
-    os.killpg(proc.pid, signal.SIGKILL)            # the sweep and its workers
-    proc.wait()
     before = {r["run_id"]: r for r in ResultsTable(path).read()}
-    assert 3 <= len(before) < 22
+    assert len(before) == 3
     done = subprocess.run(_cli(*args, "--jobs", "2", "--resume"), capture_output=True,
                           text=True, timeout=600)
     assert done.returncode == 0, done.stderr
