@@ -121,3 +121,65 @@ def test_knee_lift_cap(runner):
     knee = KneeAmplitude(geo, 0.35, 0.1134, 0.3, 1e-3, max_lift=0.05)
     _, h_c = knee.amplitude_for(2, 200.0, 0.25, 1.0)
     assert h_c == pytest.approx(0.05)
+
+
+# The rules one update at a time.
+
+from runner_drake.core.amplitudes import (KNEE_DONE, KNEE_IDLE, KNEE_LAYOUT, KNEE_LIFT,
+                                          knee_update, support_line_distances)
+
+
+def test_knee_update_says_what_to_do_for_each_case():
+    K = KNEE_LAYOUT
+    a0 = 0.3
+    y_stance = np.array([0.5, 0.5, 0.5, 0.5])
+    rest = K.pack(knee_amplitude=[a0] * 4, prev_hip_y=y_stance)
+    # Idle with nothing to undo: only the y memory moves.
+    s, what = knee_update(rest, False, np.array([0.4, -0.2, 0.4, 0.0]), a0)
+    assert what == KNEE_IDLE
+    np.testing.assert_array_equal(s[K.prev_hip_y], [0.4, -0.2, 0.4, 0.0])
+    np.testing.assert_array_equal(s[K.knee_amplitude], [a0] * 4)
+    # Stepping, a foot lifts (y from > 0 to <= 0, 0 itself counts): LIFT.
+    for y in ([0.4, 0.0, 0.4, 0.4], [0.4, -0.1, 0.4, 0.4]):
+        assert knee_update(rest, True, np.array(y), a0)[1] == KNEE_LIFT
+    # Stepping, no foot lifts (from 0 is no lift; staying up is none).
+    up = K.pack(knee_amplitude=[a0] * 4, prev_hip_y=[0.0, 0.5, 0.5, 0.5])
+    assert knee_update(up, True, np.array([-0.1, 0.6, 0.6, 0.6]), a0)[1] == KNEE_DONE
+    # Idle with an amplitude or a lift left over (any leg, either part):
+    # each foot gets A_k0 and h_c 0 back as it lifts, the others keep theirs.
+    for part, value in (("knee_amplitude", 0.2), ("knee_lift", 0.01)):
+        for leg in range(4):
+            s0 = rest.copy()
+            s0[K[part].start + leg] = value
+            s, what = knee_update(s0, False, np.array([0.4, 0.4, 0.4, 0.4]), a0)
+            assert what == KNEE_DONE, (part, leg)
+            np.testing.assert_array_equal(s[K[part]], s0[K[part]])        # no lift yet
+            y = np.array([0.4, 0.4, 0.4, 0.4])
+            y[leg] = -0.1
+            s, what = knee_update(s0, False, y, a0)
+            assert what == KNEE_DONE
+            np.testing.assert_array_equal(s[K.knee_amplitude], [a0] * 4)
+            np.testing.assert_array_equal(s[K.knee_lift], 0.0)
+
+
+def test_support_line_distances_by_hand():
+    """Legs 1 LF, 2 RF, 3 RH, 4 LH; LF and RH are one diagonal. A rectangle
+    0.48 x 0.30: each foot's distance from the other diagonal's line is
+    0.48 * 0.30 / |diagonal|; a foot moved onto that line is at 0."""
+    feet = np.array([[0.24, 0.15, 0.02], [0.24, -0.15, 0.0], [-0.24, -0.15, 0.0],
+                     [-0.24, 0.15, 0.5]])
+    d = 0.48 * 0.30 / math.hypot(0.48, 0.30)
+    np.testing.assert_allclose(support_line_distances(feet), [d] * 4)
+    on_line = feet.copy()
+    on_line[0, :2] = [0.0, 0.0]              # LF on the RF-LH line (the centre)
+    assert support_line_distances(on_line)[0] == pytest.approx(0.0, abs=1e-12)
+    skew = on_line.copy()
+    skew[1, :2] = [0.1, -0.4]                # RF off the LF-RH line, asymmetrically
+    out = support_line_distances(skew)
+    # RF from the line through LF (0, 0) and RH (-0.24, -0.15).
+    u = np.array([-0.24, -0.15])
+    w = np.array([0.1, -0.4])
+    assert out[1] == pytest.approx(abs(u[0] * w[1] - u[1] * w[0]) / np.linalg.norm(u))
+    # LH from the line through LF and RH as well.
+    w = np.array([-0.24, 0.15])
+    assert out[3] == pytest.approx(abs(u[0] * w[1] - u[1] * w[0]) / np.linalg.norm(u))

@@ -9,7 +9,8 @@ import pytest
 from runner_drake.config import PAPER_K_T, ConfigError, CpgConfig, validate
 from runner_drake.core.block import Inputs
 from runner_drake.core.cpg import (HopfNetwork, coupling_matrix, heun_hopf_steps,
-                                   hopf_derivatives, network_derivatives)
+                                   hopf_derivatives, initial_oscillator_state,
+                                   network_derivatives)
 from runner_drake.systems.adapter import BlockSystem
 from runner_drake.systems.diagram import simulate_network
 
@@ -217,3 +218,60 @@ def test_heun_steps_are_drakes_rk2():
                                rtol=0, atol=1e-15)
     np.testing.assert_allclose(end, network_derivatives(s[:4], s[4:], np.full(4, cfg.mu0),
                                                         False, cfg, K), rtol=0, atol=0)
+
+
+def test_heun_steps_over_several_lengths_are_the_single_steps_chained():
+    """Over steps (1, 1, 2) ms, heun_hopf_steps equals three one-step calls
+    chained (each re-evaluating k1 = f(s) at its start), and Drake's RK2 over
+    the same steps; ``end`` is f at the final state."""
+    from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
+    cfg = CpgConfig()
+    K = coupling_matrix(cfg.coupling_trot, cfg.coupling_lambda, 8)
+    mu = np.full(8, cfg.mu0)
+    s0 = initial_oscillator_state(cfg, 8)
+    args = (mu, K, cfg.a, cfg.b, cfg.tau, cfg.stance_frequency, cfg.swing_frequency, 1.0,
+            cfg.lm_rest_rate)
+    k1 = network_derivatives(s0[:8], s0[8:], mu, True, cfg, K)
+    s, end = heun_hopf_steps(s0, k1, *args, np.array([0.001, 0.001, 0.002]))
+    chained, f = s0, k1
+    for h in (0.001, 0.001, 0.002):
+        chained, f = heun_hopf_steps(chained, f, *args, np.array([h]))
+    np.testing.assert_allclose(s, chained, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(end, f, rtol=0, atol=1e-15)
+    assert np.max(np.abs(s - s0)) > 1e-3                  # it moved
+    net = BlockSystem(HopfNetwork(cfg, 8))
+    sim = Simulator(net)
+    ApplySimulatorConfig(SimulatorConfig(integration_scheme="runge_kutta2",
+                                         max_step_size=0.002, use_error_control=False), sim)
+    ctx = sim.get_mutable_context()
+    net.GetInputPort("mu").FixValue(ctx, mu)
+    net.GetInputPort("lm_enable").FixValue(ctx, [1.0])
+    net.GetInputPort("lm_keep_running").FixValue(ctx, [0.0])
+    ctx.SetContinuousState(s0)
+    for t in (0.001, 0.002, 0.004):
+        sim.AdvanceTo(t)
+    np.testing.assert_allclose(s, ctx.get_continuous_state_vector().CopyToVector(),
+                               rtol=0, atol=1e-14)
+
+
+@pytest.mark.parametrize("enabled", [False, True])
+def test_the_blocks_heun_is_the_rule_with_its_parameters(enabled):
+    cfg = CpgConfig()
+    net = HopfNetwork(cfg, 8)
+    K = coupling_matrix(cfg.coupling_trot, cfg.coupling_lambda, 8)
+    s0 = initial_oscillator_state(cfg, 8)
+    s0[4:8] = [0.2, -0.1, 0.05, 0.3]                 # LM oscillators off rest
+    mu = np.array([1.0, 0.9, 1.1, 1.0, 1.0, 1.0, 1.0, 1.0])
+    k1 = network_derivatives(s0[:8], s0[8:], mu, enabled, cfg, K)
+    steps = np.array([0.002, 0.002])
+    s, end = net.heun(s0, k1, mu, enabled, steps)
+    expected, f = heun_hopf_steps(s0, k1, mu, K, cfg.a, cfg.b, cfg.tau, cfg.stance_frequency,
+                                  cfg.swing_frequency, 1.0 if enabled else 0.0,
+                                  cfg.lm_rest_rate, steps)
+    np.testing.assert_array_equal(s, expected)
+    np.testing.assert_array_equal(end, f)
+    # Disabled LM oscillators relax at lm_rest_rate: Heun's factor
+    # 1 - r h + (r h)^2 / 2 a step on dx = -r x.
+    if not enabled:
+        rh = cfg.lm_rest_rate * 0.002
+        np.testing.assert_allclose(s[4:8], s0[4:8] * (1 - rh + rh ** 2 / 2) ** 2, rtol=1e-12)

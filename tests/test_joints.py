@@ -222,3 +222,22 @@ def test_velocity_targets_are_the_derivative_of_the_position_targets(parts, n):
         s = s + 2e-3 * ds                      # walk along the trajectory
     assert checked > 250
     assert knee_speed > 1.0                    # swinging knees were checked (rad/s)
+
+
+def test_limit_pd_force_by_hand():
+    from runner_drake.core.joints import limit_pd_force
+    kp, kd, limit = 1000.0, 20.0, 50.0
+    q_d = np.array([0.01, 0.2, -0.2, 0.03])
+    v_d = np.array([0.5, 0.0, 0.0, -1.0])
+    q = np.array([0.0, 0.1, -0.1, 0.0])
+    v = np.array([0.0, 0.5, -0.5, 0.0])
+    q2, v2 = limit_pd_force(q_d, v_d, q, v, kp, kd, limit)
+    force = kp * (q_d - q) + kd * (v_d - v)                 # 20, 90, -90, 10 N
+    np.testing.assert_allclose(force, [20.0, 90.0, -90.0, 10.0])
+    # Within the limit: unchanged; over it: q + F_lim / kp with the measured v.
+    np.testing.assert_allclose(q2, [0.01, 0.1 + 0.05, -0.1 - 0.05, 0.03])
+    np.testing.assert_allclose(v2, [0.5, 0.5, -0.5, -1.0])
+    # Exactly at the limit is within it.
+    q3, v3 = limit_pd_force(np.array([0.05]), np.array([0.0]), np.array([0.0]),
+                            np.array([0.0]), kp, 0.0, limit)
+    assert (q3[0], v3[0]) == (0.05, 0.0)

@@ -125,3 +125,21 @@ def test_a_run_too_short_to_judge_says_so(push_diagram):
     assert out["recovery_note"] == ("needs 1.2 s after the reflex ends; the run ended "
                                     "0.70 s after")
     assert reflex_summary(built, *_calm_run(built))["recovery_note"] is None
+
+
+def test_the_outcome_word_in_its_order_of_precedence():
+    from runner_drake.metrics import outcome
+    assert outcome({"error": "boom", "diverged": True, "fell": True}) == "error"
+    assert outcome({"diverged": True, "fell": True, "recovered": True}) == "diverged"
+    assert outcome({"fell": True, "recovered": True}) == "fell"
+    assert outcome({"fell": False, "recovered": True}) == "recovered"
+    assert outcome({"fell": False, "recovered": False}) == "upright"
+    assert outcome({"fell": False, "recovered": None}) == "upright"
+    assert outcome({"error": None, "diverged": False, "fell": False}) == "upright"
+
+
+def test_a_band_is_min_and_max_or_none():
+    from runner_drake.metrics import _band
+    assert _band(np.array([2.0, -1.5, 0.5])) == [-1.5, 2.0]
+    assert _band(np.array([])) == [None, None]
+    assert all(type(v) is float for v in _band(np.array([1, 3])))

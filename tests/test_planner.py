@@ -279,3 +279,111 @@ def test_paper_diagonal_pendulum_is_the_lateral_one_turned_into_the_stance_diago
         t_left = (-math.atan2(y[i], after[i]) / (math.pi / 0.3) if y[i] < 0 else 0.15)
         expected = (0.2 + 0.625 * 0.3) * math.cosh(q * t_left) / q
         assert steps[("diagonal", 0.3)][i] == pytest.approx(min(expected, p.reach[i]), rel=1e-9)
+
+
+from runner_drake.core.block import Inputs
+from runner_drake.core.joints import UNLIMITED
+from runner_drake.core.planner.base import PLANNER_LAYOUT, at_rest, lm_moving
+
+
+def test_at_rest_and_lm_moving_see_every_part_of_the_memory(geometry):
+    p, _ = planner(geometry, "brace")
+    L = PLANNER_LAYOUT
+    rest = np.array(p.memory0, dtype=float)
+    assert at_rest(rest) and not lm_moving(rest)
+    for part, moving in (("slide_amplitude", True), ("foot_offset", True), ("lm_step", True),
+                         ("lm_held", True), ("leg_hold", False), ("lm_force_limit", False)):
+        for i in range(4):
+            s = rest.copy()
+            s[L[part].start + i] = 0.01 if part != "lm_force_limit" else 100.0
+            assert not at_rest(s), (part, i)
+            assert lm_moving(s) == moving, (part, i)
+    for part in ("plan", "body_drop"):
+        s = rest.copy()
+        s[L[part].stop - 1] = 1.0
+        assert not at_rest(s) and not lm_moving(s), part
+    s = rest.copy()
+    s[L.plan.start] = 0.3                       # an offset planned, no step yet
+    assert at_rest(s)
+
+
+def _brace_limits(p, offset, hold, swinging, push_side, feet, com=0.0, active=True,
+                  direction=1.0):
+    L = PLANNER_LAYOUT
+    s = np.array(p.memory0, dtype=float)
+    s[L.foot_offset] = offset
+    s[L.leg_hold] = hold
+    limit = p.hold_and_yield(s, Inputs(feet_lateral=feet, com_lateral=com), active,
+                             direction, np.asarray(swinging), np.asarray(push_side))
+    return s[L.leg_hold], np.asarray(limit)
+
+
+def test_brace_holds_and_yields_by_its_rule(geometry):
+    """F_max = yield_gain m g r / z about the outermost loaded push-side foot
+    (r from the CoM, towards the push), shared by the loaded legs; a planted
+    wide push-side leg is stiff; a swinging push-side foot goes down only
+    once hold_reach of the way out, at period / hold_time a tick."""
+    p, _ = planner(geometry, "brace", brace__hold_stance=False, brace__hold_time=0.01)
+    reach = p.config.widen.fraction * p.reach
+    push_side = [False, True, True, False]
+    swinging = [True, True, False, False]          # LF, RF swing; RH, LH stance
+    feet = np.array([0.15, -0.25, -0.18, 0.15])     # lateral, positive right
+    # RF out only half way: not put down; RH in stance (not held without
+    # hold_stance); loaded: RH, LH; r = RH's 0.18 m plus the CoM's 0.02 m
+    # to the left.
+    hold, limit = _brace_limits(p, [0.0, 0.5 * reach[1], 0.0, 0.0], np.zeros(4), swinging,
+                                push_side, -feet, com=-0.02)
+    np.testing.assert_allclose(hold, 0.0)
+    f_max = p.config.brace.yield_gain * p.weight * (0.18 + 0.02) / p.com_height
+    np.testing.assert_allclose(limit, [UNLIMITED, UNLIMITED, f_max / 2, f_max / 2])
+    # RF all the way out: goes down at 1 ms / 10 ms a tick; still swinging,
+    # so not loaded until fully down.
+    hold, limit = _brace_limits(p, [0.0, reach[1], 0.0, 0.0], np.zeros(4), swinging,
+                                push_side, -feet)
+    np.testing.assert_allclose(hold, [0.0, 0.1, 0.0, 0.0])
+    # Fully down and wide: loaded and stiff; the edge is now RF's 0.25 m.
+    hold, limit = _brace_limits(p, [0.0, reach[1], 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], swinging,
+                                push_side, -feet)
+    f_max = p.config.brace.yield_gain * p.weight * 0.25 / p.com_height
+    np.testing.assert_allclose(limit, [UNLIMITED, UNLIMITED, f_max / 3, f_max / 3])
+    # The far side's feet do not count as the edge, however far out.
+    far = np.array([0.9, -0.25, -0.18, 0.15])
+    _, limit2 = _brace_limits(p, [0.0, reach[1], 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], swinging,
+                              push_side, -far)
+    np.testing.assert_allclose(limit2, limit)
+    # Pushed left: the edge is measured the other way.
+    _, left = _brace_limits(p, [0.0, 0.0, 0.0, 0.0], np.zeros(4), [False] * 4,
+                            [True, False, False, True], -feet, direction=-1.0)
+    f_max = p.config.brace.yield_gain * p.weight * 0.15 / p.com_height
+    np.testing.assert_allclose(left, [f_max / 4] * 4)
+    # Not active: the hold ramps out, nothing is limited.
+    hold, limit = _brace_limits(p, [0.0, reach[1], 0.0, 0.0], [0.0, 0.5, 0.0, 0.0], swinging,
+                                push_side, -feet, active=False)
+    np.testing.assert_allclose(hold, [0.0, 0.4, 0.0, 0.0])
+    assert np.all(limit == UNLIMITED)
+
+
+def test_brace_options_hold_stance_hold_all_and_instant_hold(geometry):
+    push_side = [False, True, True, False]
+    swinging = [True, True, False, False]
+    feet = -np.array([0.15, -0.15, -0.15, 0.15])
+    p, _ = planner(geometry, "brace", brace__hold_stance=True, brace__hold_time=0.0)
+    hold, _ = _brace_limits(p, np.zeros(4), np.zeros(4), swinging, push_side, feet)
+    np.testing.assert_allclose(hold, [0.0, 0.0, 1.0, 0.0])   # RH in stance, at once
+    p, _ = planner(geometry, "brace", brace__hold_stance=False, brace__hold_all=True,
+                   brace__hold_time=0.0)
+    hold, _ = _brace_limits(p, np.zeros(4), np.zeros(4), swinging, push_side, feet)
+    np.testing.assert_allclose(hold, [1.0, 0.0, 0.0, 1.0])   # far side stops; RF, RH not down
+    p, _ = planner(geometry, "brace", brace__stiff_when_wide=False)
+    reach = p.config.widen.fraction * p.reach
+    _, limit = _brace_limits(p, [0.0, reach[1], 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], swinging,
+                             push_side, feet)
+    assert limit[1] < UNLIMITED                                 # yields like the others
+    # Wide means 90 % of the widen reach.
+    p, _ = planner(geometry, "brace")
+    _, limit = _brace_limits(p, [0.0, 0.9 * reach[1], 0.0, 0.0], [0.0, 1.0, 0.0, 0.0],
+                             swinging, push_side, feet)
+    assert limit[1] == UNLIMITED
+    _, limit = _brace_limits(p, [0.0, 0.89 * reach[1], 0.0, 0.0], [0.0, 1.0, 0.0, 0.0],
+                             swinging, push_side, feet)
+    assert limit[1] < UNLIMITED

@@ -180,3 +180,150 @@ def test_the_cause_of_a_firing_is_kept(acc, vel, cause):
     assert trig.output("lm_enable")[0] == 1.0
     assert CAUSES[int(trig.output("reflex_cause")[0])] == cause
 
+
+
+# The rule itself (core.trigger.trigger_update), one update at a time, at
+# the edges of each condition: every comparison is the one its docstring
+# states (strictly over a threshold fires; at or under a release threshold
+# is calm).
+
+from runner_drake.core.trigger import TRIGGER_LAYOUT, TriggerParams, trigger_update
+
+L = TRIGGER_LAYOUT
+P = TriggerParams(acc_threshold=2.0, speed_threshold=0.25, raw_acc_threshold=0.5,
+                  raw_acc_time=0.003, refractory_time=0.5, release_speed=0.125,
+                  release_roll_deg=2.0, min_active_time=0.5, period=0.001, arm_time=0.0)
+STANCE = np.array([0.5, -0.5, 0.5, -0.5])
+
+
+def idle(**fields):
+    return L.pack(t_on=np.nan, t_off=np.nan, prev_hip_y=STANCE, **fields)
+
+
+def update(memory, t=1.0, acc=0.0, vel=0.0, raw=0.0, has_raw=True, roll=0.0,
+           has_roll=True, hip_y=STANCE, fast=True, p=P):
+    return trigger_update(memory, t, acc, vel, raw, has_raw, roll, has_roll,
+                          np.asarray(hip_y, float), fast, p)[0]
+
+
+def active(t_on=0.5, direction=1.0, **fields):
+    return L.pack(active=1.0, direction=direction, t_on=t_on, t_off=np.nan, firings=1.0,
+                  prev_hip_y=STANCE, **fields)
+
+
+def test_each_firing_threshold_is_strict():
+    for over, at in ((dict(acc=2.0 + 1e-9), dict(acc=2.0)),
+                     (dict(vel=0.25 + 1e-9), dict(vel=0.25))):
+        assert update(idle(), **over)[L["active"]][0] == 1.0, over
+        assert update(idle(), **at)[L["active"]][0] == 0.0, at
+    # The raw acceleration counts only when strictly over its threshold.
+    m = idle()
+    for _ in range(5):
+        m = update(m, raw=0.5)
+    assert m[L["active"]][0] == 0.0 and m[L["raw_time"]][0] == 0.0
+
+
+def test_the_raw_acceleration_fires_after_its_time_with_one_sign():
+    m = idle()
+    times = []
+    for k in range(3):
+        m = update(m, t=1.0 + k * P.period, raw=0.75)
+        times.append(m[L["raw_time"]][0])
+    assert m[L["active"]][0] == 1.0 and m[L["direction"]][0] == 1.0
+    assert m[L["cause"]][0] == 3.0 and m[L["t_on"]][0] == 1.002
+    assert m[L["raw_time"]][0] == 0.0                  # reset by the firing
+    np.testing.assert_allclose(times[:2], [0.001, 0.002])
+    # Negative: counted down, fires to the left.
+    m = idle()
+    for k in range(3):
+        m = update(m, raw=-0.75)
+    assert m[L["direction"]][0] == -1.0
+    # A change of sign restarts the count: alternating never fires.
+    m = idle()
+    for k in range(10):
+        m = update(m, raw=0.75 if k % 2 else -0.75)
+        assert abs(m[L["raw_time"]][0]) == pytest.approx(0.001)
+    assert m[L["active"]][0] == 0.0
+    # Two ticks one way, one the other, then three: fires on the last.
+    m = idle()
+    for raw, fired in ((0.75, 0), (0.75, 0), (-0.75, 0), (-0.75, 0), (-0.75, 1)):
+        m = update(m, raw=raw)
+        assert m[L["active"]][0] == fired
+
+
+def test_the_raw_and_speed_conditions_need_the_fast_trigger_and_their_signal():
+    def fires(**kw):
+        m = idle()
+        for _ in range(4):
+            m = update(m, **kw)
+        return m[L["active"]][0] == 1.0
+    assert fires(raw=0.75)
+    assert not fires(raw=0.75, has_raw=False)            # no IMU signal wired
+    assert not fires(raw=0.75, fast=False)               # the paper's trigger
+    assert not fires(vel=1.0, fast=False)
+    assert not fires(raw=9.0, p=P._replace(raw_acc_threshold=0.0))     # 0 disables
+    assert not fires(vel=9.0, p=P._replace(speed_threshold=0.0))
+    assert fires(raw=0.75, p=P._replace(raw_acc_threshold=0.7))
+
+
+def test_direction_is_the_sign_of_what_fired_and_firings_count():
+    m = update(idle(), acc=-2.5)
+    assert (m[L["direction"]][0], m[L["cause"]][0], m[L["firings"]][0]) == (-1.0, 1.0, 1.0)
+    m = update(idle(), acc=1.0, p=P._replace(acc_threshold=0.5))
+    assert m[L["direction"]][0] == 1.0
+    assert math.isnan(m[L["t_off"]][0])
+    # Release at a touchdown (legs 2 and 4 from swing to stance), fire
+    # again: two firings.
+    m = update(m, t=1.5, acc=0.0, hip_y=-STANCE)
+    assert m[L["active"]][0] == 0.0 and m[L["t_off"]][0] == 1.5
+    m = update(m, t=1.7, acc=-3.0, hip_y=-STANCE)
+    assert m[L["firings"]][0] == 2.0 and m[L["direction"]][0] == -1.0
+
+
+def test_the_speed_and_raw_conditions_rest_exactly_refractory_time():
+    released = L.pack(t_on=0.25, t_off=1.0, firings=1.0, prev_hip_y=STANCE)
+    assert update(released, t=1.0 + 0.25, vel=1.0)[L["active"]][0] == 0.0
+    assert update(released, t=1.0 + 0.5, vel=1.0)[L["active"]][0] == 1.0
+    # The filtered acceleration does not rest.
+    assert update(released, t=1.25, acc=3.0)[L["active"]][0] == 1.0
+
+
+def test_the_arm_time_gates_firing_only():
+    p = P._replace(arm_time=2.0)
+    assert update(idle(), t=1.0, acc=5.0, p=p)[L["active"]][0] == 0.0
+    assert update(idle(), t=2.0, acc=5.0, p=p)[L["active"]][0] == 1.0
+    # An active reflex is released before the arm time as after it.
+    m = update(active(t_on=0.25), t=1.0, hip_y=-STANCE, p=p)
+    assert update(m, t=1.001, hip_y=STANCE, p=p)[L["active"]][0] == 0.0
+
+
+def release_after(m, **kw):
+    """Whether the reflex releases at a touchdown at t = 1.0 (t_on 0.5)."""
+    m = update(m, t=0.999, hip_y=-STANCE, **{k: v for k, v in kw.items() if k != "t"})
+    return update(m, hip_y=STANCE, **kw)[L["active"]][0] == 0.0
+
+
+def test_each_release_condition_at_its_edge():
+    deg = 2.0
+    assert release_after(active(), acc=2.0, vel=0.125, roll=math.radians(deg),
+                         p=P._replace(release_roll_deg=math.degrees(math.radians(deg))))
+    assert not release_after(active(), acc=2.0 + 1e-9)
+    assert not release_after(active(), vel=0.125 + 1e-9)
+    assert not release_after(active(), roll=math.radians(2.1))
+    assert release_after(active(), roll=math.radians(2.1), has_roll=False)
+    assert not release_after(active(), acc=3.0, has_roll=True, roll=0.0)
+    # The paper's trigger releases on the filtered acceleration alone.
+    assert release_after(active(), vel=5.0, roll=0.5, fast=False)
+    # Exactly min_active_time after firing is long enough; just under is not.
+    assert release_after(active(t_on=0.5))
+    assert not release_after(active(t_on=0.5 + 1e-9))
+
+
+def test_a_touchdown_is_a_hip_y_from_zero_or_below_to_above():
+    m = active(t_on=0.0)
+    m[L.prev_hip_y] = [0.0, -0.5, -0.5, -0.5]
+    assert update(m, hip_y=[0.1, -0.5, -0.5, -0.5])[L["active"]][0] == 0.0
+    m[L.prev_hip_y] = [0.1, -0.5, -0.5, -0.5]
+    assert update(m, hip_y=[0.2, -0.5, -0.5, -0.5])[L["active"]][0] == 1.0
+    m[L.prev_hip_y] = [-0.5, -0.5, -0.5, -0.1]
+    assert update(m, hip_y=[-0.5, -0.5, -0.5, 0.0])[L["active"]][0] == 1.0
