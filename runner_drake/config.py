@@ -346,6 +346,15 @@ class SimulationConfig(_Section):
         "stays within about 2 deg"))
     recovery_pitch_deg: float = _param(3.0, lo=0.0, lo_open=True, doc=(
         "'recovered': |pitch| within this (deg) over the window"))
+    stop_on_outcome: bool = _param(False, doc=(
+        "end a pushed run once its outcome is known: at a fall (with "
+        "stop_on_fall), or once it meets the recovery criteria over the last "
+        "recovery_window; checked every outcome_check_period. The batch "
+        "commands (limit, sweep, map, ablation, robustness) turn it on unless "
+        "it is set"))
+    outcome_check_period: float = _param(0.1, lo=0.0, hi=1.0, lo_open=True, doc=(
+        "how often stop_on_outcome checks the recovery criteria (s of "
+        "simulated time), rounded to the plant's steps"))
 
 
 STRATEGIES = ("paper", "paper_literal", "widen", "brace")

@@ -66,8 +66,9 @@ def _band(values_deg):
     return [float(np.min(values_deg)), float(np.max(values_deg))]
 
 
-def summarize(built, logs, *, wall_time, end_time, fall, diverged) -> dict:
-    """The run's JSON summary (docs/USAGE.md lists every key)."""
+def summarize(built, logs, *, wall_time, end_time, fall, diverged, stopped_on=None) -> dict:
+    """The run's JSON summary (docs/USAGE.md lists every key). ``stopped_on``:
+    the outcome that ended the run early (simulation.stop_on_outcome)."""
     scenario = built.scenario
     sim = scenario.simulation
     t, x = logs["plant_state"]
@@ -111,6 +112,7 @@ def summarize(built, logs, *, wall_time, end_time, fall, diverged) -> dict:
         diverged_reason=diverged,
         sim_time=sim_time,
         requested_sim_time=sim.sim_time,
+        stopped_on_outcome=stopped_on,
         wall_time=float(wall_time),
         real_time_factor=float(sim_time / wall_time) if wall_time > 0 else None,
         gait_frequency_hz=gait_frequency,
@@ -147,6 +149,15 @@ def summarize(built, logs, *, wall_time, end_time, fall, diverged) -> dict:
                     "reflex_active_at_end", "lateral_steps"):
             summary[key] = extra[key]
     return summary
+
+
+def recovered_so_far(built, logs, t: float) -> bool:
+    """Whether a run whose logs end at ``t`` meets the recovery criteria
+    there (recovery_verdict over the last recovery_window): the rule
+    stop_on_outcome ends a run by, the same the summary applies at a run's
+    end."""
+    summary = dict(fell=False, diverged=False, sim_time=t, requested_sim_time=t)
+    return reflex_summary(built, logs, summary)["recovered"] is True
 
 
 def outcome(summary: dict) -> str:
@@ -217,7 +228,9 @@ def reflex_summary(built, logs, summary) -> dict:
     # Recovered: upright, stepping over, attitude back in the trot's band.
     window = t_r >= (t_r[-1] - sim.recovery_window) if t_r.size else t_r
     calm = (t_f >= (t_f[-1] - sim.recovery_window)) if t_f.size else t_f
-    ran_long_enough = summary["sim_time"] >= summary["requested_sim_time"] - 1e-9
+    # A run ended early by its recovery (stop_on_outcome) is judged there.
+    ran_long_enough = (summary["sim_time"] >= summary["requested_sim_time"] - 1e-9
+                       or summary.get("stopped_on_outcome") == "recovered")
     # On a tilted ground the trot's roll band is about the slope's roll.
     level_roll = np.degrees(rpy[0, window]) - scenario.ground.slope_deg
     upright_band = bool(

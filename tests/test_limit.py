@@ -3,7 +3,7 @@
 import pytest
 
 import runner_drake.experiments.limit as limit
-from runner_drake.config import Scenario
+from runner_drake.config import Scenario, with_overrides
 
 
 def stub(monkeypatch, fails):
@@ -71,3 +71,25 @@ def test_searches_sharing_their_runs_report_as_alone_and_run_each_push_once(monk
         assert shared[key] == alone[key], key
     # The second search ran only what the first had not.
     assert len(calls) == len(set(calls)) == len(runs) < n_first + len(alone_calls)
+
+
+@pytest.mark.parametrize("over,timings,grid", [
+    ({"reflex.enabled": False}, [2.5, 2.8], 60.0),
+    ({"reflex.strategy": "paper"}, [2.6], 60.0),
+])
+def test_runs_that_stop_at_their_outcome_find_the_same_limit(over, timings, grid):
+    """simulation.stop_on_outcome (on for the batch commands) ends a run at
+    its fall or once it meets the recovery criteria: the search finds the
+    same limit from the same outcomes, with some runs shorter."""
+    base = with_overrides(Scenario(), **over)
+    full = limit.robust_limit(base, timings=timings, grid=grid, max_force=400.0)
+    early = limit.robust_limit(with_overrides(base, **{"simulation.stop_on_outcome": True}),
+                               timings=timings, grid=grid, max_force=400.0)
+    assert early["max_force"] == full["max_force"]
+    assert early["per_timing_limits"] == full["per_timing_limits"]
+    outcomes = {(o["force"], o["start"]): o["withstood"] for o in full["outcomes"]}
+    assert {(o["force"], o["start"]): o["withstood"] for o in early["outcomes"]} == outcomes
+    assert any(o["withstood"] for o in early["outcomes"])
+    stopped = [o for o in early["outcomes"] if o.get("stopped_on_outcome") == "recovered"]
+    assert stopped and all(o["sim_time"] < o["start"] + base.push.duration + 2.0
+                           for o in stopped)

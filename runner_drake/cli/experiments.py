@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from ..config import with_overrides
 from .progress import Progress
-from .scenarios import _push_overrides, _scenario, _sweep_scenario
+from .scenarios import _batch_scenario, _push_overrides, _scenario, _sweep_scenario
 from .tables import BENCH_HEADLINE, LIMIT_HEADLINE, MAP_HEADLINE, SWEEP_HEADLINE, _emit, write_json
 
 # The recovery map's grid when --forces / --phases are not given.
@@ -14,7 +14,7 @@ MAP_PHASES = "6"
 
 def cmd_limit(args) -> int:
     from ..experiments.limit import push_timings, robust_limit
-    scenario = _scenario(args)
+    scenario = _batch_scenario(args)
     over = _push_overrides(args)
     if over:
         scenario = with_overrides(scenario, **over)
@@ -36,7 +36,7 @@ def cmd_ablation(args) -> int:
     if not letters or unknown or len(set(letters)) != len(letters):
         raise ConfigError(f"--elements {letters!r}: give each of the letters "
                           f"{''.join(ELEMENTS)} at most once")
-    scenario = _scenario(args)
+    scenario = _batch_scenario(args)
     with Progress(args, "sim", desc="ablation") as bar:
         result = run_ablation(scenario, letters=letters, force=args.force,
                               timings=args.timings, max_force=args.max_force,
@@ -76,7 +76,7 @@ def cmd_robustness(args) -> int:
         raise ConfigError(f"--controllers {args.controllers!r}: choose from "
                           f"{', '.join(CONTROLLERS)}")
     conditions = select(args.conditions)
-    scenario = _scenario(args)
+    scenario = _batch_scenario(args)
     with Progress(args, "sim", desc="robustness") as bar:
         result = run_robustness(
             scenario, args.out, conditions=conditions, controllers=controllers,

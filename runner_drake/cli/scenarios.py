@@ -86,11 +86,23 @@ def _push_scenario(args) -> Scenario:
     return with_overrides(_scenario(args), **over)
 
 
+def _batch_scenario(args) -> Scenario:
+    """The scenario of a command that runs many pushes (limit, sweep, map,
+    ablation, robustness): each run ends once its outcome is known
+    (simulation.stop_on_outcome) unless --set or the scenario file says
+    otherwise."""
+    scenario = _scenario(args)
+    key = "simulation.stop_on_outcome"
+    if key in _set_keys(args) or _file_sets(args, key):
+        return scenario
+    return with_overrides(scenario, **{key: True})
+
+
 def _sweep_scenario(args) -> Scenario:
     """The scenario with the grid flags written into its ``sweep`` section."""
     if args.sim_time is not None:
         raise ConfigError("--sim-time does not apply to sweeps: each run ends "
                           "sweep.after seconds after its push (--set sweep.after=S)")
-    scenario = _scenario(args)
+    scenario = _batch_scenario(args)
     over = _given(args, GRID_FIELDS)
     return with_overrides(scenario, **over) if over else scenario

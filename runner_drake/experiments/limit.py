@@ -101,6 +101,7 @@ def _search(base, timings, grid, resolution, max_force, run, results, wall0):
         yardsticks=yardsticks(geometry, base.reflex, base.push.duration,
                               base.cpg.swing_time),
         outcomes=[dict(force=m, start=t, withstood=withstood(s), fell=s.get("fell"),
-                       error=s.get("error"))
+                       error=s.get("error"), sim_time=s.get("sim_time"),
+                       stopped_on_outcome=s.get("stopped_on_outcome"))
                   for (m, t), s in sorted(results.items())],
     )
