@@ -16,8 +16,8 @@ def run(script, *args, timeout=600):
 
 def test_every_script_is_covered_here():
     assert {p.name for p in BENCHMARKS.glob("*.py")} == {
-        "bench.py", "convergence.py", "estimator_accuracy.py", "profile_push.py",
-        "sweep_scaling.py"}
+        "bench.py", "convergence.py", "estimator_accuracy.py", "mutation.py",
+        "profile_push.py", "sweep_scaling.py"}
 
 
 def test_estimator_accuracy_script(tmp_path):
@@ -75,3 +75,17 @@ def test_sweep_scaling_script_on_a_small_grid(tmp_path):
     assert done.returncode == 0, done.stderr
     result = json.loads(out.read_text())
     assert result["runs"] == 4 and result["jobs1_wall"] > 0    # 1 force x 2 phases x 2
+
+
+def test_mutation_script_on_one_rule(tmp_path):
+    """mutmut over Eq. 18's pendulum frequency q = sqrt(g / z) against its
+    own test module: every mutant is killed and the report names the rule."""
+    out = tmp_path / "mutation.json"
+    done = run("mutation.py", "--only", "runner_drake.core.lipm.x_lipm_frequency__mutmut_*",
+               "--tests", "tests/test_lipm.py", "--jobs", "1", "--json", str(out))
+    assert done.returncode == 0, done.stderr[-2000:]
+    report = json.loads(out.read_text())
+    assert report["mutants"] >= 2
+    assert report["killed"] == report["mutants"] and report["score"] == 1.0
+    assert report["survivors"] == []
+    assert set(report["by_function"]) == {"core.lipm.lipm_frequency"}
