@@ -183,3 +183,42 @@ def test_support_line_distances_by_hand():
     # LH from the line through LF and RH as well.
     w = np.array([-0.24, 0.15])
     assert out[3] == pytest.approx(abs(u[0] * w[1] - u[1] * w[0]) / np.linalg.norm(u))
+
+
+def test_hip_update_by_hand():
+    from runner_drake.core.amplitudes import HIP_LAYOUT, hip_update
+    H = HIP_LAYOUT
+    mu0, mu_s = 1.0, 1.6
+    mem = H.pack(mu=[mu0] * 8, prev_hip_x=[0.5, -0.5, 0.5, -0.5])
+    # Idle, every hip at mu0: nothing changes but the x memory; a zero x
+    # keeps the memory.
+    s, changed = hip_update(mem, False, np.array([-0.4, 0.0, 0.6, 0.3]), mu0, mu_s)
+    assert changed is False
+    np.testing.assert_array_equal(s[H.mu], mem[H.mu])
+    np.testing.assert_array_equal(s[H.prev_hip_x], [-0.4, -0.5, 0.6, 0.3])
+    # Active: the hips whose x changed sign (either way) take mu_stepping.
+    s, changed = hip_update(mem, True, np.array([-0.4, -0.1, 0.6, 0.3]), mu0, mu_s)
+    assert changed is True
+    np.testing.assert_array_equal(s[H.mu][:4], [mu_s, mu0, mu0, mu_s])
+    # No sign change: nothing to do, not changed.
+    s, changed = hip_update(mem, True, np.array([0.4, -0.1, 0.6, -0.3]), mu0, mu_s)
+    assert changed is False and np.all(s[H.mu][:4] == mu0)
+    # Released with one hip (the fourth) still at mu_stepping: it goes back
+    # to mu0 at its own sign change, the others stay.
+    left = mem.copy()
+    left[H.mu.start + 3] = mu_s
+    s, changed = hip_update(left, False, np.array([-0.4, 0.5, 0.6, -0.3]), mu0, mu_s)
+    assert changed is False and s[H.mu.start + 3] == mu_s
+    s, changed = hip_update(left, False, np.array([-0.4, 0.5, 0.6, 0.3]), mu0, mu_s)
+    assert changed is True
+    np.testing.assert_array_equal(s[H.mu][:4], [mu0] * 4)
+
+
+def test_the_filter_design_refuses_what_it_cannot_build():
+    from runner_drake.config import ConfigError
+    from runner_drake.core.filter import butterworth_state_space
+    for cutoff, order in ((0.0, 2), (-1.0, 2), (1.0, 0)):
+        with pytest.raises(ConfigError, match="cut-off > 0 and order >= 1"):
+            butterworth_state_space(cutoff, order)
+    A, B, C, D = butterworth_state_space(0.5, 1)            # a cut-off under 1 Hz
+    assert A[0, 0] == pytest.approx(-2 * math.pi * 0.5)

@@ -3,7 +3,8 @@
 import copy
 
 from runner_drake.config import Scenario
-from runner_drake.experiments.convergence import PROBES, Setting, compare, settings
+from runner_drake.experiments.convergence import (PROBES, ROLL_TOLERANCE_DEG, Setting, compare,
+                                                 settings)
 
 
 def probe(fell=False, recovered=True, roll=10.0, on=2.506, off=3.0):
@@ -141,3 +142,16 @@ def test_the_study_and_its_table_on_stubbed_runs(monkeypatch):
     assert cells[8].startswith("no: push_220N: fell True")
     finest = next(ln for ln in text if ln.startswith("| 0.5ms/sap/"))
     assert finest.rstrip("| ").endswith("finest") and "| 270.0 |" in finest
+
+
+def test_the_tolerances_are_inclusive_and_one_fall_skips_the_roll():
+    ref = row()
+    at_edge = row(push_150N=dict(max_abs_roll_deg=10.0 + ROLL_TOLERANCE_DEG),
+                  push_220N=dict(reflex_on_time=2.506 + 0.002))
+    assert compare(ref, at_edge, 0.002)["agrees"]
+    one_fell = row(push_150N=dict(fell=True, recovered=False, max_abs_roll_deg=60.0))
+    reasons = compare(ref, one_fell, 0.002)["reasons"]
+    assert reasons == ["push_150N: fell True (finest: False)",
+                       "push_150N: recovered False (finest: True)"]
+    late = compare(ref, row(push_220N=dict(reflex_on_time=2.506 + 0.004)), 0.002)
+    assert late["reasons"] == ["push_220N: reflex_on_time differs by 4 ms"]

@@ -143,3 +143,24 @@ def test_a_band_is_min_and_max_or_none():
     assert _band(np.array([2.0, -1.5, 0.5])) == [-1.5, 2.0]
     assert _band(np.array([])) == [None, None]
     assert all(type(v) is float for v in _band(np.array([1, 3])))
+
+
+def test_upward_zero_crossings_interpolate_and_count_a_touch_from_below():
+    t = np.array([0.0, 1.0, 2.0, 3.0, 4.0, 5.0])
+    s = np.array([-1.0, 3.0, 2.0, -2.0, 0.0, 1.0])
+    # -1 -> 3 crosses at 0.25; -2 -> 0 reaches zero at 4.0; 0 -> 1 starts at
+    # zero, not from below.
+    np.testing.assert_allclose(upward_zero_crossings(t, s), [0.25, 4.0])
+    assert len(upward_zero_crossings(t, np.array([0.0, 1.0, 0.0, 1.0, 0.5, 2.0]))) == 0
+
+
+def test_the_verdict_at_exactly_the_window_and_its_notes():
+    from runner_drake.metrics import recovery_verdict
+    kw = dict(fell=False, diverged=False, ran_long_enough=True, active_end=False,
+              upright_band=True, quiet=True, window=1.2, disturbance_end=3.0,
+              reflex_released=True)
+    assert recovery_verdict(end_time=4.2, **kw) == (True, None)
+    ok, note = recovery_verdict(end_time=4.1, **kw)
+    assert ok is None and note == "needs 1.2 s after the reflex ends; the run ended 1.10 s after"
+    ok, note = recovery_verdict(end_time=4.1, **{**kw, "reflex_released": False})
+    assert note == "needs 1.2 s after the push ends; the run ended 1.10 s after"

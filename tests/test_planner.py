@@ -387,3 +387,28 @@ def test_brace_options_hold_stance_hold_all_and_instant_hold(geometry):
     _, limit = _brace_limits(p, [0.0, 0.89 * reach[1], 0.0, 0.0], [0.0, 1.0, 0.0, 0.0],
                              swinging, push_side, feet)
     assert limit[1] < UNLIMITED
+
+
+def test_the_diagonal_pendulum_uses_the_one_diagonal_in_stance(geometry):
+    """stance = hip y > 0. Exactly one diagonal in stance (LF-RH or RF-LH):
+    the diagonal's normal; both, neither, three legs, or a y of exactly 0
+    on a stance leg: the lateral pendulum."""
+    p, _ = planner(geometry, "paper", paper__foothold="diagonal")
+    # A skewed stance, so that each diagonal has its own normal.
+    feet = (0.15, -0.10, -0.20, 0.12)
+    base = inputs(1.0, 1.0, [0.0] * 8, [0.0] * 8, com=0.01, vel=0.2, zmp=0.02, feet=feet,
+                  forward_velocity=0.3)
+    reader = Inputs(**base)
+    lateral = (0.01, 0.2, 0.02, 1.0)
+
+    def state(y):
+        return p.pendulum_state(reader, np.array(y + [0.0] * 4, float))
+    one = state([1.0, -1.0, 1.0, -1.0])
+    other = state([-1.0, 1.0, -1.0, 1.0])
+    assert one[3] != 1.0 and other[3] != 1.0 and one[3] != pytest.approx(other[3])
+    for y in ([1.0, 1.0, 1.0, 1.0], [-1.0] * 4, [1.0, 1.0, 1.0, -1.0], [1.0, -1.0, 1.0, 1.0],
+              [1.0, 0.0, 0.0, -1.0], [0.0, -1.0, 1.0, -1.0], [-1.0, 1.0, -1.0, 0.0],
+              [1.0, -1.0, -1.0, 1.0]):
+        assert state(y) == pytest.approx(lateral), y
+    # y exactly 0 is swing: LF-RH with RF at 0 is still one diagonal.
+    assert state([1.0, 0.0, 1.0, -1.0]) == pytest.approx(one)
