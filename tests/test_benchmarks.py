@@ -6,6 +6,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 BENCHMARKS = Path(__file__).resolve().parent.parent / "benchmarks"
 
 
@@ -49,11 +51,17 @@ def test_profile_push_help_and_summary(tmp_path):
 
 def test_bench_script(tmp_path):
     out = tmp_path / "bench.json"
-    done = run("bench.py", "--repeats", "1", "--sim-time", "0.4", "--set", "push.start=0.2",
+    done = run("bench.py", "--repeats", "2", "--sim-time", "0.4", "--set", "push.start=0.2",
                "--json", str(out), "--quiet")
     assert done.returncode == 0, done.stderr
     result = json.loads(out.read_text())
-    assert result["repeats"] == 1 and result["push_rtf"] > 0
+    assert result["repeats"] == 2 and result["push_rtf"] > 0
+    # Paired: the overhead ratio is the median of each round's own ratio.
+    walls = result["wall_times"]
+    ratios = sorted(p / q for p, q in zip(walls["push"], walls["plant_only"]))
+    assert result["overhead_ratio"] == pytest.approx(sum(ratios) / 2)
+    spread = result["spread"]["overhead_ratio"]
+    assert spread == pytest.approx((ratios[1] - ratios[0]) / (sum(ratios) / 2))
 
 
 def test_convergence_script_at_one_coarse_setting(tmp_path):

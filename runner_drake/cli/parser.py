@@ -76,8 +76,8 @@ ROBUSTNESS = [
         "complete an interrupted table: run only the missing rows"))),
     ("--list", dict(action="store_true", help="list the conditions and exit")),
 ]
-BENCH = [("--repeats", dict(type=opt._positive_int, default=3, metavar="N", help=(
-    "runs per figure; medians are reported (default 3)")))]
+BENCH = [("--repeats", dict(type=opt._positive_int, default=5, metavar="N", help=(
+    "rounds of paired runs; medians and the spread are reported (default 5)")))]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -93,9 +93,21 @@ def idle_controller_wall_time(scenario: Scenario, desired_log) -> float | None:
     return simulate(scenario, fused_class=Replay).summary["wall_time"]
 
 
-def benchmark(repeats: int = 3, sim_time: float = 8.0, base: Scenario | None = None) -> dict:
-    """Medians over ``repeats`` runs of the default trot and push experiments
-    and of the plant-only replay of the push."""
+def _spread(values) -> float | None:
+    """(max - min) / median: the relative spread of a figure's repeats."""
+    values = [v for v in values if v is not None]
+    if len(values) < 2:
+        return None
+    return (max(values) - min(values)) / statistics.median(values)
+
+
+def benchmark(repeats: int = 5, sim_time: float = 8.0, base: Scenario | None = None) -> dict:
+    """Medians over ``repeats`` rounds of the default trot and push
+    experiments, the plant-only replay of the push and the idle controller.
+    Each round runs the four back to back, so that the ratios are paired:
+    ``overhead_ratio`` is the median of each round's push over its plant
+    replay, which cancels a drift of the machine's speed between rounds;
+    ``spread`` gives each figure's (max - min) / median over the rounds."""
     base = with_overrides(base or Scenario(), **{"simulation.sim_time": sim_time})
     trot = base
     push = with_overrides(base, **{"push.enabled": True})
@@ -110,14 +122,19 @@ def benchmark(repeats: int = 3, sim_time: float = 8.0, base: Scenario | None = N
         idle_walls.append(idle_controller_wall_time(push, desired))
     push_sim_time = float(desired[0][-1])
     med = statistics.median
+    overhead = [p / q for p, q in zip(push_walls, plant_walls)]
+    idle = ([i / q for i, q in zip(idle_walls, plant_walls)]
+            if idle_walls[0] is not None else None)
     return dict(
         trot_rtf=sim_time / med(trot_walls),
         push_rtf=push_sim_time / med(push_walls),
         plant_only_rtf=push_sim_time / med(plant_walls),
-        overhead_ratio=med(push_walls) / med(plant_walls),
+        overhead_ratio=med(overhead),
         # The same diagram with a controller that does no work (fused only).
-        idle_controller_overhead_ratio=(
-            med(idle_walls) / med(plant_walls) if idle_walls[0] is not None else None),
+        idle_controller_overhead_ratio=med(idle) if idle else None,
+        spread=dict(trot=_spread(trot_walls), push=_spread(push_walls),
+                    plant_only=_spread(plant_walls), overhead_ratio=_spread(overhead),
+                    idle_controller_overhead_ratio=_spread(idle) if idle else None),
         time_step=base.plant_config.time_step,
         controller_period=base.simulation.controller_period or base.plant_config.time_step,
         implementation=base.simulation.implementation,
