@@ -15,11 +15,12 @@ PUSH_HEADLINE = ["push_force", "push_direction_deg", "push_start", "push_duratio
                  "reflex_on_time", "reflex_fired_by", "reflex_off_time", "lateral_steps", "roll_deg",
                  "pitch_deg", "real_time_factor"]
 LIMIT_HEADLINE = ["max_force", "grid_limit", "simulations", "per_timing_limits",
-                  "reflex_enabled", "strategy", "wall_time"]
+                  "reflex_enabled", "strategy", "wall_time", "runs_per_minute"]
 BENCH_HEADLINE = ["trot_rtf", "push_rtf", "plant_only_rtf", "overhead_ratio",
                   "idle_controller_overhead_ratio", "time_step",
                   "contact_approximation", "repeats"]
-SWEEP_HEADLINE = ["results", "total", "done", "new_runs", "skipped", "outcomes"]
+SWEEP_HEADLINE = ["results", "total", "done", "new_runs", "skipped", "outcomes",
+                  "runs_per_minute"]
 MAP_HEADLINE = ["figure", "results", "robust_limits", "tipping_force_narrow",
                 "tipping_force_spread", "tipping_force_spread_crouched", "done"]
 
@@ -35,7 +36,7 @@ UNITS = {
     "per_timing_limits": "N", "reflex_enabled": "", "strategy": "", "trot_rtf": "x",
     "push_rtf": "x", "plant_only_rtf": "x", "overhead_ratio": "", "acc_threshold": "m/s^2",
     "idle_controller_overhead_ratio": "", "time_step": "s", "contact_approximation": "",
-    "repeats": "", "results": "", "total": "", "done": "", "new_runs": "", "skipped": "",
+    "repeats": "", "runs_per_minute": "/min", "results": "", "total": "", "done": "", "new_runs": "", "skipped": "",
     "outcomes": "", "figure": "", "robust_limits": "", "tipping_force_narrow": "N",
     "tipping_force_spread": "N", "tipping_force_spread_crouched": "N",
     "lateral_travel_m": "m",

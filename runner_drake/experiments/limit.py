@@ -98,6 +98,7 @@ def _search(base, timings, grid, resolution, max_force, run, results, wall0):
         reflex_enabled=base.reflex.enabled,
         strategy=base.reflex.strategy if base.reflex.enabled else None,
         wall_time=time.perf_counter() - wall0,
+        runs_per_minute=60.0 * len(results) / max(time.perf_counter() - wall0, 1e-9),
         yardsticks=yardsticks(geometry, base.reflex, base.push.duration,
                               base.cpg.swing_time),
         outcomes=[dict(force=m, start=t, withstood=withstood(s), fell=s.get("fell"),

@@ -31,6 +31,7 @@ import itertools
 import json
 import math
 import os
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -244,6 +245,7 @@ def run_sweep(base: Scenario, out_dir: str | Path, *, resume: bool = False,
     count = len(done)
     scenario_file.write_text(SCENARIO_HEADER + dump_scenario(base))
     _write_provenance(out_dir, base)
+    wall0 = time.perf_counter()
     for row in _execute(base, specs, jobs=jobs, scheduler=scheduler):
         table.append(row)
         count += 1
@@ -252,8 +254,10 @@ def run_sweep(base: Scenario, out_dir: str | Path, *, resume: bool = False,
     outcomes = {}
     for row in table.read():
         outcomes[row["status"]] = outcomes.get(row["status"], 0) + 1
+    wall = time.perf_counter() - wall0
     return dict(results=str(table.path), total=total, done=count,
                 new_runs=len(specs), skipped=len(done), outcomes=outcomes,
+                wall_time=wall, runs_per_minute=(60.0 * len(specs) / wall if specs else None),
                 scenario=str(scenario_file))
 
 
