@@ -52,42 +52,74 @@ def _look_at_rotation(direction_W):
     return RotationMatrix(np.column_stack([x, y, z]))
 
 
+#: The push arrow's shaft length (m) and how far its tip stays from the
+#: torso origin (m).
+ARROW_LENGTH = 0.25
+ARROW_STANDOFF = 0.12
+
+
+def add_marker_objects(meshcat, root: str) -> None:
+    """The CoM (a red ball, ``root/com``) and the push (an orange arrow,
+    ``root/push``, its tip at the group's origin pointing along the group's
+    -z) as Meshcat objects."""
+    from pydrake.geometry import Cylinder, MeshcatCone, Rgba, Sphere
+    from pydrake.math import RigidTransform
+    meshcat.SetObject(f"{root}/com", Sphere(0.025), Rgba(0.85, 0.1, 0.1, 1.0))
+    meshcat.SetObject(f"{root}/push/shaft", Cylinder(0.012, ARROW_LENGTH),
+                      Rgba(1.0, 0.55, 0.0, 1.0))
+    meshcat.SetTransform(f"{root}/push/shaft", RigidTransform([0, 0, 0.05 + ARROW_LENGTH / 2]))
+    # The cone's apex is at its origin and it opens along +z: the tip at the
+    # group's origin, next to the torso.
+    meshcat.SetObject(f"{root}/push/head", MeshcatCone(0.05, 0.03, 0.03),
+                      Rgba(1.0, 0.55, 0.0, 1.0))
+
+
+def push_arrow_pose(p_torso, direction_W):
+    """The arrow group's pose for a push along ``direction_W`` (unit, world)
+    on a torso at ``p_torso`` (m): the tip next to the torso, the shaft
+    back along the push."""
+    from pydrake.math import RigidTransform
+    direction = np.asarray(direction_W, float)
+    R = _look_at_rotation(-direction)         # z points back from the torso to the tail
+    return RigidTransform(R, np.asarray(p_torso, float) - ARROW_STANDOFF * direction)
+
+
 def add_replay_markers(meshcat, built, logs, push) -> None:
     """Adds the CoM (a red ball) and the push (an orange arrow into the torso,
     visible while it acts) to the recording, frame by frame from the logs."""
-    from pydrake.geometry import Cylinder, MeshcatCone, Rgba, Sphere
     from pydrake.math import RigidTransform
     from .systems.push import push_direction_world
-    meshcat.SetObject("/replay/com", Sphere(0.025), Rgba(0.85, 0.1, 0.1, 1.0))
-    length = 0.25
-    meshcat.SetObject("/replay/push/shaft", Cylinder(0.012, length), Rgba(1.0, 0.55, 0.0, 1.0))
-    meshcat.SetTransform("/replay/push/shaft", RigidTransform([0, 0, 0.05 + length / 2]))
-    meshcat.SetObject("/replay/push/head", MeshcatCone(0.05, 0.03, 0.03),
-                      Rgba(1.0, 0.55, 0.0, 1.0))
-    # The cone's apex is at its origin and it opens along +z: the tip at the
-    # group's origin, next to the torso.
+    add_marker_objects(meshcat, "/replay")
     plant = built.plant
     ctx = plant.CreateDefaultContext()
     t, x = logs["plant_state"]
     torso = plant.GetBodyByName("torso", built.model)
     direction = push_direction_world(push.direction_deg)
-    R = _look_at_rotation(-direction)         # z points back from the torso to the tail
     for k in range(len(t)):
         plant.SetPositionsAndVelocities(ctx, x[:, k])
         com = plant.CalcCenterOfMassPositionInWorld(ctx, [built.model])
         meshcat.SetTransform("/replay/com", RigidTransform(com), time_in_recording=float(t[k]))
         p = torso.EvalPoseInWorld(ctx).translation()
         on = push.enabled and push.start <= t[k] < push.start + push.duration
-        meshcat.SetTransform("/replay/push", RigidTransform(R, p - 0.12 * direction),
+        meshcat.SetTransform("/replay/push", push_arrow_pose(p, direction),
                              time_in_recording=float(t[k]))
         meshcat.SetProperty("/replay/push", "visible", bool(on), time_in_recording=float(t[k]))
 
 
+def torso_start(built, logs) -> np.ndarray:
+    """The torso origin (m, world) at the first logged sample."""
+    t, x = logs["plant_state"]
+    iq = built.plant.GetBodyByName("torso", built.model).floating_positions_start()
+    return x[iq + 4:iq + 7, 0].copy()
+
+
 def simulate_with_replay(scenario: Scenario, html_path: str | Path, progress=None):
     """Simulates ``scenario`` with Meshcat recording and writes the offline
-    HTML replay; returns the RunResult."""
+    HTML replay, its camera behind the robot and following it (the user can
+    still turn it); returns the RunResult."""
     import logging
     from pydrake.geometry import Meshcat
+    from .scene import add_follow_script, set_camera_behind, torso_path
     from .simulate import simulate
     # Meshcat announces the URL it listens on; a replay is a file, so the
     # note (the server ends with this call) would only mislead.
@@ -103,8 +135,10 @@ def simulate_with_replay(scenario: Scenario, html_path: str | Path, progress=Non
     add_replay_markers(meshcat, result.built, result.logs, scenario.push)
     meshcat.StopRecording()
     meshcat.PublishRecording()
+    # The camera starts behind the robot and follows its torso (scene.py).
+    set_camera_behind(meshcat, torso_start(result.built, result.logs))
     html_path = Path(html_path)
     html_path.parent.mkdir(parents=True, exist_ok=True)
-    html_path.write_text(meshcat.StaticHtml())
+    html_path.write_text(add_follow_script(meshcat.StaticHtml(), torso_path(result.built)))
     result.summary["replay"] = str(html_path)
     return result

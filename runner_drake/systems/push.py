@@ -49,6 +49,9 @@ class LateralPush(LeafSystem):
     discrete update at the same time, so the plant's step from ``start`` is
     the first to feel the force.
 
+    :meth:`apply` sets the force from outside the simulation (a push armed
+    while the simulation runs, between two AdvanceTo calls).
+
     Outputs:
         spatial_forces (abstract list of ExternallyAppliedSpatialForce): to
             the plant's applied_spatial_force input.
@@ -74,6 +77,16 @@ class LateralPush(LeafSystem):
         if config.enabled:
             self.DeclarePeriodicUnrestrictedUpdateEvent(
                 config.duration, config.start, self._switch)
+
+    def apply(self, context, force_W) -> None:
+        """Sets the applied force (N, world) in the root ``context`` until
+        the next switch: for a push armed at run time (runner_drake.live),
+        the caller advances to the push's end and sets it back to zero.
+        The plant's step from the context's time is the first to feel it."""
+        ctx = self.GetMyMutableContextFromRoot(context)
+        f_W = np.asarray(force_W, float)
+        ctx.get_mutable_abstract_state(self._spatial_index).set_value(self._spatial(f_W))
+        ctx.get_mutable_discrete_state(self._force_index).SetFromVector(f_W)
 
     def force_at(self, t: float) -> np.ndarray:
         return self.force_W if self.t0 <= t < self.t1 else np.zeros(3)
