@@ -17,6 +17,7 @@ target) is kept:
 from __future__ import annotations
 
 import base64
+import functools
 import io
 import json
 import tempfile
@@ -113,15 +114,25 @@ class FollowCamera:
         self.offset = np.array(offset, float)
         self.target = None
         self._sent = deque(maxlen=32)
+        self._connections = 0
+        self._synced = False
 
     def _user_offset(self):
+        """The offset the user turned the camera to, or None. A page
+        reports its camera when it connects, before it has drawn the pose
+        sent to it: a report counts as the user's only once the page has
+        reported a sent pose (``_synced``; a new connection resets it)."""
+        connections = self.meshcat.GetNumActiveConnections()
+        if connections != self._connections:
+            self._connections, self._synced = connections, False
         X = self.meshcat.GetTrackedCameraPose()
         if X is None or self.target is None:
             return None
         p = X.translation()
         if any(np.linalg.norm(p - s) < 2e-3 for s in self._sent):
+            self._synced = True
             return None
-        return p - self.target
+        return p - self.target if self._synced else None
 
     def update(self, p_torso) -> None:
         """Moves target and camera with the torso at ``p_torso`` (m)."""
@@ -135,15 +146,29 @@ class FollowCamera:
         self.target = target
 
 
-def text_png(text: str, width_px: int = 640, height_px: int = 80) -> bytes:
-    """``text`` in white on a dark band, as PNG bytes (matplotlib, Agg)."""
-    from matplotlib.figure import Figure
-    fig = Figure(figsize=(width_px / 100, height_px / 100), dpi=100)
-    fig.patch.set_facecolor((0.12, 0.12, 0.14))
-    fig.text(0.5, 0.5, text, color="white", ha="center", va="center", fontsize=20)
+@functools.lru_cache(maxsize=4)
+def _font(size: int):
+    from PIL import ImageFont
+    import matplotlib
+    font_file = Path(matplotlib.get_data_path()) / "fonts" / "ttf" / "DejaVuSans.ttf"
+    return ImageFont.truetype(str(font_file), size)
+
+
+def text_png(text: str, height_px: int = 96) -> tuple[bytes, int]:
+    """``text`` in white on a dark band ``height_px`` high and as wide as
+    the text needs: (PNG bytes, width in pixels). Pillow with matplotlib's
+    DejaVu Sans: a few milliseconds, so a redraw does not stall the live
+    loop."""
+    from PIL import Image, ImageDraw
+    font = _font(int(height_px * 0.6))
+    left, _, right, _ = font.getbbox(text)
+    width_px = int(right - left + height_px)
+    image = Image.new("RGB", (width_px, height_px), (30, 30, 36))
+    ImageDraw.Draw(image).text((width_px / 2, height_px / 2), text, font=font,
+                               fill=(255, 255, 255), anchor="mm")
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", facecolor=fig.get_facecolor())
-    return buf.getvalue()
+    image.save(buf, format="PNG")
+    return buf.getvalue(), width_px
 
 
 def _data_uri(kind: str, data: bytes) -> str:
@@ -190,30 +215,60 @@ def label_gltf(png: bytes, width: float, height: float) -> str:
 
 
 class StatusLabel:
-    """A short text in the scene above the robot (a textured rectangle at
-    Meshcat ``path``), redrawn when the text changes, moved with the torso."""
+    """A short text in the scene above the robot (a textured rectangle under
+    Meshcat ``path``), moved with the torso.
 
-    WIDTH, HEIGHT = 1.0, 0.125       # m
-    ABOVE = 0.42                      # m above the torso
+    Each distinct text is one object, drawn once and then shown or hidden:
+    Meshcat serves a mesh's texture from its asset store while the page
+    loads it, and replacing the object while the page still fetches the
+    old texture fails the fetch. At most ``keep`` texts are kept."""
 
-    def __init__(self, meshcat, path: str = "/live/status"):
+    HEIGHT = 0.09                     # m (the width follows the text)
+    ABOVE = 0.40                      # m above the torso
+
+    def __init__(self, meshcat, path: str = "/live/status", keep: int = 32):
         self.meshcat = meshcat
         self.path = path
+        self.keep = keep
         self.text = None
         self._dir = Path(tempfile.mkdtemp(prefix="runner_drake_label_"))
+        self._objects = {}            # text -> Meshcat path, oldest first
         self._count = 0
 
-    def set(self, text: str) -> None:
-        if text == self.text:
-            return
+    def _draw(self, text: str) -> str:
         from pydrake.geometry import Mesh
         self._count += 1
-        # A new file name each time: Meshcat may cache a mesh by its path.
         path = self._dir / f"status_{self._count}.gltf"
-        path.write_text(label_gltf(text_png(text), self.WIDTH, self.HEIGHT))
-        self.meshcat.SetObject(f"{self.path}/label", Mesh(str(path)))
-        previous = self._dir / f"status_{self._count - 1}.gltf"
-        previous.unlink(missing_ok=True)
+        png, width_px = text_png(text)
+        width = self.HEIGHT * width_px / 96
+        path.write_text(label_gltf(png, width, self.HEIGHT))
+        name = f"{self.path}/{self._count}"
+        self.meshcat.SetObject(name, Mesh(str(path)))
+        self._objects[text] = name
+        while len(self._objects) > self.keep:
+            old = next(iter(self._objects))
+            self.meshcat.Delete(self._objects.pop(old))
+        return name
+
+    def prepare(self, texts) -> None:
+        """Draws ``texts`` hidden, ahead of their use: the page loads a new
+        label's texture asynchronously, and one drawn ahead shows at once."""
+        for text in texts:
+            if text not in self._objects and text != self.text:
+                self.meshcat.SetProperty(self._draw(text), "visible", False)
+
+    def set(self, text: str) -> None:
+        """Shows ``text`` (and hides the previous one)."""
+        if text == self.text:
+            return
+        if text in self._objects:
+            name = self._objects.pop(text)
+            self._objects[text] = name            # the newest again
+            self.meshcat.SetProperty(name, "visible", True)
+        else:
+            self._draw(text)
+        if self.text in self._objects:
+            self.meshcat.SetProperty(self._objects[self.text], "visible", False)
         self.text = text
 
     def move(self, p_torso) -> None:

@@ -35,6 +35,17 @@ _non_negative_float = _number(float, 0.0, inclusive=True)
 _positive_int = _number(int, 1, inclusive=True)
 
 
+def _port(text: str) -> int:
+    """A TCP port Meshcat can listen on (1024..65535)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer")
+    if not 1024 <= value <= 65535:
+        raise argparse.ArgumentTypeError(f"{text!r} must be a port in 1024..65535")
+    return value
+
+
 def _direction(text: str) -> float:
     """left, right or an angle in degrees (0 = right, 180 = left)."""
     low = text.lower()

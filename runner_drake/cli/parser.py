@@ -7,6 +7,7 @@ import argparse
 
 from . import options as opt
 from .diagram import cmd_config, cmd_diagram
+from .live import cmd_live
 from .experiments import (MAP_FORCES, MAP_PHASES, cmd_ablation, cmd_bench, cmd_figures,
                           cmd_limit, cmd_map, cmd_robustness, cmd_sweep)
 from .simulate import cmd_compare, cmd_push, cmd_trot
@@ -76,6 +77,12 @@ ROBUSTNESS = [
         "complete an interrupted table: run only the missing rows"))),
     ("--list", dict(action="store_true", help="list the conditions and exit")),
 ]
+LIVE = [
+    ("--port", dict(type=opt._port, metavar="P", help=(
+        "Meshcat's port on localhost (default: the first free one from 7000)"))),
+    ("--sim-time", dict(type=opt._positive_float, metavar="S", help=(
+        "stop after S s simulated, or at a fall (default: run until Stop or Ctrl-C)"))),
+]
 BENCH = [("--repeats", dict(type=opt._positive_int, default=3, metavar="N", help=(
     "runs per figure; medians are reported (default 3)")))]
 
@@ -118,6 +125,9 @@ def build_parser() -> argparse.ArgumentParser:
             opt.SCENARIO, opt.NO_REFLEX, DIAGRAM, sim_time=None, strategy=None)
     command("bench", cmd_bench, "real-time factors (benchmark, not a test)",
             opt.COMMON, BENCH)
+    command("live", cmd_live,
+            "the trotting robot in the browser, paced to real time: push it yourself",
+            opt.SCENARIO, LIVE)
     command("config", cmd_config,
             "print the resolved scenario as YAML, each field with its unit and range",
             opt.SCENARIO, sim_time=None)

@@ -310,10 +310,12 @@ def _connect_onboard(builder, scenario, plant, model, torso, known, controller, 
 
 
 def build_diagram(scenario: Scenario, *, meshcat=None, progress=None,
-                  fused_class=None) -> RunnerDiagram:
+                  fused_class=None, meshcat_period: float | None = None) -> RunnerDiagram:
     """Builds Runner + controller + push + fall monitor + logs for ``scenario``
     (``progress(t)`` is called at every fall check). ``fused_class``, a
-    subclass of FusedController, replaces it (benchmarks)."""
+    subclass of FusedController, replaces it (benchmarks). With ``meshcat``
+    a MeshcatVisualizer draws the robot every ``meshcat_period`` seconds
+    (default Drake's, 1/64 s)."""
     builder = DiagramBuilder()
     plant, scene_graph, model, geometry, index = make_runner(builder, scenario)
     torso = plant.GetBodyByName("torso", model)
@@ -375,8 +377,11 @@ def build_diagram(scenario: Scenario, *, meshcat=None, progress=None,
     builder.Connect(plant.get_state_output_port(), monitor.get_input_port())
 
     if meshcat is not None:
-        from pydrake.geometry import MeshcatVisualizer
-        MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat)
+        from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams
+        params = MeshcatVisualizerParams()
+        if meshcat_period is not None:
+            params.publish_period = meshcat_period
+        MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params)
 
     loggers = {}
 
