@@ -61,6 +61,9 @@ def test_trot_json_summary(tmp_path):
     (["trot", "--set", "ground.roughness=0.2"], "ground.roughness = 0.2 is out of range"),
     (["trot", "--set", "robot.effort_scale=0"], "robot.effort_scale = 0.0 is out of range"),
     (["robustness", "--conditions", "latency_7ms"], "neither a condition nor a group"),
+    (["live", "--port", "80"], "'80' must be a port in 1024..65535"),
+    (["live", "--port", "x"], "'x' is not an integer"),
+    (["live", "--sim-time", "0"], "must be a finite number > 0"),
 ])
 def test_bad_arguments_exit_2_with_a_message(args, message):
     r = run_cli(*args)
@@ -120,6 +123,7 @@ FLAGS = {
                             "--resume", "--list", "--jobs", "--scheduler"},
     "bench": COMMON | {"--repeats"},
     "config": {"--scenario", "--set"},
+    "live": {"--scenario", "--set", "--port", "--sim-time"},
 }
 
 
