@@ -266,3 +266,12 @@ def test_live_push_right_in_the_browser(browser):
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+
+
+def test_ci_runs_the_readme_test_command():
+    """.ci/run is the README's test command, which installs the browser."""
+    readme = (REPO / "README.md").read_text()
+    command = next(line for line in readme.splitlines()
+                   if "python -m pytest" in line and "pip install" in line)
+    assert "chromium chromium-driver" in command
+    assert command in (REPO / ".ci" / "run").read_text().splitlines()
