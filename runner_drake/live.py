@@ -130,11 +130,13 @@ class Window:
     sim: float = 0.0
     wall: float = 0.0
     work: float = 0.0
+    lag: float = 0.0        # s, the most the simulation was behind the wall clock
 
-    def add(self, sim: float, wall: float, work: float) -> None:
+    def add(self, sim: float, wall: float, work: float, lag: float = 0.0) -> None:
         self.sim += sim
         self.wall += wall
         self.work += work
+        self.lag = max(self.lag, lag)
 
     def paced(self) -> float | None:
         """The achieved real-time factor: simulated over wall time."""
@@ -175,8 +177,8 @@ class RealTimeMeter:
         self.trot = Window()
         self.pushes: list[PushRecord] = []
 
-    def add(self, sim, wall, work, push: PushRecord | None) -> None:
-        (push.window if push is not None else self.trot).add(sim, wall, work)
+    def add(self, sim, wall, work, push: PushRecord | None, lag: float = 0.0) -> None:
+        (push.window if push is not None else self.trot).add(sim, wall, work, lag)
 
     def report(self, rate: float = 1.0) -> list[str]:
         """The lines printed on exit."""
@@ -188,9 +190,11 @@ class RealTimeMeter:
             return ["live: real-time factor: nothing was simulated"]
         paced = ", ".join(f"{w.paced():.2f} ({what})" for what, w in shown)
         work = ", ".join(f"{w.headroom():.2f}x ({what.split(',')[0]})" for what, w in shown)
+        lag = ", ".join(f"{w.lag:.3f} s ({what.split(',')[0]})" for what, w in shown)
         lines = [f"live: real-time factor {paced}",
-                 f"live: the simulation's own work ran at {work} real time (headroom)"]
-        slow = [what for what, w in shown if w.paced() < 0.99 * rate]
+                 f"live: the simulation's own work ran at {work} real time (headroom)",
+                 f"live: most behind the wall clock: {lag}"]
+        slow = [what for what, w in shown if w.paced() < 0.99 * rate or w.lag > MAX_LAG]
         if slow:
             lines.append("live: could not keep real time: " + "; ".join(slow))
         return lines
@@ -564,7 +568,7 @@ class LiveSession:
         elif now - due > MAX_LAG:
             self.wall0 += now - due - MAX_LAG          # forget the excess lag
         end = self.clock()
-        self.meter.add(sim, end - self.last_wall, work, push)
+        self.meter.add(sim, end - self.last_wall, work, push, lag=max(0.0, now - due))
         self.last_wall = end
 
     def done(self) -> bool:

@@ -104,12 +104,15 @@ def test_the_meter_says_when_real_time_was_not_kept():
     meter.add(10.0, 10.0, 4.0, None)
     push = PushRecord("right", 220.0, 0.2, 5.0, 0.0)
     meter.pushes.append(push)
-    meter.add(2.0, 2.5, 2.2, push)
+    meter.add(2.0, 2.5, 2.2, push, lag=0.3)
     lines = meter.report()
     assert lines[0] == ("live: real-time factor 1.00 (trotting, 10.0 s simulated), 0.80 "
                         "(through the 220 N right for 0.2 s at t = 5.000 s)")
     assert "2.50x (trotting), 0.91x (through the 220 N right" in lines[1]
-    assert lines[2].startswith("live: could not keep real time: through the 220 N")
+    assert lines[2] == ("live: most behind the wall clock: 0.000 s (trotting), 0.300 s "
+                        "(through the 220 N right for 0.2 s at t = 5.000 s)")
+    assert lines[3].startswith("live: could not keep real time: through the 220 N")
+    assert len(RealTimeMeter().report()) == 1
     assert Window().paced() is None
 
 
