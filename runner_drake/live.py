@@ -300,6 +300,9 @@ class LiveSession:
         from .systems.diagram import build_diagram
         key = (self.reflex_enabled, self.strategy if self.reflex_enabled else None)
         if key not in self._built:
+            if self._built:
+                what = f"the {self.strategy} reflex" if self.reflex_enabled else "no reflex"
+                self.out(f"live: building the diagram with {what} (once)")
             self._built[key] = build_diagram(self._scenario_now(), meshcat=self.meshcat,
                                              meshcat_period=self._chunk())
         return self._built[key]
@@ -307,7 +310,7 @@ class LiveSession:
     def start(self) -> None:
         """(Re)starts the robot standing at its start pose in the diagram
         of the current reflex setting."""
-        from .scene import FollowCamera
+        from .scene import CAMERA_OFFSET, FollowCamera
         from .simulate import make_simulator
         from .visual import add_marker_objects
         self.built = self._diagram()
@@ -329,7 +332,9 @@ class LiveSession:
         add_marker_objects(self.meshcat, "/live")
         self.meshcat.SetProperty("/live/push", "visible", False)
         p = self.torso()
-        self.camera = FollowCamera(self.meshcat, height=p[2])
+        # A restart keeps the user's turn of the camera.
+        offset = self.camera.offset if getattr(self, "camera", None) else CAMERA_OFFSET
+        self.camera = FollowCamera(self.meshcat, height=p[2], offset=offset)
         self._log_start = 0.0
         self._prepare_labels()
         self._show()

@@ -234,3 +234,19 @@ def test_ctrl_c_ends_live_cleanly_with_the_report():
     assert proc.returncode == 0, err
     assert "live: interrupted (Ctrl-C)" in out
     assert re.search(r"live: real-time factor \S+ \(trotting, \S+ s simulated\)", out)
+
+
+def test_without_the_reflex_the_push_overturns_the_robot_and_a_timed_run_ends(meshcat):
+    lines = []
+    s = with_overrides(Scenario(), **{"push.enabled": True, "push.start": 1.0,
+                                      "reflex.enabled": False})
+    session = LiveSession(s, meshcat, sim_time=6.0, out=lines.append, rate=1e6)
+    assert session.run() == 0
+    text = "\n".join(lines)
+    fell = re.search(r"live: fell at t = (\S+) s after the 220 N right for 0.2 s at "
+                     r"t = 1\.000 s \(\|roll\| over 60 deg\); press Reset", text)
+    assert fell and 1.2 < float(fell.group(1)) < 3.0
+    assert "the run ends at the fall (--sim-time was given)" in text
+    assert "recovered at" not in text and "reflex fired" not in text
+    assert session.label.text.startswith("fell | reflex: off | last push: 220 N right")
+    assert session.meter.pushes[0].verdict == "fell"
