@@ -339,6 +339,7 @@ class LiveSession:
         self._prepare_labels()
         self._show()
         self._anchor()
+        self._warm = False
 
     def _anchor(self) -> None:
         """Restarts the pacing: the wall clock now matches the sim time now."""
@@ -566,6 +567,12 @@ class LiveSession:
     def _pace(self, sim: float, work: float, push) -> None:
         """Sleeps until the wall clock reaches the simulated time (at
         ``rate``); records the chunk in the meter."""
+        if not self._warm:
+            # The first chunk after a (re)start carries the simulator's
+            # one-time work (about 0.1 s): it is neither paced nor metered.
+            self._warm = True
+            self._anchor()
+            return
         due = self.wall0 + (self.context.get_time() - self.sim0) / self.rate
         now = self.clock()
         if now < due:
@@ -609,6 +616,8 @@ class LiveSession:
                 self._advance()
         except KeyboardInterrupt:
             self.out("live: interrupted (Ctrl-C)")
+        finally:
+            self.controls.delete()
         for line in self.meter.report(self.rate):
             self.out(line)
         return 0

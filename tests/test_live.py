@@ -54,7 +54,9 @@ def test_a_scheduled_push_is_applied_judged_and_timed(meshcat):
     trot, trot_time, push = (float(v) for v in report.groups())
     meter = session.meter
     assert trot_time == pytest.approx(meter.trot.sim, abs=0.05)
-    assert meter.trot.sim + sum(p.window.sim for p in meter.pushes) == pytest.approx(3.5)
+    # Every chunk but the first (the simulator's one-time work) is metered.
+    metered = meter.trot.sim + sum(p.window.sim for p in meter.pushes)
+    assert metered == pytest.approx(3.5 - session._chunk())
     # Paced at 4x real time; the factors report what was achieved.
     assert 0.5 < trot <= 4.2 and 0.5 < push <= 4.2
     assert session.meter.pushes[0].verdict == "recovered"
