@@ -235,15 +235,16 @@ def push_verdict(built, logs, push: PushRecord, now: float):
     return out["recovered"], out["recovery_note"]
 
 
-def reflex_active(built, context) -> bool | None:
-    """Whether the reflex is stepping now (None: no reflex in the diagram)."""
+def reflex_state(built, context):
+    """The trigger's reflex_state now: [active, direction, on time (s), off
+    time (s)] (see core/trigger.py); None when the diagram has no reflex."""
     ctrl = built.systems["controller"]
     cctx = ctrl.GetMyContextFromRoot(context)
     if built.state_log is not None and "reflex_state" in built.state_log[1]:
         state = ctrl.GetOutputPort("controller_state").Eval(cctx)
-        return bool(np.atleast_1d(state[built.state_log[1]["reflex_state"]])[0] > 0.5)
+        return np.asarray(state[built.state_log[1]["reflex_state"]], float)
     if ctrl.HasOutputPort("reflex_state"):
-        return bool(ctrl.GetOutputPort("reflex_state").Eval(cctx)[0] > 0.5)
+        return np.asarray(ctrl.GetOutputPort("reflex_state").Eval(cctx), float)
     return None
 
 
@@ -551,15 +552,23 @@ class LiveSession:
         self._pace(t - t0, work, push)
 
     def _reflex_edges(self, t: float) -> None:
-        active = reflex_active(self.built, self.context)
-        if active is None or active == self.reflex_was_active:
+        """Reports the reflex firing and releasing, at the trigger's own
+        times (within the chunk that ends at ``t``)."""
+        state = reflex_state(self.built, self.context)
+        if state is None:
+            return
+        active = bool(state[0] > 0.5)
+        if active == self.reflex_was_active:
             return
         self.reflex_was_active = active
+        when = state[2] if active else state[3]
+        when = float(when) if np.isfinite(when) and when <= t + 1e-9 else t
         if active:
             self._set_state("reflex active")
-            self.out(f"live: reflex fired at t = {t:.3f} s")
+            self.out(f"live: reflex fired at t = {when:.3f} s")
         else:
-            self.reflex_released_at = t
+            self.reflex_released_at = when
+            t = when
             if self.state == "reflex active":
                 self._set_state("trotting")
             self.out(f"live: reflex released at t = {t:.3f} s")
