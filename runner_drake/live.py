@@ -209,6 +209,17 @@ def _slice_logs(logs: dict, t0: float) -> dict:
     return out
 
 
+def _side(direction_deg: float) -> str:
+    """How the lines name a push direction: right (0 deg), left (180 deg)
+    or the angle (0 = right, 90 = forward)."""
+    d = direction_deg % 360.0
+    if math.isclose(d, 0.0, abs_tol=1e-9) or math.isclose(d, 360.0, abs_tol=1e-9):
+        return "right"
+    if math.isclose(d, 180.0, abs_tol=1e-9):
+        return "left"
+    return f"{direction_deg:g} deg"
+
+
 def logged_impulse(t, force, start: float, end: float) -> float:
     """The impulse (N s) in a force log (``t`` s, ``force`` 3 x n, N) over
     [start, end]: each sample holds for one log period (the log's step)."""
@@ -388,10 +399,15 @@ class LiveSession:
         self.state = state
 
     # --- pushes -------------------------------------------------------------
-    def arm(self, side: str, magnitude: float, duration: float) -> None:
-        """Starts a push now (s simulated): ``side`` right or left."""
+    def arm(self, side: str, magnitude: float, duration: float,
+            direction_deg: float | None = None) -> None:
+        """Starts a push now: ``magnitude`` (N) for ``duration`` (s, rounded
+        to whole plant steps) towards ``side`` (right: direction 0 deg, left:
+        180 deg; or ``direction_deg``, named ``side`` in the lines)."""
         from .systems.push import push_direction_world
         t = self.context.get_time()
+        step = self.scenario.plant_config.time_step
+        duration = max(step, round(duration / step) * step)
         if self.push is not None and t < self.push.end - 1e-9:
             self.out(f"live: push {side} ignored: the push at t = {self.push.start:.3f} s "
                      "is still acting")
@@ -400,7 +416,8 @@ class LiveSession:
             self.push.verdict = "not judged (another push came)"
             self.out(f"live: the push at t = {self.push.start:.3f} s is not judged: "
                      "another push came first")
-        direction = 0.0 if side == "right" else 180.0
+        direction = direction_deg if direction_deg is not None else (
+            0.0 if side == "right" else 180.0)
         self._clear_logs()          # the verdict reads the logs from the push on
         push = PushRecord(side=side, magnitude=magnitude, duration=duration, start=t,
                           direction_deg=direction)
@@ -496,15 +513,18 @@ class LiveSession:
         step = self.scenario.plant_config.time_step
         return max(step, round(CHUNK / step) * step)
 
+    def _scheduled_start(self) -> float:
+        """The scenario's push.start (s) on a plant step."""
+        step = self.scenario.plant_config.time_step
+        return round(self.scenario.push.start / step) * step
+
     def _next_time(self) -> float:
         t = self.context.get_time()
         t1 = t + self._chunk()
         if self.push is not None and t < self.push.end - 1e-9:
             t1 = min(t1, self.push.end)
-        if self._scheduled:
-            start = self.scenario.push.start
-            if t < start - 1e-9:
-                t1 = min(t1, start)
+        if self._scheduled and t < self._scheduled_start() - 1e-9:
+            t1 = min(t1, self._scheduled_start())
         if self.sim_time is not None:
             t1 = min(t1, self.sim_time)
         return t1
@@ -543,11 +563,10 @@ class LiveSession:
             self._judge()
         elif t - self._log_start > 10.0:
             self._clear_logs()          # nothing to judge: keep the logs short
-        if self._scheduled and t >= self.scenario.push.start - 1e-9 and self.state != "fell":
+        if self._scheduled and t >= self._scheduled_start() - 1e-9 and self.state != "fell":
             self._scheduled = False
             p = self.scenario.push
-            self.arm("right" if math.cos(math.radians(p.direction_deg)) >= 0 else "left",
-                     p.magnitude, p.duration)
+            self.arm(_side(p.direction_deg), p.magnitude, p.duration, p.direction_deg)
         self._show()
         self._pace(t - t0, work, push)
 

@@ -118,6 +118,19 @@ def test_the_meter_says_when_real_time_was_not_kept():
     assert Window().paced() is None
 
 
+def test_a_scheduled_push_keeps_its_direction(meshcat):
+    lines = []
+    s = with_overrides(Scenario(), **{"push.enabled": True, "push.start": 0.5011,
+                                      "push.direction_deg": 90.0, "push.duration": 0.1001})
+    session = LiveSession(s, meshcat, sim_time=0.7, out=lines.append, rate=1e6)
+    session.run()
+    # On plant steps (2 ms): from 0.502 s for 0.1 s, forward (+x).
+    assert "live: push applied: 90 deg, 220 N for 0.1 s at t = 0.502 s" in lines
+    t, f = session._log("push_force")
+    assert np.abs(f[0]).max() == pytest.approx(220.0) and np.abs(f[1]).max() < 1e-9
+    assert session.last_push.impulse == pytest.approx(22.0, abs=0.05)
+
+
 def test_logged_impulse_counts_each_sample_once():
     t = np.arange(0.0, 1.0 + 1e-9, 0.005)
     f = np.zeros((3, t.size))
