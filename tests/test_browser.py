@@ -255,8 +255,17 @@ def test_live_push_right_in_the_browser(browser):
         assert float(verdict.group(2)) > start + duration
         errors = _severe_errors(driver)
         assert not errors, [e["message"] for e in errors]
-        # The canvas draws the live robot too.
+        # The canvas draws the live robot too, the camera behind it and on it.
         assert _robot_pixels(_screenshot(driver)) > 1000
+        torso, target = driver.execute_script(
+            "const p = viewer.scene_tree.find(['drake', 'visualizer', 'runner', 'torso'])"
+            ".object.position.clone();"
+            "viewer.scene_tree.find(['drake', 'visualizer', 'runner', 'torso'])"
+            ".object.getWorldPosition(p);"
+            "return [p.toArray(), viewer.controls.target.toArray()];")
+        assert np.hypot(torso[0] - target[0], torso[2] - target[2]) < 0.05
+        assert torso[0] > 0.3                              # it walked: the camera followed
+        assert _camera_offset(driver)[0] < -1.0            # from behind
         _click_control(driver, "Stop")
         rtf = lines.wait(r"live: real-time factor (\S+) \(trotting")
         lines.wait(r"simulation's own work ran at")
