@@ -298,7 +298,8 @@ class LiveSession:
         self._scheduled = scenario.push.enabled
         self._log_start = 0.0
         from .scene import StatusLabel
-        self.label = StatusLabel(meshcat)
+        self.label = StatusLabel(meshcat, "/live/status")
+        self.push_label = StatusLabel(meshcat, "/live/last_push", above=0.30)
 
     # --- the diagram ----------------------------------------------------
     def _scenario_now(self) -> Scenario:
@@ -366,17 +367,21 @@ class LiveSession:
 
     # --- what the page shows ---------------------------------------------
     def status_text(self, state: str | None = None) -> str:
-        """The label's text: the state (``state`` or the current one), the
-        reflex setting and the last push."""
+        """The status label's text: the state (``state`` or the current
+        one) and the reflex setting."""
         reflex = f"reflex: {self.strategy}" if self.reflex_enabled else "reflex: off"
-        text = f"{state or self.state} | {reflex}"
-        if self.last_push is not None:
-            p = self.last_push
-            text += f" | last push: {p.magnitude:g} N {p.side}"
-        return text
+        return f"{state or self.state} | {reflex}"
+
+    def push_text(self) -> str:
+        """The second label's text: the last push."""
+        p = self.last_push
+        if p is None:
+            return "no push yet: Push left / Push right"
+        return f"last push: {p.magnitude:g} N {p.side} for {p.duration:g} s"
 
     def _prepare_labels(self) -> None:
-        """Draws the labels of every state the robot can reach next."""
+        """Draws the status label of every state, ahead of its use (a new
+        label shows once the page has loaded its texture)."""
         self.label.prepare(self.status_text(state) for state in STATES)
 
     def _show(self) -> None:
@@ -386,6 +391,8 @@ class LiveSession:
         self.camera.update(p)
         self.label.set(self.status_text())
         self.label.move(p)
+        self.push_label.set(self.push_text())
+        self.push_label.move(p)
         com = self.built.plant.CalcCenterOfMassPositionInWorld(self.plant_context,
                                                                [self.built.model])
         self.meshcat.SetTransform("/live/com", RigidTransform(com))
@@ -423,7 +430,6 @@ class LiveSession:
                           direction_deg=direction)
         self.push_system.apply(self.context, magnitude * push_direction_world(direction))
         self.push = self.last_push = push
-        self._prepare_labels()
         self.meter.pushes.append(push)
         self._set_state("pushed")
         self.meshcat.SetProperty("/live/push", "visible", True)

@@ -224,11 +224,12 @@ class StatusLabel:
     old texture fails the fetch. At most ``keep`` texts are kept."""
 
     HEIGHT = 0.09                     # m (the width follows the text)
-    ABOVE = 0.40                      # m above the torso
 
-    def __init__(self, meshcat, path: str = "/live/status", keep: int = 32):
+    def __init__(self, meshcat, path: str = "/live/status", keep: int = 32,
+                 above: float = 0.40):
         self.meshcat = meshcat
         self.path = path
+        self.above = above            # m above the torso
         self.keep = keep
         self.text = None
         self._dir = Path(tempfile.mkdtemp(prefix="runner_drake_label_"))
@@ -275,4 +276,4 @@ class StatusLabel:
         from pydrake.math import RigidTransform
         p = np.asarray(p_torso, float)
         self.meshcat.SetTransform(self.path, RigidTransform(
-            [p[0], p[1], p[2] + self.ABOVE]))
+            [p[0], p[1], p[2] + self.above]))

@@ -263,5 +263,6 @@ def test_without_the_reflex_the_push_overturns_the_robot_and_a_timed_run_ends(me
     assert fell and 1.2 < float(fell.group(1)) < 3.0
     assert "the run ends at the fall (--sim-time was given)" in text
     assert "recovered at" not in text and "reflex fired" not in text
-    assert session.label.text.startswith("fell | reflex: off | last push: 220 N right")
+    assert session.label.text == "fell | reflex: off"
+    assert session.push_label.text == "last push: 220 N right for 0.2 s"
     assert session.meter.pushes[0].verdict == "fell"
