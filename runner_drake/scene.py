@@ -56,7 +56,9 @@ _FOLLOW_JS = """
 // runner-drake: the camera follows the torso; the user's turn is kept.
 (function () {
   const path = %(path)s;
+  let frame = 0;
   function follow() {
+    frame += 1;
     try {
       if (typeof viewer !== "undefined" && viewer.controls) {
         const node = viewer.scene_tree.find(path);
@@ -70,7 +72,7 @@ _FOLLOW_JS = """
           viewer.set_dirty();
         }
         window.runner_drake_follow = {target: [target.x, target.y, target.z],
-                                      torso: [p.x, p.y, p.z]};
+                                      torso: [p.x, p.y, p.z], frame: frame};
       }
     } catch (e) {
       console.warn("runner-drake camera follow: " + e);

@@ -105,9 +105,16 @@ def _camera_offset(driver):
         "return [c.x - t.x, c.y - t.y, c.z - t.z];"))
 
 
+def _frames(driver, n=3):
+    """Waits for ``n`` more frames of the page's follow loop (each frame
+    renders the scene and moves the camera)."""
+    start = _follow(driver)["frame"]
+    _wait(lambda: _follow(driver)["frame"] >= start + n, 30, f"{n} frames")
+
+
 def _seek(driver, t):
     driver.execute_script("viewer.animator.pause(); viewer.animator.seek(arguments[0]);", t)
-    time.sleep(0.3)        # a few frames: the follow loop runs per frame
+    _frames(driver)
 
 
 @pytest.fixture(scope="module")
@@ -136,7 +143,7 @@ def test_replay_draws_the_robot_and_the_camera_follows_it(browser, replay_html):
     driver.execute_script(
         "viewer.scene_tree.find(['drake', 'visualizer']).set_property('visible', false);"
         "viewer.set_dirty();")
-    time.sleep(0.3)
+    _frames(driver)
     empty = _screenshot(driver)
     driver.execute_script(
         "viewer.scene_tree.find(['drake', 'visualizer']).set_property('visible', true);"
@@ -157,7 +164,7 @@ def test_replay_draws_the_robot_and_the_camera_follows_it(browser, replay_html):
     canvas = driver.find_element("css selector", "#meshcat-pane canvas")
     ActionChains(driver).move_to_element(canvas).click_and_hold().move_by_offset(
         120, 0).release().perform()
-    time.sleep(0.3)
+    _frames(driver)
     turned = _camera_offset(driver)
     assert np.linalg.norm(turned - offset) > 0.2, (turned, offset)
 
