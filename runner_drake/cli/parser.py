@@ -7,9 +7,9 @@ import argparse
 
 from . import options as opt
 from .diagram import cmd_config, cmd_diagram
-from .live import cmd_live
 from .experiments import (MAP_FORCES, MAP_PHASES, cmd_ablation, cmd_bench, cmd_figures,
                           cmd_limit, cmd_map, cmd_robustness, cmd_sweep)
+from .live import cmd_live
 from .simulate import cmd_compare, cmd_push, cmd_trot
 
 
