@@ -508,8 +508,9 @@ class LiveSession:
                          "from its start pose")
                 self.start()
             elif name in (PUSH_LEFT, PUSH_RIGHT):
-                if self.state == "fell":
-                    self.out("live: the robot is down: press Reset")
+                if self.state in ("fell", "diverged"):
+                    self.out(f"live: the robot {'is down' if self.state == 'fell' else 'diverged'}"
+                             ": press Reset")
                     continue
                 self.arm("left" if name == PUSH_LEFT else "right",
                          self.controls.force(), self.controls.duration())
