@@ -18,7 +18,7 @@ def run(script, *args, timeout=600):
 
 def test_every_script_is_covered_here():
     assert {p.name for p in BENCHMARKS.glob("*.py")} == {
-        "bench.py", "convergence.py", "estimator_accuracy.py", "mutation.py",
+        "bench.py", "convergence.py", "estimator_accuracy.py", "live_rtf.py", "mutation.py",
         "profile_push.py", "sweep_scaling.py"}
 
 
@@ -97,3 +97,15 @@ def test_mutation_script_on_one_rule(tmp_path):
     assert report["killed"] == report["mutants"] and report["score"] == 1.0
     assert report["survivors"] == []
     assert set(report["by_function"]) == {"core.lipm.lipm_frequency"}
+
+
+def test_live_rtf_script_without_a_browser(tmp_path):
+    """runner-drake live paced to real time for 1.5 s with a push at 0.5 s:
+    the script parses the command's real-time report."""
+    out = tmp_path / "live.json"
+    done = run("live_rtf.py", "--sim-time", "1.5", "--push-at", "0.5", "--json", str(out))
+    assert done.returncode == 0, done.stderr[-2000:]
+    result = json.loads(out.read_text())
+    assert result["browser"] is False
+    assert result["trot_rtf"] > 0 and result["push_rtf"] > 0
+    assert "push right 220 N" in done.stdout or "220 N" in done.stdout
