@@ -241,3 +241,47 @@ def test_limit_pd_force_by_hand():
     q3, v3 = limit_pd_force(np.array([0.05]), np.array([0.0]), np.array([0.0]),
                             np.array([0.0]), kp, 0.0, limit)
     assert (q3[0], v3[0]) == (0.05, 0.0)
+
+
+def test_the_map_adds_the_crouch_offsets_and_limits_each_lm_force_both_ways(parts):
+    """q_d with body_drop = the trot's q_d plus crouch_offsets (hip and knee,
+    each leg, swing or stance); an LM joint over its force limit gets
+    q + F_lim / kp and the measured v (limit_pd_force's rule), pushed
+    either way; exactly at the limit the target stands."""
+    geo, index = parts
+    m = JointMap(CpgConfig(), GaitConfig(), geo, index)
+    x = np.array([0.5, -0.3, 0.2, -0.6, 0.0, 0.0, 0.0, 0.0])
+    y = np.array([0.4, -0.7, -0.2, 0.6, 0.0, 0.0, 0.0, 0.0])   # two swing, two stance
+    dxy = np.linspace(-1.0, 1.0, 16)
+    trot, _ = evaluate(m, x, y, dxy)
+    crouched, _ = evaluate(m, x, y, dxy, body_drop=np.array([0.06]))
+    for leg in LEGS:
+        hip, knee = crouch_angles(geo.legs[leg], KNEE_SIGN[leg], 0.06)
+        assert hip != 0.0 and knee != 0.0
+        for kind, off in (("hip", hip), ("knee", knee)):
+            k = index.actuator[(leg, kind)]
+            assert crouched[k] == pytest.approx(trot[k] + off, abs=1e-12), (leg, kind)
+    kp, kd = index.gains[("lf", "lm")]
+    meas = np.array([0.01, -0.02, 0.0, 0.005, 0.1, -0.2, 0.05, 0.0])
+    offset = np.array([0.05, -0.04, 0.03, -0.06])
+    free_q, free_v = evaluate(m, np.zeros(8), np.zeros(8), np.zeros(16), lm_foot_offset=offset,
+                              lm_joint_state=meas)
+    limits = np.array([20.0, 30.0, 1e9, 25.0])
+    q, v = evaluate(m, np.zeros(8), np.zeros(8), np.zeros(16), lm_foot_offset=offset,
+                    lm_joint_state=meas, lm_force_limit=limits)
+    for i, leg in enumerate(LEGS):
+        k = index.actuator[(leg, "lm")]
+        want_q, want_v = limit_pd_force(np.array([free_q[k]]), np.array([free_v[k]]),
+                                        np.array([meas[i]]), np.array([meas[4 + i]]),
+                                        kp, kd, limits[i])
+        assert (q[k], v[k]) == pytest.approx((want_q[0], want_v[0]), abs=1e-12), leg
+    signs = [np.sign(kp * (free_q[index.actuator[(leg, "lm")]] - meas[i])
+                     + kd * (free_v[index.actuator[(leg, "lm")]] - meas[4 + i]))
+             for i, leg in enumerate(LEGS)]
+    assert {1.0, -1.0} <= set(signs)              # pushed both ways
+    # Exactly at the limit: the force is within it, the target stands.
+    k = index.actuator[("lf", "lm")]
+    force = abs(kp * (free_q[k] - meas[0]) + kd * (free_v[k] - meas[4]))
+    q_at, _ = evaluate(m, np.zeros(8), np.zeros(8), np.zeros(16), lm_foot_offset=offset,
+                       lm_joint_state=meas, lm_force_limit=np.array([force, 1e9, 1e9, 1e9]))
+    assert q_at[k] == free_q[k]
