@@ -140,6 +140,8 @@ def run_robustness(base: Scenario, out_dir: str | Path, *, conditions=None,
     sid = scenario_id(base)
     todo = [(c, k) for c in conditions for k in controllers if (c.name, k) not in done]
     pool = make_pool(jobs, scheduler)
+    wall0 = time.perf_counter()
+    simulations = 0
     try:
         for condition, controller in todo:
             t0 = time.perf_counter()
@@ -165,13 +167,16 @@ def run_robustness(base: Scenario, out_dir: str | Path, *, conditions=None,
                            limit_at_cap=lim["grid_limit"] >= max_force - 1e-9,
                            simulations=len(runs) + lim["simulations"])
             row["wall_time_s"] = round(time.perf_counter() - t0, 1)
+            simulations += row["simulations"]
             _append(path, row)
     finally:
         if pool is not None:
             pool.shutdown()
+    wall = time.perf_counter() - wall0
     rows = _read(path)
     return dict(results=str(path), rows=rows, new_rows=len(todo),
-                skipped=len(done), scenario=str(scenario_file))
+                skipped=len(done), scenario=str(scenario_file), simulations=simulations,
+                wall_time=wall, runs_per_minute=60.0 * simulations / wall if simulations else None)
 
 
 def _read(path: Path) -> list[dict]:
