@@ -275,3 +275,29 @@ def test_the_blocks_heun_is_the_rule_with_its_parameters(enabled):
     if not enabled:
         rh = cfg.lm_rest_rate * 0.002
         np.testing.assert_allclose(s[4:8], s0[4:8] * (1 - rh + rh ** 2 / 2) ** 2, rtol=1e-12)
+
+
+@pytest.mark.parametrize("lm_on", [0.0, 1.0])
+def test_eight_oscillator_rates_by_hand(lm_on):
+    """hopf_rates for n = 8: Eq. 2 for every oscillator with lm_on = 1; with
+    lm_on = 0 the LM oscillators (5-8) relax, d/dt = -rate (x, y), and the
+    hips are unchanged."""
+    from runner_drake.core.cpg import hopf_rates
+    cfg = CpgConfig()
+    K = coupling_matrix(cfg.coupling_trot, cfg.coupling_lambda, 8)
+    rng = np.random.default_rng(3)
+    x, y = rng.normal(scale=0.6, size=8), rng.normal(scale=0.6, size=8)
+    mu = rng.uniform(0.5, 1.5, 8)
+    rate = 7.0
+    out = hopf_rates(x, y, mu, K, cfg.a, cfg.b, cfg.tau, cfg.stance_frequency,
+                     cfg.swing_frequency, lm_on, rate, np.empty(16))
+    for i in range(8):
+        r2 = x[i] ** 2 + y[i] ** 2
+        w = (cfg.stance_frequency / (math.exp(-cfg.tau * y[i]) + 1)
+             + cfg.swing_frequency / (math.exp(cfg.tau * y[i]) + 1))
+        dx = cfg.a * (mu[i] - r2) * x[i] - w * y[i]
+        dy = cfg.b * (mu[i] - r2) * y[i] + w * x[i] + K[i] @ y
+        if i >= 4 and lm_on == 0.0:
+            dx, dy = -rate * x[i], -rate * y[i]
+        assert out[i] == pytest.approx(dx, rel=1e-12, abs=1e-12), i
+        assert out[8 + i] == pytest.approx(dy, rel=1e-12, abs=1e-12), i

@@ -237,6 +237,14 @@ def test_limit_pd_force_by_hand():
     # Within the limit: unchanged; over it: q + F_lim / kp with the measured v.
     np.testing.assert_allclose(q2, [0.01, 0.1 + 0.05, -0.1 - 0.05, 0.03])
     np.testing.assert_allclose(v2, [0.5, 0.5, -0.5, -1.0])
+    # The damping term counts: 40 N of spring alone is within 50 N, with
+    # kd (v_d - v) = 20 N it is over: q + 50 / kp and the measured v.
+    q4, v4 = limit_pd_force(np.array([0.04]), np.array([0.5]), np.array([0.0]),
+                            np.array([-0.5]), kp, kd, limit)
+    assert (q4[0], v4[0]) == pytest.approx((0.05, -0.5))
+    q5, v5 = limit_pd_force(np.array([-0.04]), np.array([-0.5]), np.array([0.0]),
+                            np.array([0.5]), kp, kd, limit)
+    assert (q5[0], v5[0]) == pytest.approx((-0.05, 0.5))
     # Exactly at the limit is within it.
     q3, v3 = limit_pd_force(np.array([0.05]), np.array([0.0]), np.array([0.0]),
                             np.array([0.0]), kp, 0.0, limit)

@@ -103,3 +103,21 @@ def test_closed_form_roll_pitch_yaw_is_drakes_at_random_attitudes():
             np.testing.assert_allclose(got, want, atol=1e-9)
         # An unnormalised quaternion gives the same angles.
         np.testing.assert_allclose(rpy_from_quaternion(*(3.0 * q.wxyz())), want, atol=1e-9)
+
+
+def test_imu_signals_at_a_yaw_by_hand():
+    """Lateral = a . (sin yaw, -cos yaw, 0), roll acceleration = alpha . (cos
+    yaw, sin yaw, 0) (the heading frame's lateral and forward axes), and the
+    attitude is Drake's RollPitchYaw, at an attitude with every angle set."""
+    from pydrake.math import RollPitchYaw, RotationMatrix
+    from runner_drake.systems.sensing import imu_signals
+    rpy = RollPitchYaw(0.1, -0.2, 0.7)
+    q = RotationMatrix(rpy).ToQuaternion()
+    quat = np.array([q.w(), q.x(), q.y(), q.z()])
+    alpha = np.array([1.5, -2.5, 0.3])
+    a = np.array([0.8, 1.9, -9.0])
+    lateral, roll_acc, angles = imu_signals(quat, alpha, a)
+    yaw = 0.7
+    assert lateral == pytest.approx(a[0] * math.sin(yaw) - a[1] * math.cos(yaw))
+    assert roll_acc == pytest.approx(alpha[0] * math.cos(yaw) + alpha[1] * math.sin(yaw))
+    np.testing.assert_allclose(angles, [0.1, -0.2, 0.7], atol=1e-12)
