@@ -194,6 +194,41 @@ def diffs_of(work: Path, mutants: list[str]) -> dict[str, str]:
     return json.loads(done.stdout)
 
 
+# Why a survivor survives, by the shape of its change: (pattern on the
+# removed line, pattern on the added line, class, reason). The first match
+# names it; a survivor no rule names is "not caught".
+_KINDS = [
+    (r"dtype=float|astype\(float\)", r"dtype=None|astype\(None\)|\(\s*[^()]*, \)|, \)",
+     "equivalent", "the value is already a float array: the dtype changes nothing"),
+    (r"[<>] 0\.5", r"[<>]= 0\.5|[<>] 1\.5",
+     "equivalent", "a 0/1 flag compared with 0.5: either comparison reads it the same"),
+    (r"= False\b", r"= None\b",
+     "equivalent", "None is falsy, as False is"),
+    (r"= math\.nan", r"= None",
+     "equivalent", "numpy stores None in a float array as NaN"),
+    (r"ALL if changed else MEMORY|MEMORY if what == KNEE_IDLE else ALL",
+     r"or True|and False",
+     "equivalent in results", "the block rewrites outputs that did not change"),
+    (r"f\"|ConfigError\(", r".",
+     "message", "an error message's text or its arguments"),
+]
+_BOUNDARY = [("<=", "<"), (">=", ">"), ("<", "<="), (">", ">=")]
+
+
+def survivor_kind(diff: str) -> tuple[str, str]:
+    """(class, reason) of a surviving mutant from its diff."""
+    minus = " ".join(ln[1:] for ln in diff.splitlines() if ln.startswith("-"))
+    plus = " ".join(ln[1:] for ln in diff.splitlines() if ln.startswith("+"))
+    for removed, added, kind, reason in _KINDS:
+        if re.search(removed, minus) and re.search(added, plus):
+            return kind, reason
+    for a, b in _BOUNDARY:
+        if minus.replace(f" {a} ", f" {b} ", 1) == plus and f" {a} " in minus:
+            return ("boundary", "a comparison at its threshold: the two differ only where the "
+                    "signal equals the threshold exactly")
+    return "not caught", "no unit test sees this change"
+
+
 def summarise(status: dict[str, str], selected) -> dict:
     chosen = {k: v for k, v in status.items() if selected(k)}
     count = {s: sum(1 for v in chosen.values() if v == s) for s in set(chosen.values())}
@@ -257,8 +292,17 @@ def main(argv=None) -> int:
         left = [name for name, s in sorted(status.items())
                 if selected(name) and s not in ("killed", "caught by type check")]
         diffs = diffs_of(work, left)
-        report["survivors"] = [dict(name=name, function=function_of(name), status=status[name],
-                                    diff=diffs.get(name, "")) for name in left]
+        report["survivors"] = []
+        for name in left:
+            diff = diffs.get(name, "")
+            kind, reason = survivor_kind(diff)
+            report["survivors"].append(dict(name=name, function=function_of(name),
+                                            status=status[name], kind=kind, reason=reason,
+                                            diff=diff))
+        kinds: dict[str, int] = {}
+        for entry in report["survivors"]:
+            kinds[entry["kind"]] = kinds.get(entry["kind"], 0) + 1
+        report["survivor_kinds"] = kinds
         report.update(wall_time_s=round(wall, 1), patterns=patterns, tests=args.tests,
                       mutmut_exit=run.returncode)
         report["mutmut_version"] = getattr(mutmut, "__version__", None)
@@ -269,7 +313,8 @@ def main(argv=None) -> int:
                                    "score", "wall_time_s")}
     print(json.dumps(head, indent=2))
     for s in report["survivors"]:
-        print(f"\n{s['status']}: {s['name']}\n{s['diff']}")
+        print(f"\n{s['status']} ({s['kind']}): {s['name']}\n{s['diff']}")
+    print(json.dumps(report["survivor_kinds"]))
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         Path(args.json).write_text(json.dumps(report, indent=2) + "\n")

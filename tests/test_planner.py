@@ -412,3 +412,35 @@ def test_the_diagonal_pendulum_uses_the_one_diagonal_in_stance(geometry):
         assert state(y) == pytest.approx(lateral), y
     # y exactly 0 is swing: LF-RH with RF at 0 is still one diagonal.
     assert state([1.0, 0.0, 1.0, -1.0]) == pytest.approx(one)
+
+
+def test_widen_plan_by_hand_at_a_fraction_of_the_reach(geometry):
+    """widen.fraction 0.5: a swinging push-side foot goes to half its reach
+    at spread_speed; released, a swinging foot returns at return_speed and a
+    stance foot stays; the plan records the capture-point offset and the
+    planned step once per firing and is cleared when the reflex ends. A
+    hold > 0 keeps a foot going out after it lands (y = 0 is stance)."""
+    from runner_drake.core.lipm import capture_point
+    from runner_drake.core.planner.base import PLAN_OFFSET, PLAN_STEP, PLAN_STEPS
+    p, run = planner(geometry, "widen", widen__fraction=0.5, widen__spread_speed=2.0,
+                     widen__return_speed=1.0)
+    y = [0.0, -1.0, 1.0, -1.0, 0, 0, 0, 0]       # RF swings; LF's y = 0 is stance
+    run.step(0.0, **inputs(1.0, 1.0, [0.0] * 8, y, com=0.01, vel=0.3))
+    s = run.memory
+    assert s[PLAN_OFFSET] == pytest.approx(capture_point(0.01, 0.3, p.q) - 0.01)
+    assert s[PLAN_STEP] == pytest.approx(0.5 * p.reach.max())
+    assert s[PLAN_STEPS] == 1.0
+    np.testing.assert_allclose(run.output("lm_foot_offset"), [0.0, 0.002, 0.0, 0.0])
+    for k in range(1, 200):
+        run.step(k * 1e-3, **inputs(1.0, 1.0, [0.0] * 8, y, com=0.05, vel=0.0))
+    assert run.memory[PLAN_STEPS] == 1.0                                   # planned once
+    assert run.memory[PLAN_OFFSET] == pytest.approx(capture_point(0.01, 0.3, p.q) - 0.01)
+    np.testing.assert_allclose(run.output("lm_foot_offset"), [0.0, 0.5 * p.reach[1], 0.0, 0.0])
+    # Released: RF (still swinging) returns at 1 m/s, 1 mm a tick; the plan clears.
+    run.step(0.2, **inputs(0.0, 1.0, [0.0] * 8, y))
+    assert run.output("lm_foot_offset")[1] == pytest.approx(0.5 * p.reach[1] - 0.001)
+    assert run.memory[PLAN_STEPS] == 0.0
+    # In stance it stays where it is.
+    stance = [0.0, 1.0, 1.0, -1.0, 0, 0, 0, 0]
+    run.step(0.201, **inputs(0.0, 1.0, [0.0] * 8, stance))
+    assert run.output("lm_foot_offset")[1] == pytest.approx(0.5 * p.reach[1] - 0.001)
