@@ -73,3 +73,21 @@ def test_the_built_diagrams_filter_has_the_configured_cutoff_and_order(
     freqs = np.array([0.1, 1.0, cutoff, 5.0, 20.0])
     _, expected = signal.freqz(bd.ravel(), ad, worN=freqs, fs=1.0 / period)
     np.testing.assert_allclose([f.response(x) for x in freqs], expected, rtol=1e-8, atol=1e-12)
+
+
+def test_the_default_filter_is_the_papers_second_order_at_the_walking_frequency():
+    """"The acceleration is filtered with low-pass Butterworth filter with
+    the frequency of 1.67Hz (the same as walking frequency)"; the order,
+    which the paper does not give, is 2. The block the default scenario
+    builds: -3 dB at 1 / T, -40 dB a decade above it, unit gain at DC, at
+    the controller period."""
+    from runner_drake.config import Scenario
+    from runner_drake.core.blocks import controller_period, lateral_filter
+    s = Scenario()
+    f = lateral_filter(s)
+    walking = 1.0 / s.cpg.gait_period
+    assert walking == pytest.approx(1.67, abs=0.01)
+    assert f.A.shape == (2, 2) and f.period == controller_period(s)
+    assert abs(f.response(1e-4)) == pytest.approx(1.0, abs=1e-6)
+    assert 20 * math.log10(abs(f.response(walking))) == pytest.approx(-3.01, abs=0.05)
+    assert 20 * math.log10(abs(f.response(10 * walking))) == pytest.approx(-40.0, abs=1.0)
