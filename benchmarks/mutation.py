@@ -1,7 +1,8 @@
 """Mutation testing of the controller's rules, as a measurement.
 
     python benchmarks/mutation.py [--json PATH] [--only PATTERN ...]
-                                  [--jobs N] [--keep DIR]
+                                  [--tests FILE ...] [--jobs N] [--keep DIR]
+    python benchmarks/mutation.py --named [NAME ...] [--json PATH]
 
 runs mutmut over the rules (the paper's equations in the Hopf network, the
 filter, the trigger, the amplitude calculators, the joint map, the LIPM and
@@ -18,6 +19,11 @@ functions and compiled by name (``runner_drake/core/compiled.py``); the
 tests run with ``NUMBA_DISABLE_JIT=1``, so that every rule, compiled or
 not, runs as the mutated Python. ``--only`` limits the run to mutants whose
 names match a pattern (mutmut's, e.g. ``runner_drake.core.lipm.*``).
+
+``--named`` runs the hand-written plausible bugs of ``NAMED`` instead (a
+filter's order, a sign, a swapped constant, a verdict without one of its
+conditions, ...), each alone on a copy, against the unit tests of the rule
+it breaks: every one must be caught by those, not only by whole-run tests.
 """
 
 from __future__ import annotations
@@ -88,6 +94,25 @@ SLOW = [
 ]
 
 COPIED = ["runner_drake", "tests", "models", "pyproject.toml"]
+
+# Plausible bugs, each by hand: (name, file, the text, its mutation, the unit
+# tests of the rule it breaks). ``--named`` applies each alone to a copy
+# and runs those tests.
+NAMED = [
+ ("Butterworth order 2 -> 1 (default)", "runner_drake/config.py", 'lateral_filter_order: int = _param(2,', 'lateral_filter_order: int = _param(1,', "tests/test_filter.py"),
+ ("filter cut-off doubled (default)", "runner_drake/config.py", 'lateral_filter_cutoff_hz: float = _param(1.67,', 'lateral_filter_cutoff_hz: float = _param(3.34,', "tests/test_filter.py"),
+ ("hip mu never back to mu0", "runner_drake/core/amplitudes.py", "target = mu_stepping if active else mu0", "target = mu_stepping", "tests/test_amplitudes.py"),
+ ("recovered without the attitude band", "runner_drake/metrics.py", "return bool(upright_band and quiet), None", "return bool(quiet), None", "tests/test_metrics.py"),
+ ("recovered = not fell", "runner_drake/metrics.py", "    if fell or diverged or not ran_long_enough:\n        return False, None", "    return not fell, None\n    if fell or diverged or not ran_long_enough:\n        return False, None", "tests/test_metrics.py"),
+ ("convergence ignores recovered", "runner_drake/experiments/convergence.py", 'for key in ("fell", "recovered", "diverged"):', 'for key in ("fell", "diverged"):', "tests/test_convergence.py"),
+ ("pitch sign flipped in roll-pitch-yaw", "runner_drake/systems/sensing.py", "min(1.0, 2.0 * (w * y - z * x))", "min(1.0, -2.0 * (w * y - z * x))", "tests/test_sensing.py"),
+ ("knee velocity target sign", "runner_drake/core/joints.py", "v_knee = gain * dy[i] if swing else 0.0", "v_knee = -gain * dy[i] if swing else 0.0", "tests/test_joints.py"),
+ ("knee position target sign", "runner_drake/core/joints.py", "q_knee = gain * y[i] if swing else 0.0", "q_knee = -gain * y[i] if swing else 0.0", "tests/test_joints.py"),
+ ("knee lift also at touchdowns (upward crossings)", "runner_drake/core/amplitudes.py", "if s[_KNEE_Y + i] > 0.0 and y_hip[i] <= 0.0:", "if (s[_KNEE_Y + i] > 0.0) != (y_hip[i] > 0.0):", "tests/test_amplitudes.py"),
+ ("LM linkage ratios swapped", "runner_drake/core/joints.py", "FORE_LINKAGE_RATIO = 5.5\nHIND_LINKAGE_RATIO = 6.08", "FORE_LINKAGE_RATIO = 6.08\nHIND_LINKAGE_RATIO = 5.5", "tests/test_joints.py"),
+ ("trigger persistence one tick longer", "runner_drake/core/trigger.py", "abs(raw_time) >= p.raw_acc_time - 1e-12", "abs(raw_time) >= p.raw_acc_time + p.period - 1e-12", "tests/test_reflex.py"),
+]
+
 
 
 def module_name(path: str) -> str:
@@ -249,6 +274,34 @@ def summarise(status: dict[str, str], selected) -> dict:
     )
 
 
+def run_named(names=None) -> list[dict]:
+    """Each NAMED mutation (or those in ``names``) alone on a copy of the
+    package, against the unit tests of its rule: caught or not, and the
+    first failing test."""
+    out = []
+    for name, path, old, new, test in NAMED:
+        if names and name not in names:
+            continue
+        with tempfile.TemporaryDirectory(prefix="runner-drake-named-") as d:
+            work = Path(d)
+            make_copy(work)
+            f = work / path
+            text = f.read_text()
+            if text.count(old) != 1:
+                raise SystemExit(f"mutation.py: {name!r}: its text is not in {path} once")
+            f.write_text(text.replace(old, new))
+            env = dict(os.environ, NUMBA_DISABLE_JIT="1", PYTHONPATH=str(work),
+                       PYTHONDONTWRITEBYTECODE="1")
+            done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-p",
+                                   "no:cacheprovider", test], cwd=work, env=env,
+                                  capture_output=True, text=True)
+            failed = [ln.split()[1] for ln in done.stdout.splitlines()
+                      if ln.startswith("FAILED")]
+            out.append(dict(name=name, file=path, tests=test, caught=done.returncode != 0,
+                            failed=failed[0] if failed else None))
+    return out
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--json", metavar="PATH", help="write the report here")
@@ -259,9 +312,24 @@ def main(argv=None) -> int:
         "the test modules run against the mutants (default the fast unit tests)"))
     parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
                         help="mutants tested at once (default: the cores)")
+    parser.add_argument("--named", nargs="*", metavar="NAME", help=(
+        "instead of mutmut, apply each hand-written plausible bug (or those "
+        "named) alone and run the unit tests of its rule"))
     parser.add_argument("--keep", metavar="DIR", help=(
         "work in DIR (made, must not exist) and keep it for mutmut browse"))
     args = parser.parse_args(argv)
+    if args.named is not None:
+        unknown = [n for n in args.named if n not in {m[0] for m in NAMED}]
+        if unknown:
+            parser.exit(2, f"mutation.py: --named: unknown {unknown}; known: "
+                           f"{[m[0] for m in NAMED]}\n")
+        named = run_named(args.named)
+        for m in named:
+            print(f"{'caught' if m['caught'] else 'NOT CAUGHT'}: {m['name']} ({m['failed']})")
+        if args.json:
+            Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+            Path(args.json).write_text(json.dumps(dict(named=named), indent=2) + "\n")
+        return 0 if all(m["caught"] for m in named) else 1
     try:
         import mutmut
     except ImportError:

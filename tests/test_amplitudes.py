@@ -145,6 +145,9 @@ def test_knee_update_says_what_to_do_for_each_case():
     # Stepping, no foot lifts (from 0 is no lift; staying up is none).
     up = K.pack(knee_amplitude=[a0] * 4, prev_hip_y=[0.0, 0.5, 0.5, 0.5])
     assert knee_update(up, True, np.array([-0.1, 0.6, 0.6, 0.6]), a0)[1] == KNEE_DONE
+    # A touchdown (y from <= 0 to > 0) is no lift either.
+    down = K.pack(knee_amplitude=[a0] * 4, prev_hip_y=[-0.2, 0.5, 0.5, 0.5])
+    assert knee_update(down, True, np.array([0.3, 0.6, 0.6, 0.6]), a0)[1] == KNEE_DONE
     # Idle with an amplitude or a lift left over (any leg, either part):
     # each foot gets A_k0 and h_c 0 back as it lifts, the others keep theirs.
     for part, value in (("knee_amplitude", 0.2), ("knee_lift", 0.01)):

@@ -109,3 +109,14 @@ def test_live_rtf_script_without_a_browser(tmp_path):
     assert result["browser"] is False
     assert result["trot_rtf"] > 0 and result["push_rtf"] > 0
     assert "push right 220 N" in done.stdout or "220 N" in done.stdout
+
+
+def test_a_named_mutation_is_caught_by_its_rules_unit_test(tmp_path):
+    out = tmp_path / "named.json"
+    done = run("mutation.py", "--named", "trigger persistence one tick longer",
+               "--json", str(out))
+    assert done.returncode == 0, done.stdout + done.stderr[-2000:]
+    (m,) = json.loads(out.read_text())["named"]
+    assert m["caught"] and m["failed"].startswith("tests/test_reflex.py::")
+    bad = run("mutation.py", "--named", "no such bug")
+    assert bad.returncode == 2 and "unknown" in bad.stderr
