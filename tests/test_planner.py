@@ -412,6 +412,15 @@ def test_the_diagonal_pendulum_uses_the_one_diagonal_in_stance(geometry):
         assert state(y) == pytest.approx(lateral), y
     # y exactly 0 is swing: LF-RH with RF at 0 is still one diagonal.
     assert state([1.0, 0.0, 1.0, -1.0]) == pytest.approx(one)
+    # The docstring's numbers for the RF-LH diagonal, in (lateral, forward)
+    # coordinates: the feet at (feet_lateral, +-0.24), the CoM at (0.01, 0),
+    # its velocity (0.2, 0.3), the ZMP at (0.02, 0).
+    pa, pb = np.array([feet[1], 0.24]), np.array([feet[3], -0.24])
+    u = (pb - pa) / np.linalg.norm(pb - pa)
+    n = np.array([u[1], -u[0]])
+    n = n if n[0] > 0 else -n
+    com, vel, zmp = np.array([0.01, 0.0]), np.array([0.2, 0.3]), np.array([0.02, 0.0])
+    assert other == pytest.approx((n @ (com - pa), n @ vel, n @ (zmp - pa), 1.0 / n[0]))
 
 
 def test_widen_plan_by_hand_at_a_fraction_of_the_reach(geometry):
@@ -444,3 +453,52 @@ def test_widen_plan_by_hand_at_a_fraction_of_the_reach(geometry):
     stance = [0.0, 1.0, 1.0, -1.0, 0, 0, 0, 0]
     run.step(0.201, **inputs(0.0, 1.0, [0.0] * 8, stance))
     assert run.output("lm_foot_offset")[1] == pytest.approx(0.5 * p.reach[1] - 0.001)
+
+
+def test_the_paper_stance_hold_by_its_formula(geometry):
+    """A new A in mid-swing: the foot goes f = f_0 + (A - f_0) (p - p_0) /
+    (1 - p_0) along the swing progress p = (1 + x_lm) / 2 from where it is;
+    at touchdown it is held, in stance it stays; after p_0 >= 0.95 it goes
+    to A at once; released, a foot landing within 1 mm of home is home."""
+    p, _ = planner(geometry, "paper", paper__stance="hold")
+    L = PLANNER_LAYOUT
+    s = np.array(p.memory0, dtype=float)
+    s[L.prev_hip_y] = [-0.5, 0.5, 0.5, -0.5]          # LF, LH swing
+    x = np.zeros(8)
+    x[4] = -0.6                                       # LF's LM oscillator: p = 0.2
+    y = np.array([-0.4, 0.5, 0.5, -0.4, 0, 0, 0, 0])
+    p._hold(s, True, x, y, {0: 0.08})
+    r = p.ratio[0]
+
+    def foot(x_lm):
+        return s[L.foot_offset][0] + s[L.slide_amplitude][0] * r * x_lm
+    assert s[L.lm_progress0][0] == pytest.approx(0.2)
+    assert foot(-0.6) == pytest.approx(0.0, abs=1e-15)            # from where it was
+    assert foot(0.4) == pytest.approx(0.08 * (0.7 - 0.2) / 0.8)   # p = 0.7
+    assert foot(1.0) == pytest.approx(0.08)                        # lands on A
+    # LH swings with no step: it keeps its (zero) offset; the stance legs stay.
+    assert s[L.foot_offset][3] == 0.0 and s[L.slide_amplitude][3] == 0.0
+    # Touchdown at p = 1: held there, then in stance no amplitude.
+    x[4] = 1.0
+    s[L.prev_hip_y] = y[:4]
+    p._hold(s, True, x, np.array([0.1, 0.5, 0.5, -0.4, 0, 0, 0, 0]), {})
+    assert s[L.lm_held][0] == pytest.approx(0.08)
+    assert (s[L.foot_offset][0], s[L.slide_amplitude][0]) == (pytest.approx(0.08), 0.0)
+    # A step planned late in a swing (p_0 >= 0.95) goes to A at once.
+    s2 = np.array(p.memory0, dtype=float)
+    s2[L.prev_hip_y] = [-0.5, 0.5, 0.5, -0.5]
+    x2 = np.zeros(8)
+    x2[4] = 0.92                                       # p = 0.96
+    p._hold(s2, True, x2, y, {0: 0.05})
+    assert (s2[L.foot_offset][0], s2[L.slide_amplitude][0]) == (0.05, 0.0)
+    # Released: a foot that lands within 1 mm of home is home.
+    s3 = np.array(p.memory0, dtype=float)
+    s3[L.prev_hip_y] = [-0.5, 0.5, 0.5, -0.5]
+    s3[L.foot_offset][0] = 0.0009
+    p._hold(s3, False, np.zeros(8), np.array([0.2, 0.5, 0.5, -0.4, 0, 0, 0, 0]), {})
+    assert s3[L.lm_held][0] == 0.0
+    s3 = np.array(p.memory0, dtype=float)
+    s3[L.prev_hip_y] = [-0.5, 0.5, 0.5, -0.5]
+    s3[L.foot_offset][0] = 0.0011
+    p._hold(s3, False, np.zeros(8), np.array([0.2, 0.5, 0.5, -0.4, 0, 0, 0, 0]), {})
+    assert s3[L.lm_held][0] == pytest.approx(0.0011)
