@@ -156,7 +156,7 @@ class PushRecord:
     duration: float         # s
     start: float            # s, simulated
     direction_deg: float
-    impulse: float | None = None          # N s, integrated from the push log
+    impulse: float | None = None          # N s, over the plant steps that felt it
     verdict: str | None = None            # recovered | fell | not recovered | ...
     window: Window = field(default_factory=Window)
 
@@ -220,15 +220,17 @@ def _side(direction_deg: float) -> str:
     return f"{direction_deg:g} deg"
 
 
-def logged_impulse(t, force, start: float, end: float) -> float:
-    """The impulse (N s) in a force log (``t`` s, ``force`` 3 x n, N) over
-    [start, end]: each sample holds for one log period (the log's step)."""
-    t = np.asarray(t)
-    if t.size < 2:
-        return 0.0
-    dt = float(np.median(np.diff(t)))
-    inside = (t > start + 1e-9) & (t <= end + 1e-9)
-    return float(np.linalg.norm(force[:, inside], axis=0).sum() * dt)
+def felt_steps(start: float, end: float, h: float) -> int:
+    """How many of the discrete plant's steps feel a force set at context
+    time ``start`` and cleared at ``end``, both between two AdvanceTo
+    calls: the steps at the times k h (as Drake computes the plant's sample
+    times) with start <= k h < end. A step at ``start`` is computed after
+    the force was set, a step at ``end`` after it was cleared (the step is
+    the first update of the AdvanceTo that follows), and a step time a
+    rounding past ``end`` (350 x 0.002 = 0.7000000000000001) is after it."""
+    k = np.arange(math.floor(start / h) - 1, math.ceil(end / h) + 2)
+    times = k * h
+    return int(np.count_nonzero((times >= start) & (times < end)))
 
 
 def push_verdict(built, logs, push: PushRecord, now: float):
@@ -438,14 +440,16 @@ class LiveSession:
 
     def _end_push(self) -> None:
         """Clears the force at the push's end and reports the impulse the
-        simulation applied (from the push-force log)."""
+        plant's steps took (felt_steps)."""
         push = self.push
         self.push_system.apply(self.context, np.zeros(3))
         self.meshcat.SetProperty("/live/push", "visible", False)
-        push.impulse = logged_impulse(*self._log("push_force"), push.start, push.end)
+        h = self.built.scenario.plant_config.time_step
+        steps = felt_steps(push.start, push.end, h)
+        push.impulse = push.magnitude * steps * h
         self.out(f"live: push ended at t = {push.end:.3f} s: the simulation applied "
-                 f"{push.impulse:.1f} N s ({push.magnitude:g} N x {push.duration:g} s = "
-                 f"{push.magnitude * push.duration:.1f} N s)")
+                 f"{push.impulse:.1f} N s over {steps} plant steps ({push.magnitude:g} N x "
+                 f"{push.duration:g} s = {push.magnitude * push.duration:.1f} N s)")
 
     def _log(self, name):
         log = self.built.loggers[name].FindLog(self.context)

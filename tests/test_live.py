@@ -16,7 +16,7 @@ import pytest
 
 from runner_drake.config import Scenario, with_overrides
 from runner_drake.live import (PUSH_RIGHT, REFLEX, RESET, STOP, LiveSession, PushRecord,
-                               RealTimeMeter, Window, logged_impulse, open_meshcat)
+                               RealTimeMeter, Window, felt_steps, open_meshcat)
 from runner_drake.scene import CAMERA_OFFSET, FollowCamera, add_follow_script
 
 REPO = Path(__file__).resolve().parents[1]
@@ -131,11 +131,29 @@ def test_a_scheduled_push_keeps_its_direction(meshcat):
     assert session.last_push.impulse == pytest.approx(22.0, abs=0.05)
 
 
-def test_logged_impulse_counts_each_sample_once():
-    t = np.arange(0.0, 1.0 + 1e-9, 0.005)
-    f = np.zeros((3, t.size))
-    f[1, (t > 0.3 + 1e-9) & (t <= 0.5 + 1e-9)] = -220.0
-    assert logged_impulse(t, f, 0.3, 0.5) == pytest.approx(44.0)
+def test_the_steps_that_feel_a_live_push(meshcat):
+    """felt_steps for a push on whole 2 ms steps whose end rounds (0.7 s:
+    the step at 350 x 0.002 = 0.7000000000000001) and one whose end does
+    not (1.2 s): 100 steps each, as the report says; the torso's lateral
+    acceleration (every plant step logged) jumps back between the step
+    from end - h, which still feels the force, and the step from end."""
+    assert felt_steps(0.5, 0.7, 0.002) == 100 and felt_steps(1.0, 1.2, 0.002) == 100
+    assert felt_steps(0.5, 0.5, 0.002) == 0 and felt_steps(0.5, 0.502, 0.002) == 1
+    for start in (0.5, 1.0):
+        lines = []
+        s = with_overrides(Scenario(), **{"push.enabled": True, "push.start": start,
+                                          "reflex.enabled": False,
+                                          "simulation.log_period": 0.0})
+        session = LiveSession(s, meshcat, sim_time=start + 0.25, out=lines.append, rate=1e6)
+        assert session.run() == 0
+        assert "applied 44.0 N s over 100 plant steps" in "\n".join(lines)
+        t, x = session._log("plant_state")
+        built = session.built
+        torso = built.plant.GetBodyByName("torso", built.model)
+        vy = x[built.plant.num_positions() + torso.floating_velocities_start_in_v() + 4]
+        step_acc = np.diff(vy) / 0.002                   # of the step from t[k]
+        k = int(np.argmin(np.abs(t - (start + 0.2))))
+        assert step_acc[k - 1] < -2.0 and step_acc[k] - step_acc[k - 1] > 8.0
 
 
 class _FakeMeshcat:
