@@ -10,7 +10,7 @@ the LateralPush system's state (``LateralPush.apply``) at a chunk boundary
 and cleared at the boundary that ends it, so the plant's steps from the
 push's start to its end feel it and no Python runs per plant step.
 
-Each push gets the project's verdict (metrics.reflex_summary on the logs
+Each push gets the project's verdict (metrics.recovery_verdict_at on the logs
 from the push on): recovered once the push and the reflex are over and the
 last ``simulation.recovery_window`` seconds are in the trot's attitude band
 with a calm filtered acceleration; fell when the fall monitor says so.
@@ -235,17 +235,15 @@ def felt_steps(start: float, end: float, h: float) -> int:
 
 def push_verdict(built, logs, push: PushRecord, now: float):
     """(recovered, note) for ``push`` by the project's rule
-    (metrics.reflex_summary) on ``logs`` from the push on, judged at
+    (metrics.recovery_verdict_at) on ``logs`` from the push on, judged at
     ``now`` (s); the robot has not fallen (the fall monitor says so)."""
-    from .metrics import reflex_summary
+    from .metrics import recovery_verdict_at
     scenario = built.scenario
     pushed = dataclasses.replace(scenario, push=dataclasses.replace(
         scenario.push, enabled=True, start=push.start, magnitude=push.magnitude,
         duration=push.duration, direction_deg=push.direction_deg))
     judged = dataclasses.replace(built, scenario=pushed)
-    summary = {"fell": False, "diverged": False, "sim_time": now, "requested_sim_time": now}
-    out = reflex_summary(judged, _slice_logs(logs, push.start), summary)
-    return out["recovered"], out["recovery_note"]
+    return recovery_verdict_at(judged, _slice_logs(logs, push.start), now)
 
 
 def reflex_state(built, context):

@@ -151,13 +151,14 @@ def summarize(built, logs, *, wall_time, end_time, fall, diverged, stopped_on=No
     return summary
 
 
-def recovered_so_far(built, logs, t: float) -> bool:
-    """Whether a run whose logs end at ``t`` meets the recovery criteria
-    there (recovery_verdict over the last recovery_window): the rule
-    stop_on_outcome ends a run by, the same the summary applies at a run's
-    end."""
+def recovery_verdict_at(built, logs, t: float) -> tuple:
+    """(recovered, note) of a run whose logs end at ``t``, judged there by
+    the rule the summary applies at a run's end (recovery_verdict over the
+    last recovery_window): what stop_on_outcome ends a run by and what
+    ``live`` judges a push by."""
     summary = dict(fell=False, diverged=False, sim_time=t, requested_sim_time=t)
-    return reflex_summary(built, logs, summary)["recovered"] is True
+    out = reflex_summary(built, logs, summary)
+    return out["recovered"], out["recovery_note"]
 
 
 def outcome(summary: dict) -> str:

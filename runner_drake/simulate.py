@@ -10,7 +10,7 @@ import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
 from .config import Scenario
-from .metrics import recovered_so_far, summarize
+from .metrics import recovery_verdict_at, summarize
 from .systems.diagram import RunnerDiagram, build_diagram
 from .systems.model import start_pose
 
@@ -68,7 +68,7 @@ def _advance(simulator, built) -> str | None:
         simulator.AdvanceTo(float(t))
         if monitor.fall(context)["time"] is not None:
             return "fell"
-        if recovered_so_far(built, built.logs(context), float(t)):
+        if recovery_verdict_at(built, built.logs(context), float(t))[0] is True:
             return "recovered"
     simulator.AdvanceTo(scenario.simulation.sim_time)
     return None

@@ -86,13 +86,16 @@ def push_arrow_pose(p_torso, direction_W):
 
 def add_replay_markers(meshcat, built, logs, push) -> None:
     """Adds the CoM (a red ball) and the push (an orange arrow into the torso,
-    visible while it acts) to the recording, frame by frame from the logs."""
+    visible while the plant feels it: the logged push force) to the
+    recording, frame by frame from the logs."""
     from pydrake.math import RigidTransform
     from .systems.push import push_direction_world
     add_marker_objects(meshcat, "/replay")
     plant = built.plant
     ctx = plant.CreateDefaultContext()
     t, x = logs["plant_state"]
+    t_f, force = logs["push_force"]
+    acting = np.linalg.norm(force, axis=0) > 0.0
     torso = plant.GetBodyByName("torso", built.model)
     direction = push_direction_world(push.direction_deg)
     for k in range(len(t)):
@@ -100,7 +103,7 @@ def add_replay_markers(meshcat, built, logs, push) -> None:
         com = plant.CalcCenterOfMassPositionInWorld(ctx, [built.model])
         meshcat.SetTransform("/replay/com", RigidTransform(com), time_in_recording=float(t[k]))
         p = torso.EvalPoseInWorld(ctx).translation()
-        on = push.enabled and push.start <= t[k] < push.start + push.duration
+        on = acting[min(np.searchsorted(t_f, t[k] - 1e-9), len(t_f) - 1)]
         meshcat.SetTransform("/replay/push", push_arrow_pose(p, direction),
                              time_in_recording=float(t[k]))
         meshcat.SetProperty("/replay/push", "visible", bool(on), time_in_recording=float(t[k]))

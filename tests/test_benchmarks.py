@@ -108,7 +108,7 @@ def test_live_rtf_script_without_a_browser(tmp_path):
     result = json.loads(out.read_text())
     assert result["browser"] is False
     assert result["trot_rtf"] > 0 and result["push_rtf"] > 0
-    assert "push right 220 N" in done.stdout or "220 N" in done.stdout
+    assert "live: push applied: right, 220 N for 0.2 s at t = 0.500 s" in done.stdout
 
 
 def test_a_named_mutation_is_caught_by_its_rules_unit_test(tmp_path):

@@ -78,13 +78,11 @@ class LateralPush(LeafSystem):
         self.force_W = config.magnitude * push_direction_world(config.direction_deg)
         if not config.enabled:
             self.force_W = np.zeros(3)
-        self.t0 = config.start
-        self.t1 = config.start + config.duration
+        t0, t1 = config.start, config.start + config.duration
         h = plant.time_step()
         # One event each, on the plant's step grid (a period far longer than
         # any run, so each fires once).
-        self.switch_times = ((round(self.t0 / h) * h, round(self.t1 / h) * h) if h > 0
-                             else (self.t0, self.t1))
+        self.switch_times = (round(t0 / h) * h, round(t1 / h) * h) if h > 0 else (t0, t1)
         self._spatial_index = self.DeclareAbstractState(Value(self._spatial(np.zeros(3))))
         self._force_index = self.DeclareDiscreteState(3)
         self.DeclareStateOutputPort("spatial_forces", self._spatial_index)
@@ -102,9 +100,6 @@ class LateralPush(LeafSystem):
         f_W = np.asarray(force_W, float)
         ctx.get_mutable_abstract_state(self._spatial_index).set_value(self._spatial(f_W))
         ctx.get_mutable_discrete_state(self._force_index).SetFromVector(f_W)
-
-    def force_at(self, t: float) -> np.ndarray:
-        return self.force_W if self.t0 <= t < self.t1 else np.zeros(3)
 
     def _spatial(self, f_W) -> list:
         f = ExternallyAppliedSpatialForce()
