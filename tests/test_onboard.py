@@ -16,21 +16,30 @@ def onboard(**over):
 
 @pytest.mark.parametrize("implementation", ["fused", "diagram"])
 def test_no_truth_signal_reaches_the_controller(implementation):
-    """Every controller input is fed by the estimator (or by an empty
-    contact-results constant); the estimator by the IMU chain and the
-    encoders; only the sensors read the plant."""
+    """Only the sensors read the plant. The block diagram's controller is fed
+    by the estimator (and an empty contact-results constant), the estimator
+    by the IMU chain and the encoders; the fused controller, which runs the
+    encoders' rule and the estimator in its tick, by the IMU chain and the
+    encoders' shafts."""
     built = build_diagram(onboard(**{"simulation.implementation": implementation}))
     diagram, plant = built.diagram, built.plant
-    controller, estimator = built.systems["controller"], built.systems["state_estimator"]
+    controller = built.systems["controller"]
     sources = {}
     for (dst, dst_port), (src, _) in diagram.connection_map().items():
         sources.setdefault(dst.get_name(), set()).add(src.get_name())
-    assert sources[controller.get_name()] <= {"state_estimator", "no_contact_results"}
-    assert "state_estimator" in sources[controller.get_name()]
+    imu = {"imu_specific_force_latency", "imu_body_rate_latency"}
+    if implementation == "diagram":
+        assert sources[controller.get_name()] == {"state_estimator", "no_contact_results"}
+        assert plant.get_name() not in sources["state_estimator"]
+        assert sources["state_estimator"] == imu | {"joint_encoders", "encoder_alignment"}
+    else:
+        assert "state_estimator" not in built.systems
+        assert sources[controller.get_name()] == imu | {"joint_encoders",
+                                                        "no_contact_results"}
+        assert type(diagram.GetSubsystemByName("joint_encoders")).__name__ == "MatrixGain"
     connected = {int(dst_port) for (dst, dst_port) in diagram.connection_map()
                  if dst.get_name() == controller.get_name()}
     assert connected == set(range(controller.num_input_ports()))
-    assert plant.get_name() not in sources["state_estimator"]
     readers_of_plant = {dst for dst, srcs in sources.items() if plant.get_name() in srcs}
     assert readers_of_plant <= {"imu_accelerometer", "imu_gyroscope", "joint_encoders",
                                 "centre_of_pressure", "lateral_push", "fall_monitor",

@@ -63,13 +63,20 @@ def plant_only_wall_time(scenario: Scenario, desired_log) -> float:
 
 
 class IdleController(FusedController):
-    """The fused controller doing no work: its tick does nothing and its
-    targets are a replayed trajectory (``trajectory``, set before use)."""
+    """The fused controller doing no work: its targets are a replayed
+    trajectory (``trajectory``, set before use), which its tick writes into
+    the state for the coming step (onboard sensing: one Python callback per
+    tick) or its output computes at every step (truth: the tick does
+    nothing)."""
 
     trajectory = None
 
     def _update(self, context, discrete_state):
-        pass
+        if self.onboard:
+            x = context.get_discrete_state(0).get_value().copy()
+            x[self.layout.desired_state] = self.trajectory.value(
+                context.get_time() + self.h).ravel()
+            discrete_state.set_value(0, x)
 
     def _calc_desired(self, context, output):
         output.SetFromVector(self.trajectory.value(context.get_time()).ravel())

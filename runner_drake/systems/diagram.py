@@ -259,32 +259,24 @@ def simulate_network(config, sim_time: float, *, n: int = 8, mu=None,
     return data.sample_times(), data.data()[:n], data.data()[n:]
 
 
-def _connect_onboard(builder, scenario, plant, model, torso, known, controller, systems,
-                     reflex_on):
-    """Sensors -> estimator -> controller (sensing.mode: onboard); returns the
-    noise sources. No plant output reaches the controller."""
-    from pydrake.common.value import AbstractValue
-    from pydrake.multibody.plant import ContactResults
-    from pydrake.systems.primitives import ConstantValueSource
-    from .estimator import OnboardEstimator
-    from .sensors import JointEncoders, add_imu
-    from .zmp import CentreOfPressure
+def _connect_estimator(builder, scenario, plant, model, known, controller, systems, force,
+                       rate):
+    """The block diagram's sensing: JointEncoders and OnboardEstimator, each a
+    system of its own, and the encoders' alignment delay."""
+    from .estimator import OnboardEstimator, encoder_lag, onboard_estimate
+    from .sensors import JointEncoders
     sensing = scenario.sensing
-    force, rate, sources = add_imu(builder, plant, torso, sensing)
     encoders = systems["joint_encoders"] = builder.AddNamedSystem(
         "joint_encoders", JointEncoders(plant, model, sensing.imu_period,
                                         sensing.encoder_resolution,
                                         sensing.linear_encoder_resolution))
     builder.Connect(plant.get_state_output_port(), encoders.get_input_port())
     estimator = systems["state_estimator"] = builder.AddNamedSystem(
-        "state_estimator", OnboardEstimator(
-            known.plant, known.model, sensing, start_pose(scenario, known.geometry),
-            foot_height=float(np.mean([leg.foot_radius
-                                       for leg in known.geometry.legs.values()]))))
+        "state_estimator", OnboardEstimator(onboard_estimate(scenario, known)))
     builder.Connect(force, estimator.GetInputPort("specific_force"))
     builder.Connect(rate, estimator.GetInputPort("body_rate"))
     builder.Connect(encoders.get_output_port(), estimator.GetInputPort("encoders"))
-    lag = int(round(sensing.latency / sensing.imu_period))
+    lag = encoder_lag(sensing)
     if lag > 0:
         from pydrake.systems.primitives import DiscreteTimeDelay
         align = builder.AddNamedSystem("encoder_alignment", DiscreteTimeDelay(
@@ -297,6 +289,29 @@ def _connect_onboard(builder, scenario, plant, model, torso, known, controller, 
     for name in ("state", "body_spatial_accelerations", "generalized_acceleration"):
         if controller.HasInputPort(name):
             builder.Connect(estimator.GetOutputPort(name), controller.GetInputPort(name))
+
+
+def _connect_onboard(builder, scenario, plant, model, torso, known, controller, systems,
+                     reflex_on):
+    """Sensors -> estimator -> controller (sensing.mode: onboard); returns the
+    noise sources. No plant output reaches the controller."""
+    from pydrake.common.value import AbstractValue
+    from pydrake.multibody.plant import ContactResults
+    from pydrake.systems.primitives import ConstantValueSource
+    from .sensors import add_encoder_shafts, add_imu
+    from .zmp import CentreOfPressure
+    sensing = scenario.sensing
+    force, rate, sources = add_imu(builder, plant, torso, sensing)
+    if controller.HasInputPort("joint_positions"):
+        # The fused controller samples the encoders and runs the estimator
+        # in its own tick, from the IMU and the encoders' shafts.
+        builder.Connect(force, controller.GetInputPort("specific_force"))
+        builder.Connect(rate, controller.GetInputPort("body_rate"))
+        builder.Connect(add_encoder_shafts(builder, plant, model),
+                        controller.GetInputPort("joint_positions"))
+    else:
+        _connect_estimator(builder, scenario, plant, model, known, controller, systems,
+                           force, rate)
     if reflex_on:
         # The controller's own CoP output (a log signal) has no contact to
         # read; the measured CoP is logged from an observer outside it.
@@ -391,7 +406,8 @@ def build_diagram(scenario: Scenario, *, meshcat=None, progress=None,
         loggers[name] = logger
 
     log("plant_state", plant.get_state_output_port())
-    log("desired_state", controller.GetOutputPort("desired_state"))
+    if "desired_state" not in getattr(systems.get("fused_controller"), "layout", ()):
+        log("desired_state", controller.GetOutputPort("desired_state"))
     log("push_force", push.GetOutputPort("force"))
     everything = scenario.simulation.log_signals == "all"
     state_log = None
@@ -411,8 +427,8 @@ def build_diagram(scenario: Scenario, *, meshcat=None, progress=None,
             log(name, controller.GetOutputPort(name))
     if "state_estimator" in systems:
         log("estimator_memory", systems["state_estimator"].GetOutputPort("estimator_memory"))
-        if everything and "centre_of_pressure" in systems:
-            log("cop_lateral", systems["centre_of_pressure"].get_output_port())
+    if everything and "centre_of_pressure" in systems:
+        log("cop_lateral", systems["centre_of_pressure"].get_output_port())
 
     diagram = builder.Build()
     diagram.set_name("runner")

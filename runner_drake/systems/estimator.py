@@ -46,16 +46,18 @@ from ..frames import LEGS
 from .sensors import joint_rows
 
 
-class OnboardEstimator(LeafSystem):
-    __doc__ = __doc__
+class OnboardEstimate:
+    """The estimator (core StateEstimator) on the sensors' samples, with the
+    controller model's kinematics for the feet: the one implementation that
+    OnboardEstimator and the fused controller (which runs it in its tick)
+    both call. ``x0``, ``vd0``, ``memory0``: the estimate before the first
+    sample (standing still where the robot starts)."""
 
     def __init__(self, plant, model, sensing: SensingConfig, start: RigidTransform,
                  foot_height: float):
-        super().__init__()
         self.plant = plant
         self.nq, self.nv = plant.num_positions(), plant.num_velocities()
         torso = plant.GetBodyByName("torso", model)
-        self.torso_index = int(torso.index())
         self.iq = torso.floating_positions_start()
         self.iv = torso.floating_velocities_start_in_v()
         self.q_rows, self.v_rows, _ = joint_rows(plant, model)
@@ -72,7 +74,6 @@ class OnboardEstimator(LeafSystem):
         # torso's pose at t = 0: a robot aligns its IMU while it stands).
         quaternion = start.rotation().ToQuaternion().wxyz()
         position = start.translation()
-
         self.block = StateEstimator(
             sensing.imu_period, attitude_gain=sensing.attitude_gain,
             accel_gate=sensing.attitude_accel_gate,
@@ -82,28 +83,13 @@ class OnboardEstimator(LeafSystem):
             contact_margin=sensing.contact_margin, foot_height=foot_height,
             position0=position, initial_quaternion=quaternion)
         self.layout = self.block.layout
-
+        self.memory0 = self.block.memory0
         x0 = np.zeros(self.nq + self.nv)
         x0[:self.nq] = plant.GetPositions(self._kin)
         x0[self.iq:self.iq + 4] = quaternion
         x0[self.iq + 4:self.iq + 7] = position
-
-        self.force_port = self.DeclareVectorInputPort("specific_force", 3)
-        self.rate_port = self.DeclareVectorInputPort("body_rate", 3)
-        self.encoder_port = self.DeclareVectorInputPort("encoders", 2 * self.nj)
-        self.aligned_port = self.DeclareVectorInputPort("aligned_encoders", 2 * self.nj)
-        self._x = self.DeclareDiscreteState(BasicVector(x0))
-        self._vd = self.DeclareDiscreteState(BasicVector(np.zeros(self.nv)))
-        self._m = self.DeclareDiscreteState(BasicVector(self.block.memory0))
-        self.DeclareStateOutputPort("state", self._x)
-        self.DeclareStateOutputPort("generalized_acceleration", self._vd)
-        self.DeclareStateOutputPort("estimator_memory", self._m)
-        self.DeclareAbstractOutputPort(
-            "body_spatial_accelerations",
-            lambda: Value([SpatialAcceleration()] * self.num_bodies),
-            self._calc_body_accelerations,
-            prerequisites_of_calc={self.xd_ticket()})
-        self.DeclarePeriodicDiscreteUpdateEvent(sensing.imu_period, 0.0, self._update)
+        self.x0 = x0
+        self.vd0 = np.zeros(self.nv)
 
     def feet_in_torso(self, joint_positions) -> np.ndarray:
         """(12,) the foot origins in the torso frame for these joint positions."""
@@ -112,19 +98,21 @@ class OnboardEstimator(LeafSystem):
         self.plant.SetPositions(self._kin, q)
         return np.concatenate([f.EvalPoseInWorld(self._kin).translation() for f in self.feet])
 
-    def _update(self, context, discrete_state):
-        f_B = self.force_port.Eval(context)
-        memory = context.get_discrete_state(self._m).get_value()
-        if memory[self.layout.started][0] < 0.5 and not np.any(f_B):
-            return          # no sample has arrived yet (the latency's first ticks)
-        enc = self.encoder_port.Eval(context)
-        q_j, v_j = enc[:self.nj], enc[self.nj:]
-        q_aligned = self.aligned_port.Eval(context)[:self.nj]
-        m, _ = self.block.step(memory, context.get_time(), Inputs(
-            specific_force=f_B, body_rate=self.rate_port.Eval(context),
-            feet_in_torso=self.feet_in_torso(q_aligned)))
+    def sample(self, memory, x, t, specific_force, body_rate, encoders, aligned_positions):
+        """One IMU sample: (memory, state, generalized acceleration) after it,
+        from the estimator's ``memory`` and estimated state ``x`` before it,
+        the IMU's sample, the encoders' [positions; velocities] and the
+        positions aligned with the IMU's latency; None while no sample has
+        arrived yet (the latency's first ticks: the specific force is all
+        zero before the first)."""
+        if memory[self.layout.started][0] < 0.5 and not np.any(specific_force):
+            return None
+        q_j, v_j = encoders[:self.nj], encoders[self.nj:]
+        m, _ = self.block.step(memory, t, Inputs(
+            specific_force=specific_force, body_rate=body_rate,
+            feet_in_torso=self.feet_in_torso(aligned_positions)))
         L = self.layout
-        x = context.get_discrete_state(self._x).get_value().copy()
+        x = np.array(x, dtype=float)
         x[self.iq:self.iq + 4] = m[L.quaternion]
         x[self.iq + 4:self.iq + 7] = m[L.position]
         x[self.q_rows] = q_j
@@ -135,13 +123,12 @@ class OnboardEstimator(LeafSystem):
         vd = np.zeros(self.nv)
         vd[self.iv:self.iv + 3] = m[L.angular_acceleration]
         vd[self.iv + 3:self.iv + 6] = m[L.acceleration]
-        discrete_state.set_value(self._x, x)
-        discrete_state.set_value(self._vd, vd)
-        discrete_state.set_value(self._m, m)
+        return m, x, vd
 
-    def _calc_body_accelerations(self, context, value):
-        x = context.get_discrete_state(self._x).get_value()
-        vd = context.get_discrete_state(self._vd).get_value()
+    def body_accelerations(self, x, vd) -> list:
+        """Every body's spatial acceleration (a list by body index) for the
+        estimated state ``x`` and acceleration ``vd``: the torso's, shifted
+        to each body's origin (the robot moving as one rigid body)."""
         self.plant.SetPositionsAndVelocities(self._est, x)
         iv = self.nq + self.iv
         w = x[iv:iv + 3]
@@ -151,4 +138,65 @@ class OnboardEstimator(LeafSystem):
         for body in self.bodies:
             offset = body.EvalPoseInWorld(self._est).translation() - p_torso
             accs[int(body.index())] = A_torso.Shift(offset, w)
-        value.set_value(accs)
+        return accs
+
+
+def onboard_estimate(scenario, known) -> OnboardEstimate:
+    """The estimator of ``scenario`` on the controller's model ``known``
+    (systems.model.ControllerModel): its prior is the start pose, its foot
+    height the feet's mean radius."""
+    from .model import start_pose
+    return OnboardEstimate(
+        known.plant, known.model, scenario.sensing, start_pose(scenario, known.geometry),
+        foot_height=float(np.mean([leg.foot_radius for leg in known.geometry.legs.values()])))
+
+
+def encoder_lag(sensing: SensingConfig) -> int:
+    """IMU periods by which the encoders are delayed to meet the IMU's
+    samples (the latency, to the IMU period)."""
+    return int(round(sensing.latency / sensing.imu_period))
+
+
+class OnboardEstimator(LeafSystem):
+    __doc__ = __doc__
+
+    def __init__(self, estimate: OnboardEstimate):
+        super().__init__()
+        self.estimate = estimate
+        self.layout = estimate.layout
+        self.nj = estimate.nj
+        self.num_bodies = estimate.num_bodies
+        self.force_port = self.DeclareVectorInputPort("specific_force", 3)
+        self.rate_port = self.DeclareVectorInputPort("body_rate", 3)
+        self.encoder_port = self.DeclareVectorInputPort("encoders", 2 * self.nj)
+        self.aligned_port = self.DeclareVectorInputPort("aligned_encoders", 2 * self.nj)
+        self._x = self.DeclareDiscreteState(BasicVector(estimate.x0))
+        self._vd = self.DeclareDiscreteState(BasicVector(estimate.vd0))
+        self._m = self.DeclareDiscreteState(BasicVector(estimate.memory0))
+        self.DeclareStateOutputPort("state", self._x)
+        self.DeclareStateOutputPort("generalized_acceleration", self._vd)
+        self.DeclareStateOutputPort("estimator_memory", self._m)
+        self.DeclareAbstractOutputPort(
+            "body_spatial_accelerations",
+            lambda: Value([SpatialAcceleration()] * self.num_bodies),
+            self._calc_body_accelerations,
+            prerequisites_of_calc={self.xd_ticket()})
+        self.DeclarePeriodicDiscreteUpdateEvent(estimate.block.period, 0.0, self._update)
+
+    def _update(self, context, discrete_state):
+        sample = self.estimate.sample(
+            context.get_discrete_state(self._m).get_value(),
+            context.get_discrete_state(self._x).get_value(), context.get_time(),
+            self.force_port.Eval(context), self.rate_port.Eval(context),
+            self.encoder_port.Eval(context), self.aligned_port.Eval(context)[:self.nj])
+        if sample is None:
+            return
+        m, x, vd = sample
+        discrete_state.set_value(self._x, x)
+        discrete_state.set_value(self._vd, vd)
+        discrete_state.set_value(self._m, m)
+
+    def _calc_body_accelerations(self, context, value):
+        value.set_value(self.estimate.body_accelerations(
+            context.get_discrete_state(self._x).get_value(),
+            context.get_discrete_state(self._vd).get_value()))

@@ -69,6 +69,7 @@ from ..core.block import ALL, UNCHANGED, Inputs
 from ..core.blocks import controller_period, lateral_filter, reflex_blocks, trot_blocks
 from ..core.layout import Layout
 from ..frames import LATERAL_AXIS, LEGS
+from ..core.encoders import encoder_sample, quantise
 from .sensing import foot_positions, imu_signals, lm_state_rows
 from .zmp import ZmpEstimator, centre_of_pressure
 
@@ -86,7 +87,15 @@ PLANT_SIGNALS = {"lateral_acc": 1, "rpy": 3, "roll_acc": 1, "com": 3,
 REFLEX_PLANT_SIGNALS = {"zmp_lateral": 1, "zmp_forward": 1, "cop_lateral": 1,
                         "feet_lateral": 4}
 #: State parts the diagram does not export.
-INTERNAL = {"cpg_derivative", "lm_enable", "lm_keep_running", "step_direction", "lm_gain"}
+INTERNAL = {"cpg_derivative", "lm_enable", "lm_keep_running", "step_direction", "lm_gain",
+            "encoders", "aligned_encoders", "estimated_state", "estimated_acceleration"}
+
+
+class _Known:
+    """The controller's model as systems.estimator.onboard_estimate takes it."""
+
+    def __init__(self, plant, model, geometry):
+        self.plant, self.model, self.geometry = plant, model, geometry
 
 
 def heun_substeps(tick: float, max_step: float) -> np.ndarray:
@@ -120,7 +129,10 @@ class FusedController(LeafSystem):
         # the controller period (Scenario.check has refused a pair without
         # one); the discrete blocks every `ratio` ticks.
         period = controller_period(scenario)
+        self.onboard = scenario.sensing.mode == "onboard"
         self.h = common_step(scenario.plant_config.time_step, period)
+        if self.onboard:
+            self.h = common_step(self.h, scenario.sensing.imu_period)
         self.ratio = int(round(period / self.h))
         self._steps = heun_substeps(self.h, scenario.simulator_config.max_step_size)
 
@@ -134,6 +146,17 @@ class FusedController(LeafSystem):
                                              acc_threshold))
         self.zmp = ZmpEstimator(plant, model) if self.reflex_on else None
         self._lm_rows = lm_state_rows(plant, index)
+        if self.onboard:
+            # The robot's sensing in the tick: the encoders' rule, the
+            # alignment delay and the estimator (systems/estimator.py).
+            from .estimator import encoder_lag, onboard_estimate
+            from .sensors import encoder_resolutions
+            self.estimate = onboard_estimate(scenario, _Known(plant, model, geometry))
+            self.nj = self.estimate.nj
+            self.sense_ratio = int(round(scenario.sensing.imu_period / self.h))
+            self.imu_period = scenario.sensing.imu_period
+            self.resolution = encoder_resolutions(plant, model, scenario.sensing)
+            self.lag = encoder_lag(scenario.sensing)
 
         # The state vector.
         n = self.network.n
@@ -143,6 +166,16 @@ class FusedController(LeafSystem):
         for name, block in self.blocks.items():
             parts[memory_name(name)] = block.memory0
             parts.update(block.initial_outputs())
+        if self.onboard:
+            est = self.estimate
+            q0 = est.x0[est.q_rows]
+            parts["encoders"] = np.concatenate([q0, np.zeros(self.nj)])
+            if self.lag:
+                parts["aligned_encoders"] = np.zeros((self.lag + 1) * 2 * self.nj)
+            parts["estimator_memory"] = est.memory0
+            parts["estimated_state"] = est.x0
+            parts["estimated_acceleration"] = est.vd0
+            parts["desired_state"] = np.zeros(2 * self.mapping.na)
         self.layout = Layout(**{k: len(v) for k, v in parts.items()})
         x0 = np.concatenate(list(parts.values()))
         L = self.layout
@@ -159,21 +192,34 @@ class FusedController(LeafSystem):
             for name in self.mapping.MAPPED]
         self._lm_input = self.mapping.MAPPED.index("lm_joint_state")
         self._drop = L.body_drop.start if "body_drop" in L else None
+        if self.onboard:
+            # The targets for the first step: the joint map of the initial state.
+            x0[L.desired_state] = self._targets(x0, x0[L.estimated_state])
 
         # Ports.
-        self.state_port = self.DeclareVectorInputPort("state", self.nq + nv)
-        self.acc_port = self.DeclareVectorInputPort("generalized_acceleration", nv)
-        self.body_acc_port = self.DeclareAbstractInputPort(
-            "body_spatial_accelerations", Value([SpatialAcceleration()]))
+        if self.onboard:
+            self.force_port = self.DeclareVectorInputPort("specific_force", 3)
+            self.rate_port = self.DeclareVectorInputPort("body_rate", 3)
+            self.shaft_port = self.DeclareVectorInputPort("joint_positions", self.nj)
+        else:
+            self.state_port = self.DeclareVectorInputPort("state", self.nq + nv)
+            self.acc_port = self.DeclareVectorInputPort("generalized_acceleration", nv)
+            self.body_acc_port = self.DeclareAbstractInputPort(
+                "body_spatial_accelerations", Value([SpatialAcceleration()]))
         self.contact_port = self.DeclareAbstractInputPort(
             "contact_results", Value(ContactResults()))
         self.DeclareStateOutputPort("controller_state",
                                     self.DeclareDiscreteState(BasicVector(x0)))
         self.DeclarePeriodicDiscreteUpdateEvent(self.h, 0.0, self._update)
-        self.DeclareVectorOutputPort(
-            "desired_state", 2 * self.mapping.na, self._calc_desired,
-            prerequisites_of_calc={self.xd_ticket(),
-                                   self.input_port_ticket(self.state_port.get_index())})
+        if self.onboard:
+            self.DeclareInitializationDiscreteUpdateEvent(self._initialise)
+        else:
+            # The plant's LM joints at the step the targets act on: a
+            # feedthrough, computed in Python at every plant step.
+            self.DeclareVectorOutputPort(
+                "desired_state", 2 * self.mapping.na, self._calc_desired,
+                prerequisites_of_calc={
+                    self.xd_ticket(), self.input_port_ticket(self.state_port.get_index())})
         signals = dict(PLANT_SIGNALS)
         if self.reflex_on:
             signals.update(REFLEX_PLANT_SIGNALS)
@@ -194,7 +240,10 @@ class FusedController(LeafSystem):
         t = context.get_time()
         old = context.get_discrete_state(0).get_value()
         new = old.copy()
-        if round(t / self.h) % self.ratio == 0:
+        tick = round(t / self.h)
+        if self.onboard and tick % self.sense_ratio == 0:
+            self._sense(context, t, old, new)
+        if tick % self.ratio == 0:
             signals = _Signals(self, context, old)
             for block, memory_slice, outputs in self._slots:
                 memory, what = block.step(old[memory_slice], t, signals)
@@ -215,17 +264,76 @@ class FusedController(LeafSystem):
         s, derivative = self.network.heun(s, k1, mu, enabled, self._steps)
         new[self._cpg] = s
         new[self._derivative] = derivative
+        if self.onboard:
+            # The targets of the coming plant step, kept in state: the joint
+            # map of the new state and the estimate the step will see.
+            new[self.layout.desired_state] = self._targets(
+                new, new[self.layout.estimated_state])
         discrete_state.set_value(0, new)
 
-    def _calc_desired(self, context, output):
-        x = context.get_discrete_state(0).get_value()
+    def _sense(self, context, t, old, new):
+        """One IMU period of the robot's sensing, each part from its value
+        before the tick (as the sensors and the estimator update, in the
+        block diagram, from the same pre-update context): the encoders
+        sample their shafts, the alignment delay shifts in the encoders'
+        previous sample, and the estimator takes the IMU's sample with the
+        encoders' previous and aligned samples."""
+        L, nj = self.layout, self.nj
+        encoders = old[L.encoders]
+        new[L.encoders] = encoder_sample(
+            encoders, np.ascontiguousarray(self.shaft_port.Eval(context)), self.resolution,
+            self.imu_period)
+        if self.lag:
+            buffer = old[L.aligned_encoders]
+            aligned = buffer[:2 * nj]
+            new[L.aligned_encoders] = np.concatenate([buffer[2 * nj:], encoders])
+        else:
+            aligned = encoders
+        sample = self.estimate.sample(
+            old[L.estimator_memory], old[L.estimated_state], t, self.force_port.Eval(context),
+            self.rate_port.Eval(context), encoders, aligned[:nj])
+        if sample is not None:
+            new[L.estimator_memory], new[L.estimated_state], new[L.estimated_acceleration] = \
+                sample
+
+    def _initialise(self, context, discrete_state):
+        """The encoders' first sample, at Initialize (as JointEncoders')."""
+        x = context.get_discrete_state(0).get_value().copy()
+        q = np.ascontiguousarray(self.shaft_port.Eval(context))
+        x[self.layout.encoders] = np.concatenate([quantise(q, self.resolution),
+                                                  np.zeros(self.nj)])
+        discrete_state.set_value(0, x)
+
+    def _targets(self, x, measured):
+        """[q_d; v_d]: the joint map of the controller state ``x`` with the LM
+        joints of the state ``measured`` (the plant's or the estimate)."""
         n = self.network.n
         s, ds = x[self._cpg], x[self._derivative]
         args = [x[a] if isinstance(a, slice) else a for a in self._mapping_inputs]
         if self.reflex_on:
-            args[self._lm_input] = self.state_port.Eval(context)[self._lm_rows]
+            args[self._lm_input] = np.ascontiguousarray(measured[self._lm_rows])
         drop = float(x[self._drop]) if self._drop is not None else 0.0
-        output.SetFromVector(self.mapping.targets(s[:n], s[n:], ds[:n], ds[n:], *args, drop))
+        return self.mapping.targets(s[:n], s[n:], ds[:n], ds[n:], *args, drop).copy()
+
+    def _calc_desired(self, context, output):
+        output.SetFromVector(self._targets(context.get_discrete_state(0).get_value(),
+                                           self.state_port.Eval(context)))
+
+    # The signals the blocks read of the robot: the plant's (sensing.mode:
+    # truth) or the estimate in the state (onboard).
+    def measured_state(self, context, x):
+        return x[self.layout.estimated_state] if self.onboard else self.state_port.Eval(context)
+
+    def measured_acceleration(self, context, x):
+        return (x[self.layout.estimated_acceleration] if self.onboard
+                else self.acc_port.Eval(context))
+
+    def body_accelerations(self, context, x):
+        if self.onboard:
+            L = self.layout
+            return self.estimate.body_accelerations(x[L.estimated_state],
+                                                    x[L.estimated_acceleration])
+        return self.body_acc_port.Eval(context)
 
     def _signal_calc(self, name):
         def calc(context, output):
@@ -247,7 +355,8 @@ def fused_controller(scenario: Scenario, plant, model, geometry, index, *,
     for i in range(leaf.num_input_ports()):
         port = leaf.get_input_port(i)
         builder.ExportInput(port, port.get_name())
-    builder.ExportOutput(leaf.GetOutputPort("desired_state"), "desired_state")
+    if not leaf.onboard:
+        builder.ExportOutput(leaf.GetOutputPort("desired_state"), "desired_state")
     builder.ExportOutput(leaf.GetOutputPort("controller_state"), "controller_state")
     names = leaf.layout.names
     demux = builder.AddNamedSystem("signals", Demultiplexer(
@@ -293,7 +402,7 @@ class _Signals:
 
     # --- plant -----------------------------------------------------------
     def _state(self):
-        return self._c.state_port.Eval(self._context)
+        return self._c.measured_state(self._context, self._old)
 
     def _plant_context(self):
         c = self._c
@@ -305,7 +414,7 @@ class _Signals:
     def _imu(self):
         c = self._c
         x = self.get("state")
-        vd = c.acc_port.Eval(self._context)
+        vd = c.measured_acceleration(self._context, self._old)
         return imu_signals(x[c.iq:c.iq + 4], vd[c.iv:c.iv + 3], vd[c.iv + 3:c.iv + 6])
 
     def _lateral_acc(self):
@@ -346,7 +455,8 @@ class _Signals:
 
     def _zmp(self):
         c = self._c
-        return c.zmp.horizontal_zmp(self._plant_context(), c.body_acc_port.Eval(self._context))
+        return c.zmp.horizontal_zmp(self._plant_context(),
+                                    c.body_accelerations(self._context, self._old))
 
     def _zmp_lateral(self):
         return self.get("zmp")[:1]

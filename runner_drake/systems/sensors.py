@@ -17,7 +17,10 @@ IMU (:func:`add_imu`), all compiled Drake systems (no Python per sample):
 Joint encoders (:class:`JointEncoders`): every joint's position quantised to
 its resolution (``sensing.encoder_resolution`` rad for the revolute hips and
 knees, ``sensing.linear_encoder_resolution`` m for the LM slides) at the IMU
-period, velocities by differencing two samples, as a robot gets them.
+period, velocities by differencing two samples, as a robot gets them (the
+rule: core/encoders.py). The fused controller samples them in its own tick
+from the encoders' shafts (:func:`add_encoder_shafts`, a compiled selector of
+the joints' exact positions).
 """
 
 from __future__ import annotations
@@ -28,10 +31,11 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.tree import JointIndex as DrakeJointIndex
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import (Adder, ConstantVectorSource, DiscreteTimeDelay,
-                                        Gain, RandomSource, ZeroOrderHold)
+                                        Gain, MatrixGain, RandomSource, ZeroOrderHold)
 from pydrake.systems.sensors import Accelerometer, Gyroscope
 
 from ..config import SensingConfig, common_step
+from ..core.encoders import encoder_sample, quantise
 
 
 def joint_rows(plant, model):
@@ -63,7 +67,7 @@ class JointEncoders(LeafSystem):
         self.q_rows, self.v_rows, revolute = joint_rows(plant, model)
         self.nj = len(self.q_rows)
         self.period = period
-        self.resolution = np.where(revolute, resolution, linear_resolution)
+        self.resolution = np.where(revolute, resolution, linear_resolution).astype(float)
         nx = plant.num_positions() + plant.num_velocities()
         self.state_port = self.DeclareVectorInputPort("state", nx)
         q0 = plant.GetPositions(plant.CreateDefaultContext())
@@ -75,8 +79,7 @@ class JointEncoders(LeafSystem):
 
     def quantise(self, q):
         """Each position rounded to its joint's resolution (0: exact)."""
-        res = self.resolution
-        return np.where(res > 0, np.round(q / np.where(res > 0, res, 1.0)) * res, q)
+        return quantise(np.ascontiguousarray(q, dtype=float), self.resolution)
 
     def _initialise(self, context, discrete_state):
         q = self.quantise(self.state_port.Eval(context)[self.q_rows])
@@ -84,8 +87,30 @@ class JointEncoders(LeafSystem):
 
     def _update(self, context, discrete_state):
         old = context.get_discrete_state(0).get_value()
-        q = self.quantise(self.state_port.Eval(context)[self.q_rows])
-        discrete_state.set_value(0, np.concatenate([q, (q - old[:self.nj]) / self.period]))
+        q = np.ascontiguousarray(self.state_port.Eval(context)[self.q_rows])
+        discrete_state.set_value(0, encoder_sample(old, q, self.resolution, self.period))
+
+
+def encoder_resolutions(plant, model, sensing: SensingConfig) -> np.ndarray:
+    """Each joint's encoder resolution in :func:`joint_rows` order (rad for
+    the revolute joints, m for the LM slides)."""
+    revolute = joint_rows(plant, model)[2]
+    return np.where(revolute, sensing.encoder_resolution,
+                    sensing.linear_encoder_resolution).astype(float)
+
+
+def add_encoder_shafts(builder: DiagramBuilder, plant, model, *,
+                       name: str = "joint_encoders"):
+    """The encoders' shafts: a compiled selector (``MatrixGain``) of every
+    joint's exact position from the plant's state, in :func:`joint_rows`
+    order (nj; rad or m), for a controller that samples and quantises them
+    in its own tick (core/encoders.py). Returns its output port."""
+    q_rows = joint_rows(plant, model)[0]
+    select = np.zeros((len(q_rows), plant.num_positions() + plant.num_velocities()))
+    select[np.arange(len(q_rows)), q_rows] = 1.0
+    shafts = builder.AddNamedSystem(name, MatrixGain(select))
+    builder.Connect(plant.get_state_output_port(), shafts.get_input_port())
+    return shafts.get_output_port()
 
 
 def add_imu(builder: DiagramBuilder, plant, torso, sensing: SensingConfig, *,
