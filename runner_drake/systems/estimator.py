@@ -42,7 +42,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from ..config import SensingConfig
 from ..core.block import Inputs
 from ..core.estimator import StateEstimator
-from ..frames import LEGS
+from .kinematics import RobotKinematics
 from .sensors import joint_rows
 
 
@@ -62,14 +62,8 @@ class OnboardEstimate:
         self.iv = torso.floating_velocities_start_in_v()
         self.q_rows, self.v_rows, _ = joint_rows(plant, model)
         self.nj = len(self.q_rows)
-        self.feet = [plant.GetBodyByName(f"{leg}_foot", model) for leg in LEGS]
-        self.bodies = [plant.get_body(i) for i in plant.GetBodyIndices(model)]
         self.num_bodies = plant.num_bodies()
-        # Kinematics of the encoders' angles with the torso at the origin.
-        self._kin = plant.CreateDefaultContext()
-        plant.SetFreeBodyPose(self._kin, torso, RigidTransform())
-        self._q_kin = plant.GetPositions(self._kin)
-        self._est = plant.CreateDefaultContext()
+        self.kinematics = RobotKinematics(plant, model)
         # The prior: standing still where the robot starts (``start``, the
         # torso's pose at t = 0: a robot aligns its IMU while it stands).
         quaternion = start.rotation().ToQuaternion().wxyz()
@@ -85,7 +79,7 @@ class OnboardEstimate:
         self.layout = self.block.layout
         self.memory0 = self.block.memory0
         x0 = np.zeros(self.nq + self.nv)
-        x0[:self.nq] = plant.GetPositions(self._kin)
+        x0[:self.nq] = plant.GetPositions(plant.CreateDefaultContext())
         x0[self.iq:self.iq + 4] = quaternion
         x0[self.iq + 4:self.iq + 7] = position
         self.x0 = x0
@@ -93,10 +87,7 @@ class OnboardEstimate:
 
     def feet_in_torso(self, joint_positions) -> np.ndarray:
         """(12,) the foot origins in the torso frame for these joint positions."""
-        q = self._q_kin                  # the torso at the origin, joints set here
-        q[self.q_rows] = joint_positions
-        self.plant.SetPositions(self._kin, q)
-        return np.concatenate([f.EvalPoseInWorld(self._kin).translation() for f in self.feet])
+        return self.kinematics.feet_in_torso(self.q_rows, joint_positions).reshape(-1)
 
     def sample(self, memory, x, t, specific_force, body_rate, encoders, aligned_positions):
         """One IMU sample: (memory, state, generalized acceleration) after it,
@@ -129,15 +120,13 @@ class OnboardEstimate:
         """Every body's spatial acceleration (a list by body index) for the
         estimated state ``x`` and acceleration ``vd``: the torso's, shifted
         to each body's origin (the robot moving as one rigid body)."""
-        self.plant.SetPositionsAndVelocities(self._est, x)
         iv = self.nq + self.iv
         w = x[iv:iv + 3]
         A_torso = SpatialAcceleration(vd[self.iv:self.iv + 3], vd[self.iv + 3:self.iv + 6])
         p_torso = x[self.iq + 4:self.iq + 7]
         accs = [SpatialAcceleration()] * self.num_bodies
-        for body in self.bodies:
-            offset = body.EvalPoseInWorld(self._est).translation() - p_torso
-            accs[int(body.index())] = A_torso.Shift(offset, w)
+        for index, (_, p_WB) in self.kinematics.poses(x).items():
+            accs[index] = A_torso.Shift(p_WB - p_torso, w)
         return accs
 
 

@@ -68,9 +68,10 @@ from ..config import Scenario, common_step
 from ..core.block import ALL, UNCHANGED, Inputs
 from ..core.blocks import controller_period, lateral_filter, reflex_blocks, trot_blocks
 from ..core.layout import Layout
-from ..frames import LATERAL_AXIS, LEGS
+from ..frames import LATERAL_AXIS
 from ..core.encoders import encoder_sample, quantise
-from .sensing import foot_positions, imu_signals, lm_state_rows
+from .kinematics import RobotKinematics
+from .sensing import imu_signals, lm_state_rows
 from .zmp import ZmpEstimator, centre_of_pressure
 
 _MISSING = object()
@@ -123,7 +124,7 @@ class FusedController(LeafSystem):
         torso = plant.GetBodyByName("torso", model)
         self.iq = torso.floating_positions_start()
         self.iv = torso.floating_velocities_start_in_v()
-        self.feet = [plant.GetBodyByName(f"{leg}_foot", model) for leg in LEGS]
+        self.kinematics = RobotKinematics(plant, model)
 
         # Ticks: the plant step, or the largest step that divides both it and
         # the controller period (Scenario.check has refused a pair without
@@ -429,14 +430,14 @@ class _Signals:
     def _roll(self):
         return self.get("rpy")[:1]
 
+    def _whole_body(self):
+        return self._c.kinematics.whole_body(self.get("state"))
+
     def _com(self):
-        c = self._c
-        return c.plant.CalcCenterOfMassPositionInWorld(self._plant_context(), [c.model])
+        return self.get("whole_body")[0]
 
     def _com_velocity(self):
-        c = self._c
-        return c.plant.CalcCenterOfMassTranslationalVelocityInWorld(
-            self._plant_context(), [c.model])
+        return self.get("whole_body")[1]
 
     def _com_lateral(self):
         return np.array([LATERAL_AXIS @ self.get("com")])
@@ -445,7 +446,7 @@ class _Signals:
         return np.array([LATERAL_AXIS @ self.get("com_velocity")])
 
     def _feet(self):
-        return foot_positions(self._plant_context(), self._c.feet)
+        return self.get("whole_body")[2]
 
     def _feet_position(self):
         return self.get("feet").reshape(-1)

@@ -1,5 +1,6 @@
 """Body sensing (the state estimation module): a torso IMU, the centre of
-mass and the feet, from the plant."""
+mass and the feet, from the plant's state (the feet and the centre of mass
+by the compiled kinematics of systems/kinematics.py)."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ from pydrake.systems.framework import LeafSystem
 
 from ..core.compiled import compiled
 from ..frames import LATERAL_AXIS, LEGS
+from .kinematics import RobotKinematics
 
 
 class TorsoImu(LeafSystem):
@@ -136,9 +138,7 @@ class CenterOfMass(LeafSystem):
 
     def __init__(self, plant, model):
         super().__init__()
-        self.plant = plant
-        self.models = [model]
-        self._ctx = plant.CreateDefaultContext()
+        self.kinematics = RobotKinematics(plant, model)
         n = plant.num_positions() + plant.num_velocities()
         self.state_port = self.DeclareVectorInputPort("state", n)
         self.DeclareVectorOutputPort("com", 3, self._calc_com)
@@ -150,29 +150,17 @@ class CenterOfMass(LeafSystem):
             "com_lateral_velocity", 1, lambda c, o: o.SetAtIndex(
                 0, LATERAL_AXIS @ self._com_velocity(c)))
 
-    def _update(self, context):
-        x = self.state_port.Eval(context)
-        self.plant.SetPositionsAndVelocities(self._ctx, x)
-
     def _com(self, context):
-        self._update(context)
-        return self.plant.CalcCenterOfMassPositionInWorld(self._ctx, self.models)
+        return self.kinematics.whole_body(self.state_port.Eval(context))[0]
 
     def _com_velocity(self, context):
-        self._update(context)
-        return self.plant.CalcCenterOfMassTranslationalVelocityInWorld(self._ctx, self.models)
+        return self.kinematics.whole_body(self.state_port.Eval(context))[1]
 
     def _calc_com(self, context, output):
         output.SetFromVector(self._com(context))
 
     def _calc_vel(self, context, output):
         output.SetFromVector(self._com_velocity(context))
-
-
-def foot_positions(plant_context, feet) -> np.ndarray:
-    """(len(feet), 3) foot body origins in world (m) for the positions in
-    ``plant_context`` (a plant context)."""
-    return np.array([f.EvalPoseInWorld(plant_context).translation() for f in feet])
 
 
 class FootKinematics(LeafSystem):
@@ -188,19 +176,14 @@ class FootKinematics(LeafSystem):
 
     def __init__(self, plant, model):
         super().__init__()
-        self.plant = plant
-        self._ctx = plant.CreateDefaultContext()
-        self.feet = [plant.GetBodyByName(f"{leg}_foot", model) for leg in LEGS]
-        self.nq = plant.num_positions()
+        self.kinematics = RobotKinematics(plant, model)
         n = plant.num_positions() + plant.num_velocities()
         self.state_port = self.DeclareVectorInputPort("state", n)
         self.DeclareVectorOutputPort("feet_position", 12, self._calc_position)
         self.DeclareVectorOutputPort("feet_lateral", 4, self._calc_lateral)
 
     def _feet(self, context):
-        x = self.state_port.Eval(context)
-        self.plant.SetPositions(self._ctx, x[:self.nq])
-        return foot_positions(self._ctx, self.feet)
+        return self.kinematics.whole_body(self.state_port.Eval(context))[2]
 
     def _calc_position(self, context, output):
         output.SetFromVector(self._feet(context).reshape(-1))
