@@ -69,9 +69,9 @@ RULES: dict[str, tuple[str, ...]] = {
     "runner_drake/core/planner/paper.py": (
         "PaperPlanner.swing_time_left", "PaperPlanner.step_for", "PaperPlanner.pendulum_state",
         "PaperPlanner.plan", "PaperPlanner._hold"),
-    "runner_drake/core/planner/widen.py": ("WidenPlanner.plan", "WidenPlanner.hold_and_yield"),
-    "runner_drake/core/planner/brace.py": ("BracePlanner.hold_and_yield",),
-    "runner_drake/core/planner/crouch.py": ("crouch_step",),
+    "runner_drake/core/planner/widen.py": ("brace_hold", "widen_plan",
+                                           "improved_planner_step", "WidenPlanner.step"),
+    "runner_drake/core/planner/crouch.py": ("crouch_drop",),
     "runner_drake/systems/sensing.py": ("_rpy_tuple", "imu_signals", "_imu_jit"),
     "runner_drake/metrics.py": ("torso_lowest_point", "fall_check", "upward_zero_crossings",
                                 "_band", "outcome", "recovery_verdict"),

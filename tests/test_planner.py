@@ -284,6 +284,7 @@ def test_paper_diagonal_pendulum_is_the_lateral_one_turned_into_the_stance_diago
 from runner_drake.core.block import Inputs
 from runner_drake.core.joints import UNLIMITED
 from runner_drake.core.planner.base import PLANNER_LAYOUT, at_rest, lm_moving
+from runner_drake.core.planner.widen import brace_hold
 
 
 def test_at_rest_and_lm_moving_see_every_part_of_the_memory(geometry):
@@ -313,8 +314,8 @@ def _brace_limits(p, offset, hold, swinging, push_side, feet, com=0.0, active=Tr
     s = np.array(p.memory0, dtype=float)
     s[L.foot_offset] = offset
     s[L.leg_hold] = hold
-    limit = p.hold_and_yield(s, Inputs(feet_lateral=feet, com_lateral=com), active,
-                             direction, np.asarray(swinging), np.asarray(push_side))
+    limit = brace_hold(s, active, direction, np.asarray(swinging), np.asarray(push_side),
+                       np.asarray(feet, dtype=float), com, p.params)
     return s[L.leg_hold], np.asarray(limit)
 
 

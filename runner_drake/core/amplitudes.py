@@ -49,6 +49,9 @@ def knee_lift_drop(roll_acceleration: float, swing_time: float,
     return 0.5 * roll_acceleration * swing_time ** 2 * distance_to_support_line
 
 
+knee_lift_drop = compiled(knee_lift_drop)
+
+
 def min_knee_amplitude(hip_to_foot: float, hip_amp: float, thigh_length: float,
                        thigh_angle: float, shank_length: float, shank_angle: float,
                        lift: float) -> float:
@@ -57,6 +60,9 @@ def min_knee_amplitude(hip_to_foot: float, hip_amp: float, thigh_length: float,
          - max(lift, 0.0)) / shank_length
     c = min(1.0, max(-1.0, c))
     return math.acos(c) - shank_angle
+
+
+min_knee_amplitude = compiled(min_knee_amplitude)
 
 
 #: HipAmplitude's memory: mu of the 8 oscillators and the hip x at the last update.
@@ -208,6 +214,11 @@ class KneeAmplitude(Block):
         # Roll is positive right side down: it drops the right feet.
         self.right = np.array([-SIDE[leg] for leg in LEGS])
         self.memory0 = KNEE_LAYOUT.pack(knee_amplitude=knee_amplitude0)
+        #: KNEE_COLUMNS per leg: the constants of Eqs. 11-13.
+        self.table = np.array([[self.right[i], g.hip_to_foot, g.thigh_length, g.thigh_angle,
+                                g.shank_length, g.shank_angle,
+                                min(abs(g.knee_limits[0]), abs(g.knee_limits[1]))]
+                               for i, g in enumerate(self.legs)], dtype=float)
         L = KNEE_LAYOUT
         self.outputs = {
             "knee_amplitude": Output(4, lambda m: m[L.knee_amplitude], "A_k (rad)"),
@@ -216,40 +227,70 @@ class KneeAmplitude(Block):
 
     def amplitude_for(self, leg: int, roll_acc: float, l_c: float, mu: float):
         """(A_k (rad), h_c (m)) of Eqs. 11-13 for leg index ``leg``."""
-        g = self.legs[leg]
-        alpha = max(0.0, roll_acc * self.right[leg])
-        h_c = knee_lift_drop(alpha, self.swing_time, l_c)
-        if self.max_lift > 0.0:
-            h_c = min(h_c, self.max_lift)
-        a_h = self.hip_scale * np.sqrt(mu)
-        a_kmin = min_knee_amplitude(g.hip_to_foot, a_h, g.thigh_length, g.thigh_angle,
-                                    g.shank_length, g.shank_angle, h_c)
-        limit = min(abs(g.knee_limits[0]), abs(g.knee_limits[1]))
-        return min(max(a_kmin, self.a_k0), limit), h_c
+        return knee_amplitude_for(self.table[leg], roll_acc, l_c, mu, self.a_k0,
+                                  self.swing_time, self.hip_scale, self.max_lift)
 
     def step(self, memory, t: float, inputs):
         active = inputs.get("reflex_state")[0] > 0.5
         y = np.ascontiguousarray(inputs.get("cpg_y")[:4], dtype=float)
-        s, what = knee_update(np.ascontiguousarray(memory, dtype=float), active, y,
-                              self.a_k0)
+        memory = np.ascontiguousarray(memory, dtype=float)
+        s, what = knee_update(memory, active, y, self.a_k0)
         if what == KNEE_LIFT:
-            roll_acc = float(inputs.get("roll_acc")[0])
-            mu = inputs.get("mu")
-            l_c = support_line_distances(np.reshape(inputs.get("feet_position"), (4, 3)))
-            lifting = (memory[KNEE_LAYOUT.prev_hip_y] > 0.0) & (y <= 0.0)
-            for i in np.where(lifting)[0]:
-                s[i], s[_KNEE_LIFT + i] = self.amplitude_for(i, roll_acc, l_c[i], mu[i])
+            knee_lift_amplitudes(
+                s, memory, y, float(inputs.get("roll_acc")[0]),
+                np.ascontiguousarray(inputs.get("mu"), dtype=float),
+                np.ascontiguousarray(inputs.get("feet_position"), dtype=float).reshape(4, 3),
+                self.table, self.a_k0, self.swing_time, self.hip_scale, self.max_lift)
         return s, MEMORY if what == KNEE_IDLE else ALL
 
 
-def support_line_distances(feet) -> np.ndarray:
+#: The per-leg constants of knee_amplitude_for, by column (KneeAmplitude.table).
+KNEE_COLUMNS = ("right", "hip_to_foot", "thigh_length", "thigh_angle", "shank_length",
+                "shank_angle", "knee_limit")
+
+
+def knee_amplitude_for(leg, roll_acc, l_c, mu, a_k0, swing_time, hip_scale, max_lift):
+    """(A_k (rad), h_c (m)) of Eqs. 11-13 for one leg (a KNEE_COLUMNS row):
+    alpha = roll_acc counted positive when it drops this foot, h_c of Eq. 11
+    (capped at max_lift when > 0), A_kmin of Eq. 13 at A_h = s_h sqrt(mu),
+    A_k = max(A_kmin, A_k0) within the knee's range."""
+    alpha = max(0.0, roll_acc * leg[0])
+    h_c = knee_lift_drop(alpha, swing_time, l_c)
+    if max_lift > 0.0:
+        h_c = min(h_c, max_lift)
+    a_h = hip_scale * math.sqrt(mu)
+    a_kmin = min_knee_amplitude(leg[1], a_h, leg[2], leg[3], leg[4], leg[5], h_c)
+    return min(max(a_kmin, a_k0), leg[6]), h_c
+
+
+knee_amplitude_for = compiled(knee_amplitude_for)
+
+
+def knee_lift_amplitudes(s, memory, y_hip, roll_acc, mu, feet, table, a_k0, swing_time,
+                         hip_scale, max_lift):
+    """Eqs. 11-13 for every leg whose foot lifts in this update (its hip y
+    crossed from > 0 in ``memory`` to <= 0), into the new memory ``s``."""
+    l_c = support_line_distances(feet)
+    for i in range(4):
+        if memory[_KNEE_Y + i] > 0.0 and y_hip[i] <= 0.0:
+            s[i], s[_KNEE_LIFT + i] = knee_amplitude_for(
+                table[i], roll_acc, l_c[i], mu[i], a_k0, swing_time, hip_scale, max_lift)
+
+
+knee_lift_amplitudes = compiled(knee_lift_amplitudes)
+
+
+def support_line_distances(feet):
     """Horizontal distance (m) of each foot from the line through the feet
     of the other diagonal (legs 1-3 and 2-4 pair up); ``feet`` is (4, >= 2)
     foot positions in world, legs 1 LF, 2 RF, 3 RH, 4 LH."""
-    p = np.asarray(feet)[:, :2]
     dist = np.zeros(4)
-    for i, (a, b) in enumerate(((1, 3), (0, 2), (1, 3), (0, 2))):
-        u = p[b] - p[a]
-        w = p[i] - p[a]
-        dist[i] = abs(u[0] * w[1] - u[1] * w[0]) / max(np.linalg.norm(u), 1e-9)
+    for i in range(4):
+        a, b = (1, 3) if i % 2 == 0 else (0, 2)
+        u0, u1 = feet[b, 0] - feet[a, 0], feet[b, 1] - feet[a, 1]
+        w0, w1 = feet[i, 0] - feet[a, 0], feet[i, 1] - feet[a, 1]
+        dist[i] = abs(u0 * w1 - u1 * w0) / max(math.sqrt(u0 * u0 + u1 * u1), 1e-9)
     return dist
+
+
+support_line_distances = compiled(support_line_distances)

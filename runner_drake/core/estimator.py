@@ -243,20 +243,26 @@ class StateEstimator(Block):
                             ("angular_acceleration", "filtered dw_WB/dt (rad/s^2)"),
                             ("loaded", "1 = the foot is estimated loaded"))}
 
+        #: The constants of estimator_sample, in ESTIMATOR_PARAMS order.
+        self.params = np.array([period, attitude_gain, accel_gate, process_noise,
+                                measurement_noise, innovation_gate, contact_margin,
+                                foot_height, self.alpha_blend,
+                                1.0 if initial_quaternion is None else 0.0])
+
     def step(self, memory, t, inputs):
-        f_B = np.ascontiguousarray(inputs.get("specific_force"), dtype=float)
-        w_B = np.ascontiguousarray(inputs.get("body_rate"), dtype=float)
-        feet_B = np.ascontiguousarray(inputs.get("feet_in_torso"), dtype=float).reshape(4, 3)
         m = np.array(memory, dtype=float)
-        if m[_STARTED] < 0.5:
-            if self.initial_quaternion is None:
-                m[_Q:_Q + 4] = level_quaternion(f_B)
-            m[_FEET:_FEET + 12] = feet_B.reshape(-1)
-            m[_STARTED] = 1.0
-        estimator_step(m, f_B, w_B, feet_B, self.period, self.attitude_gain, self.accel_gate,
-                       self.process_noise, self.measurement_noise, self.innovation_gate,
-                       self.contact_margin, self.foot_height, self.alpha_blend)
+        estimator_sample(
+            m, np.ascontiguousarray(inputs.get("specific_force"), dtype=float),
+            np.ascontiguousarray(inputs.get("body_rate"), dtype=float),
+            np.ascontiguousarray(inputs.get("feet_in_torso"), dtype=float).reshape(4, 3),
+            self.params)
         return m, ALL
+
+
+#: The order of StateEstimator.params.
+ESTIMATOR_PARAMS = ("period", "attitude_gain", "accel_gate", "process_noise",
+                    "measurement_noise", "innovation_gate", "contact_margin", "foot_height",
+                    "alpha_blend", "level_start")
 
 
 _L = ESTIMATOR_LAYOUT
@@ -308,3 +314,20 @@ def estimator_step(m, f_B, w_B, feet_B, dt, attitude_gain, accel_gate, process_n
 
 
 estimator_step = compiled(estimator_step)
+
+
+def estimator_sample(m, f_B, w_B, feet_B, params):
+    """One sample on the memory ``m``, in place: the first sets the feet's
+    previous positions (and, with level_start, the attitude from the
+    specific force: level_quaternion), then estimator_step. ``params``:
+    StateEstimator.params (ESTIMATOR_PARAMS)."""
+    if m[_STARTED] < 0.5:
+        if params[9] > 0.5:
+            m[_Q:_Q + 4] = level_quaternion(f_B)
+        m[_FEET:_FEET + 12] = feet_B.reshape(-1)
+        m[_STARTED] = 1.0
+    estimator_step(m, f_B, w_B, feet_B, params[0], params[1], params[2], params[3],
+                   params[4], params[5], params[6], params[7], params[8])
+
+
+estimator_sample = compiled(estimator_sample)

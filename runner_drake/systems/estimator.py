@@ -40,9 +40,9 @@ from pydrake.multibody.math import SpatialAcceleration
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from ..config import SensingConfig
-from ..core.block import Inputs
-from ..core.estimator import StateEstimator
-from .kinematics import RobotKinematics
+from ..core.compiled import compiled
+from ..core.estimator import ESTIMATOR_LAYOUT, StateEstimator, estimator_sample
+from .kinematics import RobotKinematics, feet_in_base
 from .sensors import joint_rows
 
 
@@ -62,6 +62,9 @@ class OnboardEstimate:
         self.iv = torso.floating_velocities_start_in_v()
         self.q_rows, self.v_rows, _ = joint_rows(plant, model)
         self.nj = len(self.q_rows)
+        #: [iq, iv, nq, q_rows..., v_rows...]: where onboard_sample writes.
+        self.rows = np.concatenate([[self.iq, self.iv, self.nq], self.q_rows,
+                                    self.v_rows]).astype(np.int64)
         self.num_bodies = plant.num_bodies()
         self.kinematics = RobotKinematics(plant, model)
         # The prior: standing still where the robot starts (``start``, the
@@ -96,25 +99,26 @@ class OnboardEstimate:
         positions aligned with the IMU's latency; None while no sample has
         arrived yet (the latency's first ticks: the specific force is all
         zero before the first)."""
-        if memory[self.layout.started][0] < 0.5 and not np.any(specific_force):
-            return None
-        q_j, v_j = encoders[:self.nj], encoders[self.nj:]
-        m, _ = self.block.step(memory, t, Inputs(
-            specific_force=specific_force, body_rate=body_rate,
-            feet_in_torso=self.feet_in_torso(aligned_positions)))
-        L = self.layout
+        m = np.array(memory, dtype=float)
         x = np.array(x, dtype=float)
-        x[self.iq:self.iq + 4] = m[L.quaternion]
-        x[self.iq + 4:self.iq + 7] = m[L.position]
-        x[self.q_rows] = q_j
-        iv = self.nq + self.iv
-        x[iv:iv + 3] = m[L.angular_velocity]
-        x[iv + 3:iv + 6] = m[L.velocity]
-        x[self.v_rows] = v_j
         vd = np.zeros(self.nv)
-        vd[self.iv:self.iv + 3] = m[L.angular_acceleration]
-        vd[self.iv + 3:self.iv + 6] = m[L.acceleration]
+        if not self.sample_into(m, x, vd, specific_force, body_rate, encoders,
+                                aligned_positions):
+            return None
         return m, x, vd
+
+    def sample_into(self, m, x, vd, specific_force, body_rate, encoders,
+                    aligned_positions) -> bool:
+        """:meth:`sample` in place on the arrays ``m``, ``x`` and ``vd`` (the
+        last all zero but the torso's entries); False, and nothing written,
+        while no sample has arrived."""
+        k = self.kinematics
+        return onboard_sample(
+            m, x, vd, np.ascontiguousarray(specific_force, dtype=float),
+            np.ascontiguousarray(body_rate, dtype=float),
+            np.ascontiguousarray(encoders, dtype=float),
+            np.ascontiguousarray(aligned_positions, dtype=float), self.rows, k.ints, k.R_PF,
+            k.p_PF, k.axis, k.R_MB, k.p_MB, k.feet, k._q, self.block.params)
 
     def body_accelerations(self, x, vd) -> list:
         """Every body's spatial acceleration (a list by body index) for the
@@ -128,6 +132,50 @@ class OnboardEstimate:
         for index, (_, p_WB) in self.kinematics.poses(x).items():
             accs[index] = A_torso.Shift(p_WB - p_torso, w)
         return accs
+
+
+# Where onboard_sample reads the estimator's memory (ESTIMATOR_LAYOUT).
+_Q, _POS, _W, _V, _ALPHA, _ACC, _STARTED = (ESTIMATOR_LAYOUT[name].start for name in (
+    "quaternion", "position", "angular_velocity", "velocity", "angular_acceleration",
+    "acceleration", "started"))
+
+
+def onboard_sample(m, x, vd, f_B, w_B, encoders, aligned_q, rows, ints, R_PF, p_PF, axis,
+                   R_MB, p_MB, feet, q_kin, params):
+    """OnboardEstimate.sample in one compiled call, in place: the feet in the
+    torso frame from the aligned joint positions (core/kinematics.py), the
+    estimator's sample (estimator_sample) on the memory ``m``, and the
+    estimate written into the state ``x`` and acceleration ``vd`` (rows:
+    OnboardEstimate.rows). False, and nothing written, while the specific
+    force is all zero before the first sample."""
+    if m[_STARTED] < 0.5:
+        arrived = False
+        for i in range(3):
+            if f_B[i] != 0.0:
+                arrived = True
+        if not arrived:
+            return False
+    iq, iv, nq = rows[0], rows[1], rows[2]
+    nj = aligned_q.shape[0]
+    for i in range(nj):
+        q_kin[rows[3 + i]] = aligned_q[i]
+    feet_B = feet_in_base(ints, R_PF, p_PF, axis, R_MB, p_MB, feet, q_kin)
+    estimator_sample(m, f_B, w_B, feet_B, params)
+    for i in range(4):
+        x[iq + i] = m[_Q + i]
+    for i in range(3):
+        x[iq + 4 + i] = m[_POS + i]
+        x[nq + iv + i] = m[_W + i]
+        x[nq + iv + 3 + i] = m[_V + i]
+        vd[iv + i] = m[_ALPHA + i]
+        vd[iv + 3 + i] = m[_ACC + i]
+    for i in range(nj):
+        x[rows[3 + i]] = encoders[i]
+        x[rows[3 + nj + i]] = encoders[nj + i]
+    return True
+
+
+onboard_sample = compiled(onboard_sample)
 
 
 def onboard_estimate(scenario, known) -> OnboardEstimate:

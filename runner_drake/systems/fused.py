@@ -290,12 +290,11 @@ class FusedController(LeafSystem):
             new[L.aligned_encoders] = np.concatenate([buffer[2 * nj:], encoders])
         else:
             aligned = encoders
-        sample = self.estimate.sample(
-            old[L.estimator_memory], old[L.estimated_state], t, self.force_port.Eval(context),
-            self.rate_port.Eval(context), encoders, aligned[:nj])
-        if sample is not None:
-            new[L.estimator_memory], new[L.estimated_state], new[L.estimated_acceleration] = \
-                sample
+        # In place on the new state's parts (views of it).
+        self.estimate.sample_into(
+            new[L.estimator_memory], new[L.estimated_state], new[L.estimated_acceleration],
+            self.force_port.Eval(context), self.rate_port.Eval(context), encoders,
+            aligned[:nj])
 
     def _initialise(self, context, discrete_state):
         """The encoders' first sample, at Initialize (as JointEncoders')."""

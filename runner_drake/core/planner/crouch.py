@@ -7,13 +7,22 @@ and knee offsets with the feet kept under the hips (joints.crouch_offsets).
 
 from __future__ import annotations
 
+from ..compiled import compiled
+
+
+def crouch_drop(drop, active, depth, speed, rise_speed, period):
+    """The body drop (m) after one tick of ``period`` (s): towards ``depth``
+    (m) at ``speed`` (m/s) while the reflex is active, back to 0 at
+    ``rise_speed`` (m/s) after it."""
+    goal = depth if active else 0.0
+    rate = (speed if goal > drop else rise_speed) * period
+    drop += min(max(goal - drop, -rate), rate)
+    return 0.0 if abs(drop) < 1e-12 else drop
+
+
+crouch_drop = compiled(crouch_drop)
+
 
 def crouch_step(drop: float, active: bool, config, period: float) -> float:
-    """The body drop (m) after one tick of ``period`` (s): towards
-    ``config.depth`` at ``config.speed`` (m/s) while the reflex is active,
-    back to 0 at ``config.rise_speed`` (m/s) after it (config: the
-    reflex.crouch section)."""
-    depth = config.depth if active else 0.0
-    rate = (config.speed if depth > drop else config.rise_speed) * period
-    drop += min(max(depth - drop, -rate), rate)
-    return 0.0 if abs(drop) < 1e-12 else drop
+    """crouch_drop with the reflex.crouch section ``config``."""
+    return crouch_drop(drop, active, config.depth, config.speed, config.rise_speed, period)
