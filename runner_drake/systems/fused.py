@@ -70,6 +70,7 @@ from ..core.blocks import controller_period, lateral_filter, reflex_blocks, trot
 from ..core.layout import Layout
 from ..frames import LATERAL_AXIS
 from ..core.encoders import encoder_sample, quantise
+from .fused_tick import fused_tick
 from .kinematics import RobotKinematics
 from .sensing import imu_signals, lm_state_rows
 from .zmp import ZmpEstimator, centre_of_pressure
@@ -114,7 +115,7 @@ class FusedController(LeafSystem):
     __doc__ = __doc__
 
     def __init__(self, scenario: Scenario, plant, model, geometry, index, *,
-                 acc_threshold=None):
+                 acc_threshold=None, python_tick: bool = False):
         super().__init__()
         self.scenario = scenario
         self.reflex_on = scenario.reflex.enabled
@@ -196,6 +197,10 @@ class FusedController(LeafSystem):
         if self.onboard:
             # The targets for the first step: the joint map of the initial state.
             x0[L.desired_state] = self._targets(x0, x0[L.estimated_state])
+        #: The tick's arguments to fused_tick (the compiled tick), or None
+        #: when a block has no compiled rule throughout (the paper strategy's
+        #: planner) or ``python_tick`` asks for the Python one.
+        self._tick_args = None if python_tick else self._compiled_tick_args()
 
         # Ports.
         if self.onboard:
@@ -237,9 +242,73 @@ class FusedController(LeafSystem):
         return state[self.layout.mu], (state[self.layout.lm_enable][0] > 0.5
                                        or state[self.layout.lm_keep_running][0] > 0.5)
 
+    def _compiled_tick_args(self):
+        """fused_tick's arguments after (old, new, t, tick, shaft, f_B, w_B)."""
+        from ..core.planner.widen import WidenPlanner
+        from .fused_tick import TICK_INDEX, TICK_SCALARS
+        planner = self.blocks.get("lateral_step_planner")
+        if not self.onboard or (planner is not None and not isinstance(planner, WidenPlanner)):
+            return None
+        L, net, jm, est = self.layout, self.network, self.mapping, self.estimate
+        filt = self.blocks["lateral_acc_filter"]
+
+        def start(name):
+            return L[name].start if name in L else -1
+
+        values = {name: start(name) for name in TICK_INDEX}
+        values.update(
+            n=net.n, reflex=int(self.reflex_on), nj=self.nj, lag=self.lag,
+            iq=est.iq, iv=est.iv, nq=est.nq, nx=est.nq + est.nv, nv=est.nv,
+            filter_memory=start(memory_name("lateral_acc_filter")),
+            filter_order=len(filt.B), trigger_memory=start(memory_name("reflex_trigger")),
+            planner_memory=start(memory_name("lateral_step_planner")),
+            hip_memory=start(memory_name("hip_amplitude")),
+            knee_memory=start(memory_name("knee_amplitude")),
+            sense_ratio=self.sense_ratio, ratio=self.ratio)
+        index = np.array([values[name] for name in TICK_INDEX], dtype=np.int64)
+        a, b, tau, w_st, w_sw = net.rates_args
+        scalars = dict(imu_period=self.imu_period, mu0=float(net.config.mu0), a=a, b=b,
+                       tau=tau, w_st=w_st, w_sw=w_sw, lm_rest_rate=net.config.lm_rest_rate,
+                       unit=jm.unit, hip_scale=jm.hip_scale, fast_trigger=0.0,
+                       raw_trigger=0.0, mu_stepping=0.0, a_k0=0.0, swing_time=0.0,
+                       max_lift=0.0, gain_boost=1.0)
+        empty = np.zeros(1)
+        trigger_params, planner_params, knee_table = None, empty, np.zeros((4, 7))
+        if self.reflex_on:
+            trigger, hip, knee = (self.blocks[k] for k in (
+                "reflex_trigger", "hip_amplitude", "knee_amplitude"))
+            scalars.update(fast_trigger=float(trigger.fast), raw_trigger=float(trigger.uses_raw),
+                           mu_stepping=hip.mu_stepping, a_k0=knee.a_k0,
+                           swing_time=knee.swing_time, max_lift=knee.max_lift,
+                           gain_boost=planner.gain_boost)
+            assert knee.hip_scale == jm.hip_scale and hip.mu0 == net.config.mu0
+            trigger_params, planner_params, knee_table = (trigger.params, planner.params,
+                                                          knee.table)
+        else:
+            from ..core.trigger import TriggerParams
+            trigger_params = TriggerParams(*([0.0] * len(TriggerParams._fields)))
+        d = jm.defaults
+        defaults = np.concatenate([d["mu"], d["knee_amplitude"], d["lm_gain"],
+                                   d["lm_force_limit"]])
+        kin = est.kinematics
+        return (index, np.array([float(scalars[name]) for name in TICK_SCALARS]),
+                self.resolution, est.rows, kin.ints, kin.R_PF, kin.p_PF, kin.axis, kin.R_MB,
+                kin.p_MB, kin.mass, kin.com_B, kin.feet, np.zeros(est.nq), est.block.params,
+                filt.A, filt.B, filt.C, trigger_params, planner_params, knee_table, net.K,
+                self._steps, np.ascontiguousarray(net.mu0, dtype=float), jm.leg_table,
+                np.ascontiguousarray(self._lm_rows, dtype=np.int64), defaults,
+                np.ascontiguousarray(LATERAL_AXIS, dtype=float), np.empty(2 * jm.na))
+
     def _update(self, context, discrete_state):
         t = context.get_time()
         old = context.get_discrete_state(0).get_value()
+        if self._tick_args is not None:
+            # In place on the new state (Drake hands it over holding the old
+            # values).
+            fused_tick(old, discrete_state.get_mutable_value(0), t, round(t / self.h),
+                       self.shaft_port.Eval(context), self.force_port.Eval(context),
+                       self.rate_port.Eval(context), *self._tick_args)
+            return
         new = old.copy()
         tick = round(t / self.h)
         if self.onboard and tick % self.sense_ratio == 0:

@@ -1,0 +1,238 @@
+"""The fused controller's tick as one compiled call (``sensing.mode:
+onboard``, the default).
+
+FusedController's Python tick runs each core block's ``step`` in turn;
+this module's :func:`fused_tick` runs the same rules (the compiled
+functions the blocks' ``step`` methods call: encoder_sample,
+onboard_sample, filter_step, trigger_update, improved_planner_step,
+hip_update, knee_update and knee_lift_amplitudes, heun_hopf_steps and
+joint_targets) on the same state vector in the same order, with the block
+outputs written as each block's ``outputs`` define them, so that a tick
+costs one Python callback and one compiled call. It covers the blocks that
+have compiled rules throughout: the trot without the reflex, and the
+reflex with the widen or brace strategy. The paper strategy's planner is
+Python; with it the controller runs the Python tick.
+tests/test_fused_tick.py checks that the two ticks give the same run.
+
+Where the tick reads and writes the state is one int vector (``index``,
+:func:`tick_index`), by the names of :data:`TICK_INDEX`; its scalars are one
+float vector (``scalars``, :data:`TICK_SCALARS`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..core.amplitudes import (HIP_LAYOUT, KNEE_IDLE, KNEE_LAYOUT, KNEE_LIFT, hip_update,
+                               knee_lift_amplitudes, knee_update)
+from ..core.estimator import ESTIMATOR_LAYOUT
+from ..core.compiled import compiled
+from ..core.cpg import _hopf_rates_jit, heun_hopf_steps
+from ..core.encoders import encoder_sample
+from ..core.filter import filter_step
+from ..core.joints import joint_targets
+from ..core.planner.base import PLAN_STEPS, PLANNER_LAYOUT
+from ..core.planner.widen import improved_planner_step
+from ..core.trigger import TRIGGER_LAYOUT, trigger_update
+from .estimator import onboard_sample
+from .kinematics import whole_body
+from .sensing import _imu_jit
+
+#: The starts (and sizes) of the state's parts the tick reads and writes, in
+#: ``index`` by these names (-1: the part does not exist).
+TICK_INDEX = (
+    "n", "cpg_x", "cpg_y", "cpg_derivative", "reflex",
+    "encoders", "nj", "lag", "aligned_encoders", "estimator_memory", "estimated_state",
+    "estimated_acceleration", "desired_state", "iq", "iv", "nq",
+    "filter_memory", "filter_order", "lateral_acc_filtered",
+    "trigger_memory", "lm_enable", "step_direction", "reflex_state", "reflex_cause",
+    "planner_memory", "lm_slide_amplitude", "lm_foot_offset", "leg_hold",
+    "lm_force_limit", "plan", "lm_gain", "body_drop", "lm_keep_running",
+    "hip_memory", "mu", "knee_memory", "knee_amplitude", "knee_lift",
+    "sense_ratio", "ratio", "nx", "nv")
+(_N, _CPG_X, _CPG_Y, _DERIV, _REFLEX, _ENC, _NJ, _LAG, _ALIGNED, _EST_M, _EST_X, _EST_VD,
+ _DESIRED, _IQ, _IV, _NQ, _F_MEM, _F_ORDER, _F_OUT, _T_MEM, _LM_ENABLE, _STEP_DIR,
+ _REFLEX_STATE, _REFLEX_CAUSE, _P_MEM, _SLIDE, _OFFSET, _HOLD, _LIMIT, _PLAN, _LM_GAIN,
+ _DROP, _KEEP, _H_MEM, _MU, _K_MEM, _KNEE_A, _KNEE_LIFT, _SENSE_RATIO, _RATIO, _NX,
+ _NV) = range(len(TICK_INDEX))
+
+#: The tick's scalars, in ``scalars`` by these names.
+TICK_SCALARS = ("imu_period", "fast_trigger", "raw_trigger", "mu0", "mu_stepping", "a_k0",
+                "swing_time", "hip_scale", "max_lift", "gain_boost", "a", "b", "tau",
+                "w_st", "w_sw", "lm_rest_rate", "unit")
+(_IMU_PERIOD, _FAST, _RAW, _MU0, _MU_STEP, _A_K0, _SWING, _HIP_SCALE, _MAX_LIFT, _BOOST,
+ _A, _B, _TAU, _W_ST, _W_SW, _REST_RATE, _UNIT) = range(len(TICK_SCALARS))
+
+_T_SIZE, _H_SIZE, _K_SIZE = TRIGGER_LAYOUT.size, HIP_LAYOUT.size, KNEE_LAYOUT.size
+_E_SIZE = ESTIMATOR_LAYOUT.size
+_T_ACTIVE = TRIGGER_LAYOUT.index("active")
+_T_DIRECTION = TRIGGER_LAYOUT.index("direction")
+_T_CAUSE = TRIGGER_LAYOUT.index("cause")
+_PL = PLANNER_LAYOUT
+_P_SLIDE, _P_OFFSET, _P_HOLD = _PL.slide_amplitude.start, _PL.foot_offset.start, _PL.leg_hold.start
+_P_LIMIT, _P_PLAN, _P_DROP = _PL.lm_force_limit.start, _PL.plan.start, _PL.body_drop.start
+_P_SIZE = _PL.size
+
+
+def _copy(src, a, dst, b, n):
+    for k in range(n):
+        dst[b + k] = src[a + k]
+
+
+_copy = compiled(_copy)
+
+
+def fused_tick(old, new, t, tick, shaft, f_B, w_B, index, scalars, resolution, est_rows,
+               kin_ints, kin_R_PF, kin_p_PF, kin_axis, kin_R_MB, kin_p_MB, kin_mass,
+               kin_com_B, kin_feet, q_kin, est_params, filter_A, filter_B, filter_C,
+               trigger_params, planner_params, knee_table, K, heun_steps, mu0, leg_table,
+               lm_rows, defaults, lateral_axis, out):
+    """One tick of FusedController on onboard sensing: ``new`` (a copy of
+    ``old``, the state before the tick) becomes the state after it.
+    ``tick``: the tick's number (t / its step); shaft, f_B, w_B: the
+    encoders' shafts, the IMU's specific force and body rate. ``defaults``:
+    the joint map's inputs without the reflex, [mu (n); knee_amplitude (4);
+    lm_gain (4); lm_force_limit (4)]; ``out``: a 2 na buffer."""
+    I = index
+    n = I[_N]
+    reflex = I[_REFLEX] > 0
+    # --- the robot's sensing, once an IMU period (FusedController._sense).
+    if tick % I[_SENSE_RATIO] == 0:
+        nj = I[_NJ]
+        encoders = old[I[_ENC]:I[_ENC] + 2 * nj]
+        new[I[_ENC]:I[_ENC] + 2 * nj] = encoder_sample(encoders, shaft, resolution,
+                                                        scalars[_IMU_PERIOD])
+        if I[_LAG] > 0:
+            a0 = I[_ALIGNED]
+            size = (I[_LAG] + 1) * 2 * nj
+            aligned = old[a0:a0 + nj]
+            _copy(old, a0 + 2 * nj, new, a0, size - 2 * nj)
+            _copy(old, I[_ENC], new, a0 + size - 2 * nj, 2 * nj)
+        else:
+            aligned = encoders[:nj]
+        onboard_sample(new[I[_EST_M]:I[_EST_M] + _E_SIZE], new[I[_EST_X]:I[_EST_X] + I[_NX]],
+                       new[I[_EST_VD]:I[_EST_VD] + I[_NV]], f_B, w_B, encoders, aligned.copy(),
+                       est_rows, kin_ints, kin_R_PF, kin_p_PF, kin_axis, kin_R_MB, kin_p_MB,
+                       kin_feet, q_kin, est_params)
+    # --- the blocks, every controller period, on the signals before the tick.
+    if tick % I[_RATIO] == 0:
+        nq = I[_NQ]
+        x_e = old[I[_EST_X]:I[_EST_X] + I[_NX]].copy()
+        iq, iv = I[_IQ], I[_IV]
+        vd = old[I[_EST_VD]:I[_EST_VD] + I[_NV]]
+        lateral_acc, roll_acc, roll, _, _ = _imu_jit(
+            x_e[iq:iq + 4].copy(), vd[iv:iv + 3].copy(), vd[iv + 3:iv + 6].copy())
+        # The lateral filter.
+        order = I[_F_ORDER]
+        f0 = I[_F_MEM]
+        state_next = np.empty(order)
+        y = filter_step(filter_A, filter_B, filter_C, old[f0:f0 + order].copy(), lateral_acc,
+                        state_next)
+        new[f0:f0 + order] = state_next
+        new[f0 + order] = y
+        new[I[_F_OUT]] = y
+        if reflex:
+            com, com_velocity, feet = whole_body(
+                kin_ints, kin_R_PF, kin_p_PF, kin_axis, kin_R_MB, kin_p_MB, kin_mass,
+                kin_com_B, kin_feet, iq, iv, nq, x_e)
+            ax = lateral_axis
+            com_lateral = ax[0] * com[0] + ax[1] * com[1] + ax[2] * com[2]
+            com_lateral_velocity = (ax[0] * com_velocity[0] + ax[1] * com_velocity[1]
+                                    + ax[2] * com_velocity[2])
+            feet_lateral = np.empty(4)
+            for i in range(4):
+                feet_lateral[i] = ax[0] * feet[i, 0] + ax[1] * feet[i, 1] + ax[2] * feet[i, 2]
+            x_old = old[I[_CPG_X]:I[_CPG_X] + n].copy()
+            y_old = old[I[_CPG_Y]:I[_CPG_Y] + n].copy()
+            rs = I[_REFLEX_STATE]
+            active = old[rs] > 0.5
+            direction = old[rs + 1]
+            # The trigger.
+            t0 = I[_T_MEM]
+            size = _T_SIZE
+            memory, changed = trigger_update(
+                old[t0:t0 + size].copy(), t, old[I[_F_OUT]], com_lateral_velocity,
+                lateral_acc, scalars[_RAW] > 0.5, roll, scalars[_FAST] > 0.5,
+                y_old[:4].copy(), scalars[_FAST] > 0.5, trigger_params)
+            new[t0:t0 + size] = memory
+            if changed:
+                new[I[_LM_ENABLE]] = memory[_T_ACTIVE]
+                new[I[_STEP_DIR]] = memory[_T_DIRECTION] * memory[_T_ACTIVE]
+                _copy(memory, 0, new, rs, 4)
+                new[I[_REFLEX_CAUSE]] = memory[_T_CAUSE]
+            # The step planner (widen, brace).
+            p0 = I[_P_MEM]
+            s = old[p0:p0 + _P_SIZE].copy()
+            what = improved_planner_step(s, active, direction, x_old, y_old, feet_lateral,
+                                         com_lateral, com_lateral_velocity, planner_params)
+            if what != 0:
+                new[p0:p0 + _P_SIZE] = s
+                _copy(s, _P_SLIDE, new, I[_SLIDE], 4)
+                _copy(s, _P_OFFSET, new, I[_OFFSET], 4)
+                _copy(s, _P_HOLD, new, I[_HOLD], 4)
+                _copy(s, _P_LIMIT, new, I[_LIMIT], 4)
+                _copy(s, _P_PLAN, new, I[_PLAN], 3)
+                gain = scalars[_BOOST] if s[PLAN_STEPS] > 0 else 1.0
+                for i in range(4):
+                    new[I[_LM_GAIN] + i] = gain
+                new[I[_DROP]] = s[_P_DROP]
+                new[I[_KEEP]] = 0.0
+            # The hip amplitude.
+            h0 = I[_H_MEM]
+            hs, changed = hip_update(old[h0:h0 + _H_SIZE].copy(), active, x_old[:4].copy(),
+                                     scalars[_MU0], scalars[_MU_STEP])
+            new[h0:h0 + _H_SIZE] = hs
+            if changed:
+                _copy(hs, 0, new, I[_MU], 8)
+            # The knee amplitude.
+            k0 = I[_K_MEM]
+            knee_memory = old[k0:k0 + _K_SIZE].copy()
+            ks, kwhat = knee_update(knee_memory, active, y_old[:4].copy(), scalars[_A_K0])
+            if kwhat == KNEE_LIFT:
+                knee_lift_amplitudes(ks, knee_memory, y_old[:4].copy(), roll_acc,
+                                     old[I[_MU]:I[_MU] + 8].copy(), feet, knee_table,
+                                     scalars[_A_K0], scalars[_SWING], scalars[_HIP_SCALE],
+                                     scalars[_MAX_LIFT])
+            new[k0:k0 + _K_SIZE] = ks
+            if kwhat != KNEE_IDLE:
+                _copy(ks, 0, new, I[_KNEE_A], 4)
+                _copy(ks, 8, new, I[_KNEE_LIFT], 4)
+    # --- the Hopf state over the next plant step (Heun), with the new drive.
+    if reflex:
+        mu = new[I[_MU]:I[_MU] + n].copy()
+        lm_on = 1.0 if (new[I[_LM_ENABLE]] > 0.5 or new[I[_KEEP]] > 0.5) else 0.0
+    else:
+        mu = mu0
+        lm_on = 0.0
+    c0 = I[_CPG_X]
+    s_cpg = new[c0:c0 + 2 * n].copy()
+    k1 = _hopf_rates_jit(s_cpg[:n].copy(), s_cpg[n:].copy(), mu, K, scalars[_A],
+                         scalars[_B], scalars[_TAU], scalars[_W_ST], scalars[_W_SW], lm_on,
+                         scalars[_REST_RATE], np.empty(2 * n))
+    s_cpg, derivative = heun_hopf_steps(s_cpg, k1, mu, K, scalars[_A], scalars[_B],
+                                        scalars[_TAU], scalars[_W_ST], scalars[_W_SW], lm_on,
+                                        scalars[_REST_RATE], heun_steps)
+    new[c0:c0 + 2 * n] = s_cpg
+    new[I[_DERIV]:I[_DERIV] + 2 * n] = derivative
+    # --- the targets of the coming plant step (the joint map).
+    x_est = new[I[_EST_X]:I[_EST_X] + I[_NX]]
+    if reflex:
+        lm_state = np.empty(8)
+        for i in range(8):
+            lm_state[i] = x_est[lm_rows[i]]
+        joint_targets(leg_table, scalars[_HIP_SCALE], scalars[_UNIT], s_cpg[:n].copy(),
+                      s_cpg[n:].copy(), derivative[:n].copy(), derivative[n:].copy(), mu,
+                      new[I[_KNEE_A]:I[_KNEE_A] + 4].copy(), new[I[_SLIDE]:I[_SLIDE] + 4].copy(),
+                      new[I[_OFFSET]:I[_OFFSET] + 4].copy(), new[I[_HOLD]:I[_HOLD] + 4].copy(),
+                      new[I[_LM_GAIN]:I[_LM_GAIN] + 4].copy(),
+                      new[I[_LIMIT]:I[_LIMIT] + 4].copy(), lm_state, new[I[_DROP]], out)
+    else:
+        joint_targets(leg_table, scalars[_HIP_SCALE], scalars[_UNIT], s_cpg[:n].copy(),
+                      s_cpg[n:].copy(), derivative[:n].copy(), derivative[n:].copy(),
+                      defaults[:n].copy(), defaults[n:n + 4].copy(), np.zeros(4), np.zeros(4),
+                      np.zeros(4), defaults[n + 4:n + 8].copy(), defaults[n + 8:n + 12].copy(),
+                      np.zeros(8), 0.0, out)
+    new[I[_DESIRED]:I[_DESIRED] + out.shape[0]] = out
+
+
+fused_tick = compiled(fused_tick)
