@@ -56,7 +56,8 @@ RULES: dict[str, tuple[str, ...]] = {
     "runner_drake/core/amplitudes.py": (
         "hip_amplitude", "speed_from_hip_amplitude", "adapted_mu", "knee_lift_drop",
         "min_knee_amplitude", "hip_update", "knee_update", "HipAmplitude.step",
-        "KneeAmplitude.amplitude_for", "KneeAmplitude.step", "support_line_distances"),
+        "KneeAmplitude.amplitude_for", "KneeAmplitude.step", "knee_amplitude_for",
+        "knee_lift_amplitudes", "support_line_distances"),
     "runner_drake/core/joints.py": (
         "linkage_ratio", "limit_pd_force", "crouch_offsets", "joint_targets", "crouch_angles",
         "JointMap._desired", "JointMap.targets"),
@@ -73,7 +74,8 @@ RULES: dict[str, tuple[str, ...]] = {
                                            "improved_planner_step", "WidenPlanner.step"),
     "runner_drake/core/planner/crouch.py": ("crouch_drop",),
     "runner_drake/systems/sensing.py": ("_rpy_tuple", "imu_signals", "_imu_jit"),
-    "runner_drake/metrics.py": ("torso_lowest_point", "fall_check", "upward_zero_crossings",
+    "runner_drake/metrics.py": ("_lowest_point", "torso_lowest_point", "fall_code",
+                                "fall_check", "upward_zero_crossings",
                                 "_band", "outcome", "recovery_verdict"),
     "runner_drake/experiments/convergence.py": ("compare",),
 }

@@ -9,18 +9,32 @@ import numpy as np
 from .core.amplitudes import speed_from_hip_amplitude
 from .core.trigger import CAUSES
 from .frames import LATERAL_AXIS
-from .systems.sensing import rpy_from_quaternion
+from .core.compiled import compiled
+from .systems.sensing import _rpy_jit, rpy_from_quaternion
+
+
+def _lowest_point(q, p, half_size):
+    """torso_lowest_point on arrays (compiled: the fall monitor's check)."""
+    w, x, y, z = q[0], q[1], q[2], q[3]
+    n2 = w * w + x * x + y * y + z * z
+    r0 = 2.0 * (x * z - w * y) / n2
+    r1 = 2.0 * (y * z + w * x) / n2
+    r2 = 1.0 - 2.0 * (x * x + y * y) / n2
+    return p[2] - (abs(r0) * half_size[0] + abs(r1) * half_size[1] + abs(r2) * half_size[2])
+
+
+_lowest_point = compiled(_lowest_point)
 
 
 def torso_lowest_point(quat_wxyz, position, half_size) -> float:
     """Height (m) of the torso box's lowest corner: z - |R[2, :]| . half_size,
     with the third row of the rotation matrix of the (normalised) quaternion
     in closed form."""
-    w, x, y, z = quat_wxyz
-    n2 = w * w + x * x + y * y + z * z
-    row = (2.0 * (x * z - w * y) / n2, 2.0 * (y * z + w * x) / n2,
-           1.0 - 2.0 * (x * x + y * y) / n2)
-    return float(position[2] - sum(abs(r) * h for r, h in zip(row, half_size)))
+    return float(_lowest_point(_floats(quat_wxyz), _floats(position), _floats(half_size)))
+
+
+def _floats(v):
+    return np.ascontiguousarray(np.asarray(v, dtype=float).reshape(-1))
 
 
 def fall_reasons(angle_deg: float) -> tuple:
@@ -30,27 +44,38 @@ def fall_reasons(angle_deg: float) -> tuple:
             f"|pitch| over {angle_deg:g} deg", "torso touched the ground")
 
 
+def fall_code(q, p, half_size, angle_deg, clearance):
+    """fall_check's reason as its place in fall_reasons plus one (0: no
+    fall), on arrays, compiled (the fall monitor's check)."""
+    for i in range(4):
+        if not math.isfinite(q[i]):
+            return 1
+    for i in range(3):
+        if not math.isfinite(p[i]):
+            return 1
+    roll, pitch, _ = _rpy_jit(q[0], q[1], q[2], q[3])
+    lim = math.radians(angle_deg)
+    if abs(roll) > lim:
+        return 2
+    if abs(pitch) > lim:
+        return 3
+    if _lowest_point(q, p, half_size) < clearance:
+        return 4
+    return 0
+
+
+fall_code = compiled(fall_code)
+
+
 def fall_check(quat_wxyz, position, half_size, angle_deg, clearance):
     """The reason the robot counts as fallen, or None.
 
     "Fell" means |roll| or |pitch| over ``angle_deg`` or the torso touching
-    the ground (lowest corner below ``clearance``). Closed forms on Python
-    floats (the fall monitor runs it every 10 ms).
+    the ground (lowest corner below ``clearance``): fall_code, by name.
     """
-    q = [float(v) for v in quat_wxyz]
-    p = [float(v) for v in position]
-    non_finite, roll_over, pitch_over, on_ground = fall_reasons(angle_deg)
-    if not all(math.isfinite(v) for v in q + p):
-        return non_finite
-    roll, pitch, _ = rpy_from_quaternion(*q)
-    lim = math.radians(angle_deg)
-    if abs(roll) > lim:
-        return roll_over
-    if abs(pitch) > lim:
-        return pitch_over
-    if torso_lowest_point(q, p, half_size) < clearance:
-        return on_ground
-    return None
+    code = fall_code(_floats(quat_wxyz), _floats(position), _floats(half_size),
+                     float(angle_deg), float(clearance))
+    return fall_reasons(angle_deg)[code - 1] if code else None
 
 
 def upward_zero_crossings(t, s):
@@ -66,9 +91,12 @@ def _band(values_deg):
     return [float(np.min(values_deg)), float(np.max(values_deg))]
 
 
-def summarize(built, logs, *, wall_time, end_time, fall, diverged, stopped_on=None) -> dict:
+def summarize(built, logs, *, wall_time, end_time, fall, diverged, stopped_on=None,
+              start_time: float = 0.0) -> dict:
     """The run's JSON summary (docs/USAGE.md lists every key). ``stopped_on``:
-    the outcome that ended the run early (simulation.stop_on_outcome)."""
+    the outcome that ended the run early (simulation.stop_on_outcome);
+    ``start_time``: where the timed simulation started (a reused prefix's
+    end, else 0)."""
     scenario = built.scenario
     sim = scenario.simulation
     t, x = logs["plant_state"]
@@ -114,7 +142,9 @@ def summarize(built, logs, *, wall_time, end_time, fall, diverged, stopped_on=No
         requested_sim_time=sim.sim_time,
         stopped_on_outcome=stopped_on,
         wall_time=float(wall_time),
-        real_time_factor=float(sim_time / wall_time) if wall_time > 0 else None,
+        simulated_from=float(start_time),
+        real_time_factor=(float((sim_time - start_time) / wall_time) if wall_time > 0
+                          else None),
         gait_frequency_hz=gait_frequency,
         configured_gait_frequency_hz=1.0 / scenario.cpg.gait_period,
         forward_speed=forward_speed,

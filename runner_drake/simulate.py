@@ -2,17 +2,21 @@
 
 from __future__ import annotations
 
+import dataclasses
+import json
 import math
 import time
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+from pydrake.systems.analysis import ApplySimulatorConfig, InitializeParams, Simulator
 
-from .config import Scenario
+from .config import Scenario, to_raw, with_overrides
 from .metrics import recovery_verdict_at, summarize
 from .systems.diagram import RunnerDiagram, build_diagram
 from .systems.model import start_pose
+from .systems.push import push_direction_world
 
 
 @dataclass
@@ -74,8 +78,53 @@ def _advance(simulator, built) -> str | None:
     return None
 
 
+#: Diagrams simulated up to their push, for the runs that differ from them
+#: only in the push's magnitude and direction (``reuse_prefix``): prefix key
+#: -> (the built diagram, its Context just before the push), most recent last.
+_PREFIXES: OrderedDict = OrderedDict()
+#: How many prefixes a process keeps (a limit search has one per timing).
+PREFIX_CACHE_SIZE = 8
+
+
+def prefix_key(scenario: Scenario) -> str:
+    """What a run's course before its push depends on: the whole scenario
+    but the push's magnitude and direction."""
+    neutral = with_overrides(scenario, **{"push.magnitude": 0.0, "push.direction_deg": 0.0})
+    return json.dumps(to_raw(neutral), sort_keys=True, default=str)
+
+
+def can_reuse_prefix(built: RunnerDiagram) -> bool:
+    """A run may start from a stored prefix when it has a timed push and no
+    continuous state: the prefix ends between two plant steps, which would
+    split a step of a continuous state (the block diagram's Hopf network)."""
+    scenario = built.scenario
+    return (scenario.push.enabled and scenario.plant_config.time_step > 0
+            and built.diagram.CreateDefaultContext().num_continuous_states() == 0
+            and scenario.push.start > scenario.plant_config.time_step)
+
+
+def _prefix(scenario: Scenario, fused_class):
+    """(built, context) of ``scenario``'s prefix: simulated from the start to
+    half a plant step before the push's first switch, kept for reuse."""
+    key = prefix_key(scenario) + repr(fused_class)
+    if key in _PREFIXES:
+        _PREFIXES.move_to_end(key)
+        return _PREFIXES[key]
+    built = build_diagram(scenario, fused_class=fused_class)
+    if not can_reuse_prefix(built):
+        return built, None
+    simulator = make_simulator(built)
+    simulator.Initialize()
+    push = built.systems["lateral_push"]
+    simulator.AdvanceTo(push.switch_times[0] - 0.5 * scenario.plant_config.time_step)
+    _PREFIXES[key] = (built, simulator.get_context().Clone())
+    while len(_PREFIXES) > PREFIX_CACHE_SIZE:
+        _PREFIXES.popitem(last=False)
+    return _PREFIXES[key]
+
+
 def simulate(scenario: Scenario, *, meshcat=None, progress=None,
-             fused_class=None) -> RunResult:
+             fused_class=None, reuse_prefix: bool = False) -> RunResult:
     """Simulates ``scenario`` and returns the summary and the logs.
 
     A fall (|roll| or |pitch| over the limit, or the torso on the ground) is
@@ -83,15 +132,42 @@ def simulate(scenario: Scenario, *, meshcat=None, progress=None,
     summary says ``fell: true``. A diverged simulation (non-finite state or
     a solver failure) is reported as ``diverged: true``. ``fused_class``
     replaces the fused controller's class (build_diagram).
+
+    ``reuse_prefix`` (batches of pushes): the run starts from a copy of a
+    stored Context of the same scenario but for the push's magnitude and
+    direction, taken just before the push (made by the first such run in
+    the process), with this run's push force set. The run is the same to
+    the bit (tests/test_simulate.py): the robot's course before the push
+    does not depend on the push, and every state (the noise generators',
+    the logs', the fall record) is in the Context. Only where the prefix
+    can be reused (can_reuse_prefix); the summary's ``wall_time`` is the
+    run's own after the prefix.
     """
-    built = build_diagram(scenario, meshcat=meshcat, progress=progress,
-                          fused_class=fused_class)
-    simulator = make_simulator(built)
+    snapshot = None
+    if reuse_prefix and meshcat is None and progress is None:
+        built, snapshot = _prefix(scenario, fused_class)
+        if snapshot is not None:
+            built = dataclasses.replace(built, scenario=scenario)
+    else:
+        built = build_diagram(scenario, meshcat=meshcat, progress=progress,
+                              fused_class=fused_class)
+    if snapshot is None:
+        simulator = make_simulator(built)
+        simulator.Initialize()
+    else:
+        simulator = Simulator(built.diagram, snapshot.Clone())
+        ApplySimulatorConfig(scenario.simulator_config, simulator)
+        context = simulator.get_mutable_context()
+        context.SetTime(snapshot.get_time())       # ApplySimulatorConfig resets it
+        built.systems["lateral_push"].set_force(
+            context, scenario.push.magnitude * push_direction_world(scenario.push.direction_deg))
+        params = InitializeParams()
+        params.suppress_initialization_events = True
+        simulator.Initialize(params)
     context = simulator.get_mutable_context()
     plant = built.plant
     plant_context = plant.GetMyContextFromRoot(context)
     monitor = built.systems["fall_monitor"]
-    simulator.Initialize()
     diverged = None
     stopped = None
     wall0 = time.perf_counter()
@@ -106,5 +182,6 @@ def simulate(scenario: Scenario, *, meshcat=None, progress=None,
     if diverged is None and not np.all(np.isfinite(state)):
         diverged = "non-finite plant state"
     summary = summarize(built, logs, wall_time=wall, end_time=context.get_time(),
-                        fall=fall, diverged=diverged, stopped_on=stopped)
+                        fall=fall, diverged=diverged, stopped_on=stopped,
+                        start_time=snapshot.get_time() if snapshot is not None else 0.0)
     return RunResult(summary=summary, logs=logs, built=built)

@@ -28,10 +28,12 @@ def push_scenario(base: Scenario, *, magnitude: float, start: float,
 
 
 def summary_of(scenario: Scenario) -> dict:
-    """Simulates one scenario; a failure to simulate is a result too."""
+    """Simulates one scenario of a batch (from a reused prefix where one
+    applies: simulate's ``reuse_prefix``, the same result); a failure to
+    simulate is a result too."""
     from ..simulate import simulate
     try:
-        return simulate(scenario).summary
+        return simulate(scenario, reuse_prefix=True).summary
     except Exception as e:   # recorded, never fatal for a batch
         return {"error": f"{type(e).__name__}: {e}", "fell": None}
 

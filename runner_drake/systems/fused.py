@@ -3,8 +3,8 @@
 The block diagram (systems.diagram with ``implementation: diagram``) runs
 each core block in a LeafSystem of its own, wired as the paper's Simulink
 modules. ``FusedController`` runs the *same* block objects
-(core.blocks) inside one periodic discrete update and one output, so a
-tick costs two Python callbacks and no integrator bookkeeping.
+(core.blocks) inside one periodic discrete update, with no integrator
+bookkeeping.
 
 Semantics are the block diagram's, exactly:
 
@@ -19,12 +19,31 @@ Semantics are the block diagram's, exactly:
 * desired_state at a plant step is the joint map of the Hopf state then,
   its derivative, the block outputs and the measured LM joints.
 
-tests/test_controller.py checks the two shells give the same run. The
-fused system updates at the plant step (or, when the controller period is
-not a multiple of it, at the largest step dividing both); the discrete
-blocks at the controller period.
+On onboard sensing (the default) the tick also runs the robot's sensing,
+each part from its value before the tick as the block diagram's systems
+update: the encoders' sample (core/encoders.py), their alignment delay (a
+DiscreteTimeDelay's buffer) and the estimator (systems/estimator.py,
+OnboardEstimate). The measured LM joints of the next plant step are then
+the estimate the tick has just made, so the tick computes that step's
+desired_state and keeps it in the state: nothing runs in Python at the
+plant's steps. With widen, brace or no reflex the tick is one compiled call
+(systems/fused_tick.py); with the paper strategy it runs the blocks in
+Python. On truth sensing desired_state reads the plant's LM joints at the
+step itself: an output computed in Python at every plant step.
 
-Inputs:
+tests/test_controller.py checks the two shells give the same run,
+tests/test_fused_tick.py the compiled and the Python tick. The fused system
+updates at the plant step (or, when the controller period or the IMU
+period is not a multiple of it, at the largest step dividing them); the
+discrete blocks at the controller period, the sensing at the IMU period.
+
+Inputs, onboard sensing:
+    specific_force (3, m/s^2, torso frame), body_rate (3, rad/s, torso
+        frame): the IMU (systems/sensors.py), sampled and delayed.
+    joint_positions (nj; rad, m): the encoders' shafts, the joints' exact
+        positions (sensors.add_encoder_shafts), which the tick quantises.
+    contact_results (abstract): for the cop_lateral log only (empty).
+Inputs, truth sensing:
     state (nq + nv): the plant's state.
     generalized_acceleration (nv): the plant's output (one step old); the
         torso floating joint's entries are its spatial acceleration in
@@ -36,7 +55,9 @@ Inputs:
 State (discrete, one vector so a tick reads and writes it once;
     ``FusedController.layout``, a core Layout): the Hopf state x, y and its
     derivative, then each discrete block's memory (``<block>.memory``)
-    followed by its outputs.
+    followed by its outputs; on onboard sensing then the encoders' sample,
+    the alignment buffer, the estimator's memory, the estimated state and
+    acceleration, and desired_state.
 
 ``fused_controller`` wraps it in the diagram "controller": a compiled
 Demultiplexer splits the state into the named signals, so reading them (the
@@ -46,11 +67,11 @@ Outputs (of the diagram): the block diagram's, by the same names and units:
     desired_state (2 na), cpg_x, cpg_y (n), lateral_acc_filtered (1, m/s^2);
     with the reflex reflex_state (4), mu (8), knee_amplitude (4, rad),
     knee_lift (4, m), lm_slide_amplitude, lm_foot_offset (4, m), leg_hold
-    (4), lm_force_limit (4, N), plan (3), body_drop (1, m); computed in
-    Python when read (logged with log_signals: all): lateral_acc (1), rpy
-    (3), roll_acc (1), com, com_velocity (3), com_lateral,
-    com_lateral_velocity (1), and with the reflex zmp_lateral, cop_lateral
-    (1), feet_lateral (4).
+    (4), lm_force_limit (4, N), plan (3), body_drop (1, m); on onboard
+    sensing estimator_memory; computed in Python when read (logged with
+    log_signals: all): lateral_acc (1), rpy (3), roll_acc (1), com,
+    com_velocity (3), com_lateral, com_lateral_velocity (1), and with the
+    reflex zmp_lateral, cop_lateral (1), feet_lateral (4).
 """
 
 from __future__ import annotations

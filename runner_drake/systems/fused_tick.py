@@ -111,24 +111,22 @@ def fused_tick(old, new, t, tick, shaft, f_B, w_B, index, scalars, resolution, e
         else:
             aligned = encoders[:nj]
         onboard_sample(new[I[_EST_M]:I[_EST_M] + _E_SIZE], new[I[_EST_X]:I[_EST_X] + I[_NX]],
-                       new[I[_EST_VD]:I[_EST_VD] + I[_NV]], f_B, w_B, encoders, aligned.copy(),
+                       new[I[_EST_VD]:I[_EST_VD] + I[_NV]], f_B, w_B, encoders, aligned,
                        est_rows, kin_ints, kin_R_PF, kin_p_PF, kin_axis, kin_R_MB, kin_p_MB,
                        kin_feet, q_kin, est_params)
     # --- the blocks, every controller period, on the signals before the tick.
     if tick % I[_RATIO] == 0:
         nq = I[_NQ]
-        x_e = old[I[_EST_X]:I[_EST_X] + I[_NX]].copy()
+        x_e = old[I[_EST_X]:I[_EST_X] + I[_NX]]
         iq, iv = I[_IQ], I[_IV]
         vd = old[I[_EST_VD]:I[_EST_VD] + I[_NV]]
         lateral_acc, roll_acc, roll, _, _ = _imu_jit(
-            x_e[iq:iq + 4].copy(), vd[iv:iv + 3].copy(), vd[iv + 3:iv + 6].copy())
+            x_e[iq:iq + 4], vd[iv:iv + 3], vd[iv + 3:iv + 6])
         # The lateral filter.
         order = I[_F_ORDER]
         f0 = I[_F_MEM]
-        state_next = np.empty(order)
-        y = filter_step(filter_A, filter_B, filter_C, old[f0:f0 + order].copy(), lateral_acc,
-                        state_next)
-        new[f0:f0 + order] = state_next
+        y = filter_step(filter_A, filter_B, filter_C, old[f0:f0 + order], lateral_acc,
+                        new[f0:f0 + order])
         new[f0 + order] = y
         new[I[_F_OUT]] = y
         if reflex:
@@ -142,8 +140,8 @@ def fused_tick(old, new, t, tick, shaft, f_B, w_B, index, scalars, resolution, e
             feet_lateral = np.empty(4)
             for i in range(4):
                 feet_lateral[i] = ax[0] * feet[i, 0] + ax[1] * feet[i, 1] + ax[2] * feet[i, 2]
-            x_old = old[I[_CPG_X]:I[_CPG_X] + n].copy()
-            y_old = old[I[_CPG_Y]:I[_CPG_Y] + n].copy()
+            x_old = old[I[_CPG_X]:I[_CPG_X] + n]
+            y_old = old[I[_CPG_Y]:I[_CPG_Y] + n]
             rs = I[_REFLEX_STATE]
             active = old[rs] > 0.5
             direction = old[rs + 1]
@@ -151,22 +149,22 @@ def fused_tick(old, new, t, tick, shaft, f_B, w_B, index, scalars, resolution, e
             t0 = I[_T_MEM]
             size = _T_SIZE
             memory, changed = trigger_update(
-                old[t0:t0 + size].copy(), t, old[I[_F_OUT]], com_lateral_velocity,
+                old[t0:t0 + size], t, old[I[_F_OUT]], com_lateral_velocity,
                 lateral_acc, scalars[_RAW] > 0.5, roll, scalars[_FAST] > 0.5,
-                y_old[:4].copy(), scalars[_FAST] > 0.5, trigger_params)
+                y_old[:4], scalars[_FAST] > 0.5, trigger_params)
             new[t0:t0 + size] = memory
             if changed:
                 new[I[_LM_ENABLE]] = memory[_T_ACTIVE]
                 new[I[_STEP_DIR]] = memory[_T_DIRECTION] * memory[_T_ACTIVE]
                 _copy(memory, 0, new, rs, 4)
                 new[I[_REFLEX_CAUSE]] = memory[_T_CAUSE]
-            # The step planner (widen, brace).
+            # The step planner (widen, brace), in place on the new memory
+            # (which holds the old one; unchanged when at rest).
             p0 = I[_P_MEM]
-            s = old[p0:p0 + _P_SIZE].copy()
+            s = new[p0:p0 + _P_SIZE]
             what = improved_planner_step(s, active, direction, x_old, y_old, feet_lateral,
                                          com_lateral, com_lateral_velocity, planner_params)
             if what != 0:
-                new[p0:p0 + _P_SIZE] = s
                 _copy(s, _P_SLIDE, new, I[_SLIDE], 4)
                 _copy(s, _P_OFFSET, new, I[_OFFSET], 4)
                 _copy(s, _P_HOLD, new, I[_HOLD], 4)
@@ -179,18 +177,18 @@ def fused_tick(old, new, t, tick, shaft, f_B, w_B, index, scalars, resolution, e
                 new[I[_KEEP]] = 0.0
             # The hip amplitude.
             h0 = I[_H_MEM]
-            hs, changed = hip_update(old[h0:h0 + _H_SIZE].copy(), active, x_old[:4].copy(),
+            hs, changed = hip_update(old[h0:h0 + _H_SIZE], active, x_old[:4],
                                      scalars[_MU0], scalars[_MU_STEP])
             new[h0:h0 + _H_SIZE] = hs
             if changed:
                 _copy(hs, 0, new, I[_MU], 8)
             # The knee amplitude.
             k0 = I[_K_MEM]
-            knee_memory = old[k0:k0 + _K_SIZE].copy()
-            ks, kwhat = knee_update(knee_memory, active, y_old[:4].copy(), scalars[_A_K0])
+            knee_memory = old[k0:k0 + _K_SIZE]
+            ks, kwhat = knee_update(knee_memory, active, y_old[:4], scalars[_A_K0])
             if kwhat == KNEE_LIFT:
-                knee_lift_amplitudes(ks, knee_memory, y_old[:4].copy(), roll_acc,
-                                     old[I[_MU]:I[_MU] + 8].copy(), feet, knee_table,
+                knee_lift_amplitudes(ks, knee_memory, y_old[:4], roll_acc,
+                                     old[I[_MU]:I[_MU] + 8], feet, knee_table,
                                      scalars[_A_K0], scalars[_SWING], scalars[_HIP_SCALE],
                                      scalars[_MAX_LIFT])
             new[k0:k0 + _K_SIZE] = ks
@@ -199,14 +197,14 @@ def fused_tick(old, new, t, tick, shaft, f_B, w_B, index, scalars, resolution, e
                 _copy(ks, 8, new, I[_KNEE_LIFT], 4)
     # --- the Hopf state over the next plant step (Heun), with the new drive.
     if reflex:
-        mu = new[I[_MU]:I[_MU] + n].copy()
+        mu = new[I[_MU]:I[_MU] + n]
         lm_on = 1.0 if (new[I[_LM_ENABLE]] > 0.5 or new[I[_KEEP]] > 0.5) else 0.0
     else:
         mu = mu0
         lm_on = 0.0
     c0 = I[_CPG_X]
     s_cpg = new[c0:c0 + 2 * n].copy()
-    k1 = _hopf_rates_jit(s_cpg[:n].copy(), s_cpg[n:].copy(), mu, K, scalars[_A],
+    k1 = _hopf_rates_jit(s_cpg[:n], s_cpg[n:], mu, K, scalars[_A],
                          scalars[_B], scalars[_TAU], scalars[_W_ST], scalars[_W_SW], lm_on,
                          scalars[_REST_RATE], np.empty(2 * n))
     s_cpg, derivative = heun_hopf_steps(s_cpg, k1, mu, K, scalars[_A], scalars[_B],
@@ -220,18 +218,16 @@ def fused_tick(old, new, t, tick, shaft, f_B, w_B, index, scalars, resolution, e
         lm_state = np.empty(8)
         for i in range(8):
             lm_state[i] = x_est[lm_rows[i]]
-        joint_targets(leg_table, scalars[_HIP_SCALE], scalars[_UNIT], s_cpg[:n].copy(),
-                      s_cpg[n:].copy(), derivative[:n].copy(), derivative[n:].copy(), mu,
-                      new[I[_KNEE_A]:I[_KNEE_A] + 4].copy(), new[I[_SLIDE]:I[_SLIDE] + 4].copy(),
-                      new[I[_OFFSET]:I[_OFFSET] + 4].copy(), new[I[_HOLD]:I[_HOLD] + 4].copy(),
-                      new[I[_LM_GAIN]:I[_LM_GAIN] + 4].copy(),
-                      new[I[_LIMIT]:I[_LIMIT] + 4].copy(), lm_state, new[I[_DROP]], out)
+        joint_targets(leg_table, scalars[_HIP_SCALE], scalars[_UNIT], s_cpg[:n], s_cpg[n:],
+                      derivative[:n], derivative[n:], mu, new[I[_KNEE_A]:I[_KNEE_A] + 4],
+                      new[I[_SLIDE]:I[_SLIDE] + 4], new[I[_OFFSET]:I[_OFFSET] + 4],
+                      new[I[_HOLD]:I[_HOLD] + 4], new[I[_LM_GAIN]:I[_LM_GAIN] + 4],
+                      new[I[_LIMIT]:I[_LIMIT] + 4], lm_state, new[I[_DROP]], out)
     else:
-        joint_targets(leg_table, scalars[_HIP_SCALE], scalars[_UNIT], s_cpg[:n].copy(),
-                      s_cpg[n:].copy(), derivative[:n].copy(), derivative[n:].copy(),
-                      defaults[:n].copy(), defaults[n:n + 4].copy(), np.zeros(4), np.zeros(4),
-                      np.zeros(4), defaults[n + 4:n + 8].copy(), defaults[n + 8:n + 12].copy(),
-                      np.zeros(8), 0.0, out)
+        joint_targets(leg_table, scalars[_HIP_SCALE], scalars[_UNIT], s_cpg[:n], s_cpg[n:],
+                      derivative[:n], derivative[n:], defaults[:n], defaults[n:n + 4],
+                      np.zeros(4), np.zeros(4), np.zeros(4), defaults[n + 4:n + 8],
+                      defaults[n + 8:n + 12], np.zeros(8), 0.0, out)
     new[I[_DESIRED]:I[_DESIRED] + out.shape[0]] = out
 
 

@@ -6,7 +6,9 @@ import math
 
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
-from ..metrics import fall_check, fall_reasons
+import numpy as np
+
+from ..metrics import fall_code, fall_reasons
 
 
 class FallMonitor(LeafSystem):
@@ -14,7 +16,7 @@ class FallMonitor(LeafSystem):
     periodic unrestricted update: no Python at the plant's other steps).
 
     A fall is |roll| or |pitch| over ``angle_deg`` or the torso's lowest
-    corner below ``clearance`` (metrics.fall_check). The first one is
+    corner below ``clearance`` (metrics.fall_code, compiled). The first one is
     recorded in the monitor's state and, with ``stop``, ends the simulation
     (EventStatus.ReachedTermination, so AdvanceTo returns there). The record
     lives in the Context, so a diagram simulated twice from the same initial
@@ -36,7 +38,7 @@ class FallMonitor(LeafSystem):
                  period: float, stop: bool = True, progress=None):
         super().__init__()
         self.iq = torso_body.floating_positions_start()
-        self.half_size = half_size
+        self.half_size = np.ascontiguousarray(half_size, dtype=float)
         self.angle_deg = angle_deg
         self.clearance = clearance
         self.stop = stop
@@ -52,8 +54,9 @@ class FallMonitor(LeafSystem):
     def _check(self, context, state):
         x = self.state_port.Eval(context)
         iq = self.iq
-        reason = fall_check(x[iq:iq + 4], x[iq + 4:iq + 7], self.half_size,
-                            self.angle_deg, self.clearance)
+        code = fall_code(x[iq:iq + 4], x[iq + 4:iq + 7], self.half_size,
+                         float(self.angle_deg), float(self.clearance))
+        reason = self.reasons[code - 1] if code else None
         t = context.get_time()
         record = context.get_discrete_state(self.record_index).get_value()
         if reason and not record[1]:

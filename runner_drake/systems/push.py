@@ -8,7 +8,7 @@ import numpy as np
 from pydrake.common.value import Value
 from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import BasicVector, LeafSystem
 
 from ..config import PushConfig
 from ..frames import FORWARD_AXIS, LATERAL_AXIS
@@ -60,7 +60,10 @@ class LateralPush(LeafSystem):
     force the plant's step from t reads.
 
     :meth:`apply` sets the force from outside the simulation (a push armed
-    while the simulation runs, between two AdvanceTo calls).
+    while the simulation runs, between two AdvanceTo calls). The timed
+    push's force is a numeric parameter of the Context (:meth:`set_force`),
+    so one diagram, simulated up to the push once, serves pushes of any
+    magnitude and direction (simulate's ``reuse_prefix``).
 
     Outputs:
         spatial_forces (abstract list of ExternallyAppliedSpatialForce): to
@@ -85,6 +88,7 @@ class LateralPush(LeafSystem):
         self.switch_times = (round(t0 / h) * h, round(t1 / h) * h) if h > 0 else (t0, t1)
         self._spatial_index = self.DeclareAbstractState(Value(self._spatial(np.zeros(3))))
         self._force_index = self.DeclareDiscreteState(3)
+        self._timed_force = self.DeclareNumericParameter(BasicVector(self.force_W))
         self.DeclareStateOutputPort("spatial_forces", self._spatial_index)
         self.DeclareStateOutputPort("force", self._force_index)
         if config.enabled:
@@ -101,6 +105,12 @@ class LateralPush(LeafSystem):
         ctx.get_mutable_abstract_state(self._spatial_index).set_value(self._spatial(f_W))
         ctx.get_mutable_discrete_state(self._force_index).SetFromVector(f_W)
 
+    def set_force(self, context, force_W) -> None:
+        """Sets the timed push's force (N, world) in the root ``context``,
+        before the push starts."""
+        self.GetMyMutableContextFromRoot(context).get_mutable_numeric_parameter(
+            self._timed_force).SetFromVector(np.asarray(force_W, float))
+
     def _spatial(self, f_W) -> list:
         f = ExternallyAppliedSpatialForce()
         f.body_index = self.body_index
@@ -110,6 +120,7 @@ class LateralPush(LeafSystem):
 
     def _switch(self, context, state):
         on = context.get_time() < self.switch_times[1]
-        f_W = self.force_W if on else np.zeros(3)
+        f_W = (context.get_numeric_parameter(self._timed_force).get_value().copy() if on
+               else np.zeros(3))
         state.get_mutable_abstract_state(self._spatial_index).set_value(self._spatial(f_W))
         state.get_mutable_discrete_state(self._force_index).SetFromVector(f_W)
