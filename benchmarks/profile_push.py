@@ -16,11 +16,15 @@ from collections import Counter
 GROUPS = {
     "plant step (SAP)": "SapDriver",
     "fused controller tick (FusedController._update)": "FusedController._update",
-    "joint targets (FusedController._calc_desired)": "FusedController._calc_desired",
+    "of which the compiled tick (fused_tick)": "fused_tick",
+    "joint targets at every plant step (truth sensing: FusedController._calc_desired)":
+        "FusedController._calc_desired",
     "block systems (BlockSystem)": "BlockSystem",
     "integrator": "IntegratorBase",
     "logging": "VectorLogSink",
     "fall check": "FallMonitor._check",
+    "IMU chain (Drake's sensors, noise, sampling, latency)": "Accelerometer|Gyroscope|"
+        "ZeroOrderHold|DiscreteTimeDelay|RandomSource|Adder",
 }
 
 
@@ -31,7 +35,7 @@ def summarise(path: str) -> None:
         n = int(n)
         total += n
         for name, key in GROUPS.items():
-            if key in stack:
+            if any(k in stack for k in key.split("|")):
                 inclusive[name] += n
         seen = set()
         for frame in stack.split(";"):

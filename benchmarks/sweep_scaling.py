@@ -2,9 +2,9 @@
 
 Times the same 16-run grid (4 magnitudes x 2 phases x reflex on/off, pushes
 at 0.5 s, 1.5 s simulated after) with ``--jobs 1`` and ``--jobs 2`` through
-``run_sweep`` (process start-up included, as a user sees it) and reports the
-ratio jobs-2 time / jobs-1 time (target <= 0.6 on this 2-core machine) and
-runs per minute. Medians of ``--repeats`` (default 3). A benchmark, not a test.
+``run_sweep`` (process start-up included, as a user sees it: with ``--jobs
+2`` this process and one spawned worker) and reports the ratio jobs-2 time
+/ jobs-1 time and runs per minute. Medians of ``--repeats`` (default 3). A benchmark, not a test.
 """
 
 import argparse
@@ -30,6 +30,10 @@ def grid_scenario(forces=FORCES) -> Scenario:
 
 
 def timed(base, jobs: int) -> float:
+    """One sweep's wall time, as a fresh process would see it: the prefixes
+    this process kept from an earlier sweep are dropped first."""
+    from runner_drake import simulate
+    simulate._PREFIXES.clear()
     with tempfile.TemporaryDirectory() as d:
         t0 = time.perf_counter()
         out = run_sweep(base, Path(d), jobs=jobs)

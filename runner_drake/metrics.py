@@ -10,7 +10,7 @@ from .core.amplitudes import speed_from_hip_amplitude
 from .core.trigger import CAUSES
 from .frames import LATERAL_AXIS
 from .core.compiled import compiled
-from .systems.sensing import _rpy_jit, rpy_from_quaternion
+from .systems.sensing import _rpy_jit, rpy_series
 
 
 def _lowest_point(q, p, half_size):
@@ -314,8 +314,8 @@ def estimation_errors(result, window=None) -> dict:
     iv = plant.num_positions() + torso.floating_velocities_start_in_v()
     k = np.searchsorted(t, tm).clip(0, len(t) - 1)
     sel = tm > 0.5 if window is None else (tm >= window[0]) & (tm < window[1])
-    true_rpy = np.array([rpy_from_quaternion(*q) for q in x[iq:iq + 4, k[sel]].T])
-    est_rpy = np.array([rpy_from_quaternion(*q) for q in m[L.quaternion][:, sel].T])
+    true_rpy = rpy_series(x[iq:iq + 4, k[sel]]).T
+    est_rpy = rpy_series(m[L.quaternion][:, sel]).T
     out = {}
     for i, name in enumerate(("roll_deg", "pitch_deg", "yaw_deg")):
         e = np.degrees(est_rpy[:, i] - true_rpy[:, i])

@@ -100,6 +100,8 @@ def test_bench_reports_the_speed_keys(tmp_path):
     # The floor: the diagram with a controller that does no work (fused).
     assert result["implementation"] == "fused"
     assert result["idle_controller_overhead_ratio"] > 0
+    # The compiled floor: the plant, the IMU chain and the logs, no Python.
+    assert result["compiled_floor_ratio"] > 0
 
 
 COMMON = {"--scenario", "--set", "--sim-time", "--json", "--quiet"}

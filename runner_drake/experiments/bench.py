@@ -4,8 +4,10 @@ The plant-only baseline replays the joint targets of a closed-loop run
 through a compiled Drake source (``TrajectorySource`` of a first-order-hold
 ``PiecewisePolynomial``), so no Python runs per step: the difference is the
 controller's cost. The idle-controller run is the closed-loop diagram with a
-controller that does no work: the floor of the overhead ratio. Timing
-belongs here, never in the tests.
+controller that does no work: the floor of the overhead ratio. The
+compiled floor is the plant with the onboard IMU chain and the closed
+loop's logs, all compiled Drake systems: what no Python at all costs.
+Timing belongs here, never in the tests.
 """
 
 from __future__ import annotations
@@ -38,9 +40,13 @@ def closed_loop(scenario: Scenario):
     return result.summary["wall_time"], result.summary, result.logs["desired_state"]
 
 
-def plant_only_wall_time(scenario: Scenario, desired_log) -> float:
+def plant_only_wall_time(scenario: Scenario, desired_log, *, sensors: bool = False) -> float:
     """Wall time of the same plant, push and duration driven by a replay of
-    ``desired_log`` (times, [q_d; v_d])."""
+    ``desired_log`` (times, [q_d; v_d]). With ``sensors`` the diagram also
+    has the onboard IMU chain (systems/sensors.add_imu: Drake's sensors,
+    noise, sampling, latency) and the closed loop's plant-state and push
+    logs: everything of the closed loop that is compiled, with no Python at
+    all (on onboard sensing; the same as the plant alone on truth)."""
     builder = DiagramBuilder()
     plant, sg, model, geometry, index = make_runner(builder, scenario)
     t, data = desired_log
@@ -50,6 +56,14 @@ def plant_only_wall_time(scenario: Scenario, desired_log) -> float:
     push = builder.AddSystem(LateralPush(plant, scenario.push))
     builder.Connect(push.GetOutputPort("spatial_forces"),
                     plant.get_applied_spatial_force_input_port())
+    if sensors:
+        from pydrake.systems.primitives import LogVectorOutput
+        from ..systems.sensors import add_imu
+        if scenario.sensing.mode == "onboard":
+            add_imu(builder, plant, plant.GetBodyByName("torso", model), scenario.sensing)
+        log_dt = scenario.simulation.log_period or scenario.plant_config.time_step
+        LogVectorOutput(plant.get_state_output_port(), builder, log_dt)
+        LogVectorOutput(push.GetOutputPort("force"), builder, log_dt)
     diagram = builder.Build()
     sim = Simulator(diagram)
     ctx = sim.get_mutable_context()
@@ -110,8 +124,9 @@ def _spread(values) -> float | None:
 
 def benchmark(repeats: int = 5, sim_time: float = 8.0, base: Scenario | None = None) -> dict:
     """Medians over ``repeats`` rounds of the default trot and push
-    experiments, the plant-only replay of the push and the idle controller.
-    Each round runs the four back to back, so that the ratios are paired:
+    experiments, the plant-only replay of the push, the idle controller and
+    the compiled floor.
+    Each round runs the five back to back, so that the ratios are paired:
     ``overhead_ratio`` is the median of each round's push over its plant
     replay, which cancels a drift of the machine's speed between rounds;
     ``spread`` gives each figure's (max - min) / median over the rounds."""
@@ -121,17 +136,19 @@ def benchmark(repeats: int = 5, sim_time: float = 8.0, base: Scenario | None = N
     # The replay needs the targets at every plant step: one untimed run.
     _, summary, desired = closed_loop(
         with_overrides(push, **{"simulation.log_period": 0.0}))
-    trot_walls, push_walls, plant_walls, idle_walls = [], [], [], []
+    trot_walls, push_walls, plant_walls, idle_walls, sensor_walls = [], [], [], [], []
     for _ in range(repeats):
         trot_walls.append(closed_loop(trot)[0])
         push_walls.append(closed_loop(push)[0])
         plant_walls.append(plant_only_wall_time(push, desired))
         idle_walls.append(idle_controller_wall_time(push, desired))
+        sensor_walls.append(plant_only_wall_time(push, desired, sensors=True))
     push_sim_time = float(desired[0][-1])
     med = statistics.median
     overhead = [p / q for p, q in zip(push_walls, plant_walls)]
     idle = ([i / q for i, q in zip(idle_walls, plant_walls)]
             if idle_walls[0] is not None else None)
+    compiled_floor = [c / q for c, q in zip(sensor_walls, plant_walls)]
     return dict(
         trot_rtf=sim_time / med(trot_walls),
         push_rtf=push_sim_time / med(push_walls),
@@ -139,9 +156,12 @@ def benchmark(repeats: int = 5, sim_time: float = 8.0, base: Scenario | None = N
         overhead_ratio=med(overhead),
         # The same diagram with a controller that does no work (fused only).
         idle_controller_overhead_ratio=med(idle) if idle else None,
+        # The plant with the sensors and logs: no Python at all.
+        compiled_floor_ratio=med(compiled_floor),
         spread=dict(trot=_spread(trot_walls), push=_spread(push_walls),
                     plant_only=_spread(plant_walls), overhead_ratio=_spread(overhead),
-                    idle_controller_overhead_ratio=_spread(idle) if idle else None),
+                    idle_controller_overhead_ratio=_spread(idle) if idle else None,
+                    compiled_floor_ratio=_spread(compiled_floor)),
         time_step=base.plant_config.time_step,
         controller_period=base.simulation.controller_period or base.plant_config.time_step,
         implementation=base.simulation.implementation,
@@ -153,5 +173,5 @@ def benchmark(repeats: int = 5, sim_time: float = 8.0, base: Scenario | None = N
         push_fell=summary["fell"],
         repeats=repeats,
         wall_times=dict(trot=trot_walls, push=push_walls, plant_only=plant_walls,
-                        idle_controller=idle_walls),
+                        idle_controller=idle_walls, compiled_floor=sensor_walls),
     )

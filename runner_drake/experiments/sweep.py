@@ -345,14 +345,18 @@ def _execute(base, specs, *, jobs, scheduler):
         for s in specs:
             yield run_row(base, s, "local")
         return
-    from concurrent.futures import as_completed
     pool = make_pool(jobs)
     try:
-        futures = [pool.submit(run_row, base, s, "local") for s in specs]
-        for f in as_completed(futures):
-            yield f.result()
+        for _, row in pool.map_unordered(_local_row, [(base, s) for s in specs]):
+            yield row
     finally:
         pool.shutdown(cancel_futures=True)
+
+
+def _local_row(task) -> dict:
+    """run_row of a (base, spec) pair on a local worker."""
+    base, spec = task
+    return run_row(base, spec, "local")
 
 
 def parse_values(text: str, *, integer: bool = False) -> list[float]:

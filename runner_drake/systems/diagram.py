@@ -27,12 +27,11 @@ from ..config import Scenario
 from ..core.blocks import lateral_filter, reflex_blocks, trot_blocks
 from .adapter import BlockSystem
 from .fused import INTERNAL, PLANT_SIGNALS, REFLEX_PLANT_SIGNALS, fused_controller
-from .model import (ControllerModel, JointIndex, RunnerGeometry, controller_model,
-                    make_runner, start_pose)
+from .model import ControllerModel, JointIndex, RunnerGeometry, controller_model, make_runner
 from .monitor import FallMonitor
 from .push import LateralPush
 from .sensing import (CenterOfMass, FootKinematics, TorsoImu, lm_joint_state_selector,
-                      rpy_from_quaternion)
+                      rpy_series)
 from .zmp import ZmpEstimator
 
 
@@ -91,8 +90,7 @@ class RunnerDiagram:
         """(t, rpy[3, n]): the IMU's attitude from a plant-state log (the same
         formula as TorsoImu, so it equals the logged IMU signal)."""
         iq = self.plant.GetBodyByName("torso", self.model).floating_positions_start()
-        rpy = np.array([rpy_from_quaternion(*q) for q in x[iq:iq + 4].T]).reshape(-1, 3).T
-        return t.copy(), rpy
+        return t.copy(), rpy_series(x[iq:iq + 4])
 
 
 class _Module:

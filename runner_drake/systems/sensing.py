@@ -120,6 +120,25 @@ def _imu_jit(q, alpha_W, a_W):
 _imu_jit = compiled(_imu_jit)
 
 
+def _rpy_series(q):
+    """rpy (3, n) of the quaternions q (4, n), each by _rpy_tuple."""
+    n = q.shape[1]
+    out = np.empty((3, n))
+    for k in range(n):
+        out[0, k], out[1, k], out[2, k] = _rpy_jit(q[0, k], q[1, k], q[2, k], q[3, k])
+    return out
+
+
+_rpy_series = compiled(_rpy_series)
+
+
+def rpy_series(quaternions) -> np.ndarray:
+    """rpy (3, n, rad) of a log of quaternions (4, n; w, x, y, z), as
+    :func:`rpy_from_quaternion` gives each, in one compiled call."""
+    q = np.ascontiguousarray(quaternions, dtype=float).reshape(4, -1)
+    return _rpy_series(q)
+
+
 def rpy_from_quaternion(w, x, y, z) -> np.ndarray:
     """Drake's RollPitchYaw (R = Rz(yaw) Ry(pitch) Rx(roll)) of a unit
     quaternion, by the closed form (cheaper than building a RotationMatrix;
