@@ -56,7 +56,7 @@ RULES: dict[str, tuple[str, ...]] = {
     "runner_drake/core/amplitudes.py": (
         "hip_amplitude", "speed_from_hip_amplitude", "adapted_mu", "knee_lift_drop",
         "min_knee_amplitude", "hip_update", "knee_update", "HipAmplitude.step",
-        "KneeAmplitude.amplitude_for", "KneeAmplitude.step", "knee_amplitude_for",
+        "KneeAmplitude.amplitude_for", "KneeAmplitude.step", "foot_lifts", "knee_amplitude_for",
         "knee_lift_amplitudes", "support_line_distances"),
     "runner_drake/core/joints.py": (
         "linkage_ratio", "limit_pd_force", "crouch_offsets", "joint_targets", "crouch_angles",
@@ -139,8 +139,8 @@ NAMED = [
      'q_knee = -gain * y[i] if swing else 0.0',
      'tests/test_joints.py'),
     ('knee lift also at touchdowns (upward crossings)', 'runner_drake/core/amplitudes.py',
-     'if s[_KNEE_Y + i] > 0.0 and y_hip[i] <= 0.0:',
-     'if (s[_KNEE_Y + i] > 0.0) != (y_hip[i] > 0.0):',
+     'return previous_y > 0.0 and y <= 0.0',
+     'return (previous_y > 0.0) != (y > 0.0)',
      'tests/test_amplitudes.py'),
     ('LM linkage ratios swapped', 'runner_drake/core/joints.py',
      'FORE_LINKAGE_RATIO = 5.5\nHIND_LINKAGE_RATIO = 6.08',

@@ -20,6 +20,8 @@ CASES = {
     "widen": {"reflex.strategy": "widen"},
     "paper trigger rule": {"reflex.trigger": "paper"},
     "no reflex": {"reflex.enabled": False},
+    "truth sensing": {"sensing.mode": "truth"},
+    "truth sensing, no reflex": {"sensing.mode": "truth", "reflex.enabled": False},
     "controller at twice the plant step, IMU at 250 Hz": {
         "simulation.controller_period": 0.004, "sensing.imu_rate": 250.0},
 }
@@ -49,6 +51,6 @@ def test_the_paper_planner_runs_the_python_tick():
     assert built.systems["fused_controller"]._tick_args is not None
 
 
-def test_truth_sensing_runs_the_python_tick():
+def test_truth_sensing_runs_the_compiled_tick():
     built = build_diagram(with_overrides(Scenario(), **{"sensing.mode": "truth"}))
-    assert built.systems["fused_controller"]._tick_args is None
+    assert built.systems["fused_controller"]._tick_args is not None

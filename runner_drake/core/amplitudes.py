@@ -105,6 +105,15 @@ _KNEE_Y = KNEE_LAYOUT.prev_hip_y.start
 _KNEE_LIFT = KNEE_LAYOUT.knee_lift.start
 
 
+def foot_lifts(previous_y, y):
+    """A foot lifts in this update: its hip oscillator's y crosses from
+    stance (> 0) to swing (<= 0)."""
+    return previous_y > 0.0 and y <= 0.0
+
+
+foot_lifts = compiled(foot_lifts)
+
+
 def knee_update(memory, active, y_hip, a_k0):
     """KneeAmplitude's rule without the Eqs. 11-13 part, one update: (new
     memory (KNEE_LAYOUT), what): KNEE_IDLE (idle, nothing to undo: only the
@@ -119,7 +128,7 @@ def knee_update(memory, active, y_hip, a_k0):
     what = KNEE_IDLE if idle else KNEE_DONE
     if not idle:
         for i in range(4):
-            if s[_KNEE_Y + i] > 0.0 and y_hip[i] <= 0.0:          # lifts now
+            if foot_lifts(s[_KNEE_Y + i], y_hip[i]):
                 if active:
                     what = KNEE_LIFT
                 else:
@@ -272,7 +281,7 @@ def knee_lift_amplitudes(s, memory, y_hip, roll_acc, mu, feet, table, a_k0, swin
     crossed from > 0 in ``memory`` to <= 0), into the new memory ``s``."""
     l_c = support_line_distances(feet)
     for i in range(4):
-        if memory[_KNEE_Y + i] > 0.0 and y_hip[i] <= 0.0:
+        if foot_lifts(memory[_KNEE_Y + i], y_hip[i]):
             s[i], s[_KNEE_LIFT + i] = knee_amplitude_for(
                 table[i], roll_acc, l_c[i], mu[i], a_k0, swing_time, hip_scale, max_lift)
 

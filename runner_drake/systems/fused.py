@@ -19,17 +19,18 @@ Semantics are the block diagram's, exactly:
 * desired_state at a plant step is the joint map of the Hopf state then,
   its derivative, the block outputs and the measured LM joints.
 
-On onboard sensing (the default) the tick also runs the robot's sensing,
-each part from its value before the tick as the block diagram's systems
-update: the encoders' sample (core/encoders.py), their alignment delay (a
-DiscreteTimeDelay's buffer) and the estimator (systems/estimator.py,
-OnboardEstimate). The measured LM joints of the next plant step are then
-the estimate the tick has just made, so the tick computes that step's
-desired_state and keeps it in the state: nothing runs in Python at the
-plant's steps. With widen, brace or no reflex the tick is one compiled call
-(systems/fused_tick.py); with the paper strategy it runs the blocks in
-Python. On truth sensing desired_state reads the plant's LM joints at the
-step itself: an output computed in Python at every plant step.
+The tick computes the joint targets of the coming plant step and keeps
+them in the state, so nothing runs in Python at the plant's steps: the
+joint map of the new state with the LM joints that step will read. On
+onboard sensing (the default) those are the estimate the tick has just
+made: the tick also runs the robot's sensing, each part from its value
+before the tick as the block diagram's systems update (the encoders'
+sample, core/encoders.py; their alignment delay, a DiscreteTimeDelay's
+buffer; the estimator, systems/estimator.py's OnboardEstimate). On truth
+sensing they are the plant's: the tick at t reads the plant after its step
+at t, the state the step at t + h starts from. With widen, brace or no
+reflex the tick is one compiled call (systems/fused_tick.py); with the
+paper strategy it runs the blocks in Python.
 
 tests/test_controller.py checks the two shells give the same run,
 tests/test_fused_tick.py the compiled and the Python tick. The fused system
@@ -57,7 +58,7 @@ State (discrete, one vector so a tick reads and writes it once;
     derivative, then each discrete block's memory (``<block>.memory``)
     followed by its outputs; on onboard sensing then the encoders' sample,
     the alignment buffer, the estimator's memory, the estimated state and
-    acceleration, and desired_state.
+    acceleration; then desired_state.
 
 ``fused_controller`` wraps it in the diagram "controller": a compiled
 Demultiplexer splits the state into the named signals, so reading them (the
@@ -109,6 +110,8 @@ PLANT_SIGNALS = {"lateral_acc": 1, "rpy": 3, "roll_acc": 1, "com": 3,
                  "com_velocity": 3, "com_lateral": 1, "com_lateral_velocity": 1}
 REFLEX_PLANT_SIGNALS = {"zmp_lateral": 1, "zmp_forward": 1, "cop_lateral": 1,
                         "feet_lateral": 4}
+_NONE = np.zeros(1)
+
 #: State parts the diagram does not export.
 INTERNAL = {"cpg_derivative", "lm_enable", "lm_keep_running", "step_direction", "lm_gain",
             "encoders", "aligned_encoders", "estimated_state", "estimated_acceleration"}
@@ -198,7 +201,7 @@ class FusedController(LeafSystem):
             parts["estimator_memory"] = est.memory0
             parts["estimated_state"] = est.x0
             parts["estimated_acceleration"] = est.vd0
-            parts["desired_state"] = np.zeros(2 * self.mapping.na)
+        parts["desired_state"] = np.zeros(2 * self.mapping.na)
         self.layout = Layout(**{k: len(v) for k, v in parts.items()})
         x0 = np.concatenate(list(parts.values()))
         L = self.layout
@@ -215,9 +218,10 @@ class FusedController(LeafSystem):
             for name in self.mapping.MAPPED]
         self._lm_input = self.mapping.MAPPED.index("lm_joint_state")
         self._drop = L.body_drop.start if "body_drop" in L else None
-        if self.onboard:
-            # The targets for the first step: the joint map of the initial state.
-            x0[L.desired_state] = self._targets(x0, x0[L.estimated_state])
+        # The targets for the first step: the joint map of the initial state
+        # (on truth sensing with the plant's LM joints, set at Initialize).
+        x0[L.desired_state] = self._targets(
+            x0, x0[L.estimated_state] if self.onboard else np.zeros(self.nq + nv))
         #: The tick's arguments to fused_tick (the compiled tick), or None
         #: when a block has no compiled rule throughout (the paper strategy's
         #: planner) or ``python_tick`` asks for the Python one.
@@ -238,15 +242,7 @@ class FusedController(LeafSystem):
         self.DeclareStateOutputPort("controller_state",
                                     self.DeclareDiscreteState(BasicVector(x0)))
         self.DeclarePeriodicDiscreteUpdateEvent(self.h, 0.0, self._update)
-        if self.onboard:
-            self.DeclareInitializationDiscreteUpdateEvent(self._initialise)
-        else:
-            # The plant's LM joints at the step the targets act on: a
-            # feedthrough, computed in Python at every plant step.
-            self.DeclareVectorOutputPort(
-                "desired_state", 2 * self.mapping.na, self._calc_desired,
-                prerequisites_of_calc={
-                    self.xd_ticket(), self.input_port_ticket(self.state_port.get_index())})
+        self.DeclareInitializationDiscreteUpdateEvent(self._initialise)
         signals = dict(PLANT_SIGNALS)
         if self.reflex_on:
             signals.update(REFLEX_PLANT_SIGNALS)
@@ -268,27 +264,30 @@ class FusedController(LeafSystem):
         from ..core.planner.widen import WidenPlanner
         from .fused_tick import TICK_INDEX, TICK_SCALARS
         planner = self.blocks.get("lateral_step_planner")
-        if not self.onboard or (planner is not None and not isinstance(planner, WidenPlanner)):
+        if planner is not None and not isinstance(planner, WidenPlanner):
             return None
-        L, net, jm, est = self.layout, self.network, self.mapping, self.estimate
+        L, net, jm = self.layout, self.network, self.mapping
         filt = self.blocks["lateral_acc_filter"]
+        nv = self.plant.num_velocities()
 
         def start(name):
             return L[name].start if name in L else -1
 
         values = {name: start(name) for name in TICK_INDEX}
         values.update(
-            n=net.n, reflex=int(self.reflex_on), nj=self.nj, lag=self.lag,
-            iq=est.iq, iv=est.iv, nq=est.nq, nx=est.nq + est.nv, nv=est.nv,
+            n=net.n, reflex=int(self.reflex_on), onboard=int(self.onboard),
+            nj=self.nj if self.onboard else 0, lag=self.lag if self.onboard else 0,
+            iq=self.iq, iv=self.iv, nq=self.nq, nx=self.nq + nv, nv=nv,
             filter_memory=start(memory_name("lateral_acc_filter")),
             filter_order=len(filt.B), trigger_memory=start(memory_name("reflex_trigger")),
             planner_memory=start(memory_name("lateral_step_planner")),
             hip_memory=start(memory_name("hip_amplitude")),
             knee_memory=start(memory_name("knee_amplitude")),
-            sense_ratio=self.sense_ratio, ratio=self.ratio)
+            sense_ratio=self.sense_ratio if self.onboard else 1, ratio=self.ratio)
         index = np.array([values[name] for name in TICK_INDEX], dtype=np.int64)
         a, b, tau, w_st, w_sw = net.rates_args
-        scalars = dict(imu_period=self.imu_period, mu0=float(net.config.mu0), a=a, b=b,
+        scalars = dict(imu_period=self.imu_period if self.onboard else 0.0,
+                       mu0=float(net.config.mu0), a=a, b=b,
                        tau=tau, w_st=w_st, w_sw=w_sw, lm_rest_rate=net.config.lm_rest_rate,
                        unit=jm.unit, hip_scale=jm.hip_scale, fast_trigger=0.0,
                        raw_trigger=0.0, mu_stepping=0.0, a_k0=0.0, swing_time=0.0,
@@ -311,10 +310,15 @@ class FusedController(LeafSystem):
         d = jm.defaults
         defaults = np.concatenate([d["mu"], d["knee_amplitude"], d["lm_gain"],
                                    d["lm_force_limit"]])
-        kin = est.kinematics
+        kin = self.kinematics
+        if self.onboard:
+            est = self.estimate
+            sensing = (self.resolution, est.rows, est.block.params)
+        else:
+            sensing = (empty, np.zeros(1, dtype=np.int64), empty)
         return (index, np.array([float(scalars[name]) for name in TICK_SCALARS]),
-                self.resolution, est.rows, kin.ints, kin.R_PF, kin.p_PF, kin.axis, kin.R_MB,
-                kin.p_MB, kin.mass, kin.com_B, kin.feet, np.zeros(est.nq), est.block.params,
+                sensing[0], sensing[1], kin.ints, kin.R_PF, kin.p_PF, kin.axis, kin.R_MB,
+                kin.p_MB, kin.mass, kin.com_B, kin.feet, np.zeros(self.nq), sensing[2],
                 filt.A, filt.B, filt.C, trigger_params, planner_params, knee_table, net.K,
                 self._steps, np.ascontiguousarray(net.mu0, dtype=float), jm.leg_table,
                 np.ascontiguousarray(self._lm_rows, dtype=np.int64), defaults,
@@ -326,9 +330,14 @@ class FusedController(LeafSystem):
         if self._tick_args is not None:
             # In place on the new state (Drake hands it over holding the old
             # values).
-            fused_tick(old, discrete_state.get_mutable_value(0), t, round(t / self.h),
-                       self.shaft_port.Eval(context), self.force_port.Eval(context),
-                       self.rate_port.Eval(context), *self._tick_args)
+            if self.onboard:
+                fused_tick(old, discrete_state.get_mutable_value(0), t, round(t / self.h),
+                           self.shaft_port.Eval(context), self.force_port.Eval(context),
+                           self.rate_port.Eval(context), _NONE, _NONE, *self._tick_args)
+            else:
+                fused_tick(old, discrete_state.get_mutable_value(0), t, round(t / self.h),
+                           _NONE, _NONE, _NONE, self.state_port.Eval(context),
+                           self.acc_port.Eval(context), *self._tick_args)
             return
         new = old.copy()
         tick = round(t / self.h)
@@ -355,11 +364,13 @@ class FusedController(LeafSystem):
         s, derivative = self.network.heun(s, k1, mu, enabled, self._steps)
         new[self._cpg] = s
         new[self._derivative] = derivative
-        if self.onboard:
-            # The targets of the coming plant step, kept in state: the joint
-            # map of the new state and the estimate the step will see.
-            new[self.layout.desired_state] = self._targets(
-                new, new[self.layout.estimated_state])
+        # The targets of the coming plant step, kept in state: the joint map
+        # of the new state and the LM joints that step will read (the new
+        # estimate, or the plant's state, which the tick already reads as
+        # the step will).
+        new[self.layout.desired_state] = self._targets(
+            new, new[self.layout.estimated_state] if self.onboard
+            else self.state_port.Eval(context))
         discrete_state.set_value(0, new)
 
     def _sense(self, context, t, old, new):
@@ -387,11 +398,15 @@ class FusedController(LeafSystem):
             aligned[:nj])
 
     def _initialise(self, context, discrete_state):
-        """The encoders' first sample, at Initialize (as JointEncoders')."""
+        """At Initialize: the encoders' first sample (as JointEncoders'), or
+        on truth sensing the first step's targets with the plant's LM joints."""
         x = context.get_discrete_state(0).get_value().copy()
-        q = np.ascontiguousarray(self.shaft_port.Eval(context))
-        x[self.layout.encoders] = np.concatenate([quantise(q, self.resolution),
-                                                  np.zeros(self.nj)])
+        if self.onboard:
+            q = np.ascontiguousarray(self.shaft_port.Eval(context))
+            x[self.layout.encoders] = np.concatenate([quantise(q, self.resolution),
+                                                      np.zeros(self.nj)])
+        else:
+            x[self.layout.desired_state] = self._targets(x, self.state_port.Eval(context))
         discrete_state.set_value(0, x)
 
     def _targets(self, x, measured):
@@ -404,10 +419,6 @@ class FusedController(LeafSystem):
             args[self._lm_input] = np.ascontiguousarray(measured[self._lm_rows])
         drop = float(x[self._drop]) if self._drop is not None else 0.0
         return self.mapping.targets(s[:n], s[n:], ds[:n], ds[n:], *args, drop).copy()
-
-    def _calc_desired(self, context, output):
-        output.SetFromVector(self._targets(context.get_discrete_state(0).get_value(),
-                                           self.state_port.Eval(context)))
 
     # The signals the blocks read of the robot: the plant's (sensing.mode:
     # truth) or the estimate in the state (onboard).
@@ -445,8 +456,6 @@ def fused_controller(scenario: Scenario, plant, model, geometry, index, *,
     for i in range(leaf.num_input_ports()):
         port = leaf.get_input_port(i)
         builder.ExportInput(port, port.get_name())
-    if not leaf.onboard:
-        builder.ExportOutput(leaf.GetOutputPort("desired_state"), "desired_state")
     builder.ExportOutput(leaf.GetOutputPort("controller_state"), "controller_state")
     names = leaf.layout.names
     demux = builder.AddNamedSystem("signals", Demultiplexer(

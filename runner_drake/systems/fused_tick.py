@@ -1,5 +1,4 @@
-"""The fused controller's tick as one compiled call (``sensing.mode:
-onboard``, the default).
+"""The fused controller's tick as one compiled call.
 
 FusedController's Python tick runs each core block's ``step`` in turn;
 this module's :func:`fused_tick` runs the same rules (the compiled
@@ -8,15 +7,17 @@ onboard_sample, filter_step, trigger_update, improved_planner_step,
 hip_update, knee_update and knee_lift_amplitudes, heun_hopf_steps and
 joint_targets) on the same state vector in the same order, with the block
 outputs written as each block's ``outputs`` define them, so that a tick
-costs one Python callback and one compiled call. It covers the blocks that
+costs one Python callback and one compiled call, on either sensing mode
+(onboard: the encoders and the estimator in the tick too; truth: the
+plant's state and accelerations as inputs). It covers the blocks that
 have compiled rules throughout: the trot without the reflex, and the
 reflex with the widen or brace strategy. The paper strategy's planner is
 Python; with it the controller runs the Python tick.
 tests/test_fused_tick.py checks that the two ticks give the same run.
 
 Where the tick reads and writes the state is one int vector (``index``,
-:func:`tick_index`), by the names of :data:`TICK_INDEX`; its scalars are one
-float vector (``scalars``, :data:`TICK_SCALARS`).
+built by FusedController), by the names of :data:`TICK_INDEX`; its scalars
+are one float vector (``scalars``), by the names of :data:`TICK_SCALARS`.
 """
 
 from __future__ import annotations
@@ -41,7 +42,7 @@ from .sensing import _imu_jit
 #: The starts (and sizes) of the state's parts the tick reads and writes, in
 #: ``index`` by these names (-1: the part does not exist).
 TICK_INDEX = (
-    "n", "cpg_x", "cpg_y", "cpg_derivative", "reflex",
+    "n", "cpg_x", "cpg_y", "cpg_derivative", "reflex", "onboard",
     "encoders", "nj", "lag", "aligned_encoders", "estimator_memory", "estimated_state",
     "estimated_acceleration", "desired_state", "iq", "iv", "nq",
     "filter_memory", "filter_order", "lateral_acc_filtered",
@@ -50,7 +51,7 @@ TICK_INDEX = (
     "lm_force_limit", "plan", "lm_gain", "body_drop", "lm_keep_running",
     "hip_memory", "mu", "knee_memory", "knee_amplitude", "knee_lift",
     "sense_ratio", "ratio", "nx", "nv")
-(_N, _CPG_X, _CPG_Y, _DERIV, _REFLEX, _ENC, _NJ, _LAG, _ALIGNED, _EST_M, _EST_X, _EST_VD,
+(_N, _CPG_X, _CPG_Y, _DERIV, _REFLEX, _ONBOARD, _ENC, _NJ, _LAG, _ALIGNED, _EST_M, _EST_X, _EST_VD,
  _DESIRED, _IQ, _IV, _NQ, _F_MEM, _F_ORDER, _F_OUT, _T_MEM, _LM_ENABLE, _STEP_DIR,
  _REFLEX_STATE, _REFLEX_CAUSE, _P_MEM, _SLIDE, _OFFSET, _HOLD, _LIMIT, _PLAN, _LM_GAIN,
  _DROP, _KEEP, _H_MEM, _MU, _K_MEM, _KNEE_A, _KNEE_LIFT, _SENSE_RATIO, _RATIO, _NX,
@@ -82,22 +83,26 @@ def _copy(src, a, dst, b, n):
 _copy = compiled(_copy)
 
 
-def fused_tick(old, new, t, tick, shaft, f_B, w_B, index, scalars, resolution, est_rows,
+def fused_tick(old, new, t, tick, shaft, f_B, w_B, x_plant, vd_plant, index, scalars,
+               resolution, est_rows,
                kin_ints, kin_R_PF, kin_p_PF, kin_axis, kin_R_MB, kin_p_MB, kin_mass,
                kin_com_B, kin_feet, q_kin, est_params, filter_A, filter_B, filter_C,
                trigger_params, planner_params, knee_table, K, heun_steps, mu0, leg_table,
                lm_rows, defaults, lateral_axis, out):
-    """One tick of FusedController on onboard sensing: ``new`` (a copy of
-    ``old``, the state before the tick) becomes the state after it.
-    ``tick``: the tick's number (t / its step); shaft, f_B, w_B: the
-    encoders' shafts, the IMU's specific force and body rate. ``defaults``:
+    """One tick of FusedController: ``new`` (a copy of ``old``, the state
+    before the tick) becomes the state after it. ``tick``: the tick's number
+    (t / its step). On onboard sensing shaft, f_B, w_B are the encoders'
+    shafts, the IMU's specific force and body rate; on truth sensing
+    x_plant and vd_plant the plant's state and generalized acceleration
+    (the unused ones: any array). ``defaults``:
     the joint map's inputs without the reflex, [mu (n); knee_amplitude (4);
     lm_gain (4); lm_force_limit (4)]; ``out``: a 2 na buffer."""
     I = index
     n = I[_N]
     reflex = I[_REFLEX] > 0
+    onboard = I[_ONBOARD] > 0
     # --- the robot's sensing, once an IMU period (FusedController._sense).
-    if tick % I[_SENSE_RATIO] == 0:
+    if onboard and tick % I[_SENSE_RATIO] == 0:
         nj = I[_NJ]
         encoders = old[I[_ENC]:I[_ENC] + 2 * nj]
         new[I[_ENC]:I[_ENC] + 2 * nj] = encoder_sample(encoders, shaft, resolution,
@@ -117,9 +122,13 @@ def fused_tick(old, new, t, tick, shaft, f_B, w_B, index, scalars, resolution, e
     # --- the blocks, every controller period, on the signals before the tick.
     if tick % I[_RATIO] == 0:
         nq = I[_NQ]
-        x_e = old[I[_EST_X]:I[_EST_X] + I[_NX]]
+        if onboard:
+            x_e = old[I[_EST_X]:I[_EST_X] + I[_NX]]
+            vd = old[I[_EST_VD]:I[_EST_VD] + I[_NV]]
+        else:
+            x_e = x_plant[:I[_NX]]
+            vd = vd_plant[:I[_NV]]
         iq, iv = I[_IQ], I[_IV]
-        vd = old[I[_EST_VD]:I[_EST_VD] + I[_NV]]
         lateral_acc, roll_acc, roll, _, _ = _imu_jit(
             x_e[iq:iq + 4], vd[iv:iv + 3], vd[iv + 3:iv + 6])
         # The lateral filter.
@@ -213,7 +222,12 @@ def fused_tick(old, new, t, tick, shaft, f_B, w_B, index, scalars, resolution, e
     new[c0:c0 + 2 * n] = s_cpg
     new[I[_DERIV]:I[_DERIV] + 2 * n] = derivative
     # --- the targets of the coming plant step (the joint map).
-    x_est = new[I[_EST_X]:I[_EST_X] + I[_NX]]
+    # The LM joints the coming plant step reads: the new estimate, or the
+    # plant's state (which the tick reads as that step will).
+    if onboard:
+        x_est = new[I[_EST_X]:I[_EST_X] + I[_NX]]
+    else:
+        x_est = x_plant[:I[_NX]]
     if reflex:
         lm_state = np.empty(8)
         for i in range(8):
