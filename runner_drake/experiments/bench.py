@@ -77,29 +77,22 @@ def plant_only_wall_time(scenario: Scenario, desired_log, *, sensors: bool = Fal
 
 
 class IdleController(FusedController):
-    """The fused controller doing no work: its targets are a replayed
-    trajectory (``trajectory``, set before use), which its tick writes into
-    the state for the coming step (onboard sensing: one Python callback per
-    tick) or its output computes at every step (truth: the tick does
-    nothing)."""
+    """The fused controller doing no work: its tick only writes into the
+    state the replayed targets (``trajectory``, set before use) of the
+    coming step, as the controller keeps its own: one Python callback per
+    tick."""
 
     trajectory = None
 
     def _update(self, context, discrete_state):
-        if self.onboard:
-            x = context.get_discrete_state(0).get_value().copy()
-            x[self.layout.desired_state] = self.trajectory.value(
-                context.get_time() + self.h).ravel()
-            discrete_state.set_value(0, x)
-
-    def _calc_desired(self, context, output):
-        output.SetFromVector(self.trajectory.value(context.get_time()).ravel())
+        discrete_state.get_mutable_value(0)[self.layout.desired_state] = \
+            self.trajectory.value(context.get_time() + self.h).ravel()
 
 
 def idle_controller_wall_time(scenario: Scenario, desired_log) -> float | None:
     """Wall time of the closed-loop diagram (logs, fall check and all) with
     the fused controller doing no work (IdleController replaying
-    ``desired_log``): what the diagram and two Python callbacks per tick
+    ``desired_log``): what the diagram and one Python callback per tick
     cost before any controller arithmetic, the floor of the overhead ratio.
     None for the block diagram."""
     if scenario.simulation.implementation != "fused":
@@ -111,7 +104,20 @@ def idle_controller_wall_time(scenario: Scenario, desired_log) -> float | None:
         pass
 
     Replay.trajectory = trajectory
-    return simulate(scenario, fused_class=Replay).summary["wall_time"]
+    return idle_replay(scenario, Replay).summary["wall_time"]
+
+
+def idle_replay(scenario: Scenario, replay_class):
+    """The closed loop run with ``replay_class`` (an IdleController with its
+    trajectory) as the controller; a replay that fell or stopped early
+    measures nothing, and is refused."""
+    result = simulate(scenario, fused_class=replay_class)
+    s = result.summary
+    if s["fell"] or s["diverged"] or s["sim_time"] < s["requested_sim_time"] - 1e-9:
+        raise RuntimeError(f"the idle controller's replay did not run to its end "
+                           f"(fell: {s['fell']}, reached {s['sim_time']:g} s): "
+                           "its floor would measure nothing")
+    return result
 
 
 def _spread(values) -> float | None:

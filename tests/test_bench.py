@@ -1,0 +1,43 @@
+"""The benchmark's reference runs (experiments/bench.py) reproduce the
+closed loop they stand for: the plant-alone replay and the idle controller
+drive the plant with the closed loop's own targets (timing itself is not
+tested)."""
+
+import numpy as np
+import pytest
+from pydrake.trajectories import PiecewisePolynomial
+
+from runner_drake.config import Scenario, with_overrides
+from runner_drake.experiments import bench
+
+
+@pytest.mark.parametrize("mode", ["onboard", "truth"])
+def test_the_idle_controller_replays_the_closed_loop(mode):
+    """Its plant runs as the closed loop's did (the targets replayed at
+    every plant step), through a 220 N push, on either sensing mode."""
+    scenario = with_overrides(Scenario(), **{
+        "sensing.mode": mode, "push.enabled": True, "push.start": 0.5,
+        "simulation.sim_time": 1.2})
+    loop = bench.simulate(with_overrides(scenario, **{"simulation.log_period": 0.0}))
+    t, data = loop.logs["desired_state"]
+
+    class Replay(bench.IdleController):
+        trajectory = PiecewisePolynomial.FirstOrderHold(t, data)
+
+    idle = bench.idle_replay(with_overrides(scenario, **{"simulation.log_period": 0.0}),
+                             Replay)
+    np.testing.assert_allclose(idle.logs["plant_state"][1], loop.logs["plant_state"][1],
+                               atol=1e-9)
+
+
+def test_an_idle_replay_that_falls_is_refused():
+    scenario = with_overrides(Scenario(), **{"simulation.sim_time": 1.0})
+
+    class Still(bench.IdleController):
+        trajectory = PiecewisePolynomial.ZeroOrderHold([0.0, 2.0], np.zeros((24, 2)))
+
+        def _update(self, context, discrete_state):   # targets never written:
+            discrete_state.get_mutable_value(0)[self.layout.desired_state] = 0.5
+
+    with pytest.raises(RuntimeError, match="did not run to its end"):
+        bench.idle_replay(scenario, Still)
