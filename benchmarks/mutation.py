@@ -65,7 +65,7 @@ RULES: dict[str, tuple[str, ...]] = {
         "lipm_frequency", "lipm_transition", "lipm_propagate", "capture_point",
         "tipping_impulse", "capturability_distance", "foot_reach"),
     "runner_drake/core/planner/base.py": (
-        "lm_moving", "at_rest", "clip", "StepPlanner.step", "StepPlanner._remember",
+        "lm_moving", "at_rest", "StepPlanner.step", "StepPlanner._remember",
         "StepPlanner.plan"),
     "runner_drake/core/planner/paper.py": (
         "PaperPlanner.swing_time_left", "PaperPlanner.step_for", "PaperPlanner.pendulum_state",

@@ -503,3 +503,69 @@ def test_the_paper_stance_hold_by_its_formula(geometry):
     s3[L.foot_offset][0] = 0.0011
     p._hold(s3, False, np.zeros(8), np.array([0.2, 0.5, 0.5, -0.4, 0, 0, 0, 0]), {})
     assert s3[L.lm_held][0] == pytest.approx(0.0011)
+
+
+def test_widen_moves_each_leg_by_its_rule(geometry):
+    """One 1 ms tick pushed to the right (direction +1: the right legs RF
+    and RH are the push side), leg by leg: RF swings, so it moves out at
+    spread_speed; RH stands (y = 0.5, in (0, 1)) with a partial hold, so it
+    moves out too; LF swings home at return_speed; LH stands and stays."""
+    from runner_drake.core.planner.widen import widen_plan
+    p, _ = planner(geometry, "widen", widen__fraction=0.5)
+    L = PLANNER_LAYOUT
+    s = np.array(p.memory0, dtype=float)
+    s[L.foot_offset] = [0.03, 0.0, 0.01, -0.02]
+    s[L.leg_hold] = [0.0, 0.0, 0.4, 0.0]
+    y_hip = np.array([-0.3, -0.2, 0.5, 0.5])
+    widen_plan(s, True, 1.0, y_hip, np.zeros(4), 0.01, 0.2, p.params)
+    spread, back = 4.0 * 1e-3, 0.5 * 1e-3
+    np.testing.assert_allclose(s[L.foot_offset], [0.03 - back, spread, 0.01 + spread, -0.02])
+    # The plan: the capture offset xd / q and the step fraction x the
+    # largest reach, once.
+    assert s[L.plan.start] == pytest.approx(0.2 / p.q)
+    assert s[L.plan.start + 1] == pytest.approx(0.5 * p.reach.max())
+    assert s[L.plan.start + 2] == 1.0
+    widen_plan(s, False, 0.0, y_hip, np.zeros(4), 0.01, 0.2, p.params)
+    assert s[L.plan.start + 2] == 0.0
+
+
+def test_brace_shares_the_limit_with_one_loaded_leg_and_holds_at_once(geometry):
+    """hold_time 0 puts a leg down in one tick; with one leg loaded it takes
+    the whole F_max; hold_all stops the far-side legs too."""
+    p, _ = planner(geometry, "brace", brace__hold_stance=False, brace__hold_time=0.0,
+                   brace__stiff_when_wide=False)
+    reach = p.config.widen.fraction * p.reach
+    swinging = [True, True, False, True]           # only RH loaded
+    push_side = [False, True, True, False]
+    feet = np.array([0.15, -0.25, -0.18, 0.15])
+    hold, limit = _brace_limits(p, [0.0, reach[1], 0.0, 0.0], np.zeros(4), swinging,
+                                push_side, -feet)
+    np.testing.assert_allclose(hold, [0.0, 1.0, 0.0, 0.0])
+    f_max = p.config.brace.yield_gain * p.weight * 0.25 / p.com_height
+    np.testing.assert_allclose(limit, [UNLIMITED, f_max / 2, f_max / 2, UNLIMITED])
+    hold, limit = _brace_limits(p, np.zeros(4), np.zeros(4), swinging, push_side, -feet)
+    f_max = p.config.brace.yield_gain * p.weight * 0.18 / p.com_height
+    np.testing.assert_allclose(limit, [UNLIMITED, UNLIMITED, f_max, UNLIMITED])
+    p, _ = planner(geometry, "brace", brace__hold_all=True, brace__hold_time=0.0,
+                   brace__hold_stance=False)
+    hold, _ = _brace_limits(p, np.zeros(4), np.zeros(4), swinging, push_side, -feet)
+    np.testing.assert_allclose(hold, [1.0, 0.0, 0.0, 1.0])
+
+
+def test_the_improved_planner_step_at_rest_and_stepping(geometry):
+    """At rest (idle, nothing left) nothing is written and the code is 0;
+    stepping, the plan is written (2) and the LM oscillators' x remembered
+    where it is not zero."""
+    from runner_drake.core.planner.widen import improved_planner_step
+    p, _ = planner(geometry, "brace")
+    L = PLANNER_LAYOUT
+    x = np.array([0.1, 0.2, 0.3, 0.4, 0.5, 0.0, -0.7, 0.8])
+    y = np.array([-0.1, 0.2, 0.3, -0.4, 0.0, 0.0, 0.0, 0.0])
+    s = np.array(p.memory0, dtype=float)
+    before = s.copy()
+    assert improved_planner_step(s, False, 0.0, x, y, np.zeros(4), 0.0, 0.0, p.params) == 0
+    np.testing.assert_array_equal(s, before)
+    s[L.prev_lm_x] = [9.0, 9.0, 9.0, 9.0]
+    assert improved_planner_step(s, True, 1.0, x, y, np.zeros(4), 0.0, 0.0, p.params) == 2
+    np.testing.assert_array_equal(s[L.prev_lm_x], [0.5, 9.0, -0.7, 0.8])
+    assert s[L.plan.start + 2] == 1.0

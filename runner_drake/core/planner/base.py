@@ -64,12 +64,6 @@ def at_rest(s) -> bool:
 at_rest = compiled(at_rest)
 
 
-def clip(v, lo, hi):
-    """np.clip for small arrays (the same values; np.clip's dispatch costs
-    more than the arithmetic here)."""
-    return np.minimum(np.maximum(v, lo), hi)
-
-
 class StepPlanner(Block):
     """Chooses the lateral footholds and turns them into LM commands.
 
