@@ -4,7 +4,7 @@
     python benchmarks/profile_push.py --summarise push.txt
 
 The second form prints the share of samples under the plant's step, the
-controller (fused: its tick and its joint-target output; block diagram: the
+controller (fused: its tick, the compiled tick in it; block diagram: the
 block systems), the integrator and the logs. Extra arguments are scenario
 overrides, e.g. simulation.implementation=diagram.
 """
@@ -17,8 +17,6 @@ GROUPS = {
     "plant step (SAP)": "SapDriver",
     "fused controller tick (FusedController._update)": "FusedController._update",
     "of which the compiled tick (fused_tick)": "fused_tick",
-    "joint targets at every plant step (truth sensing: FusedController._calc_desired)":
-        "FusedController._calc_desired",
     "block systems (BlockSystem)": "BlockSystem",
     "integrator": "IntegratorBase",
     "logging": "VectorLogSink",
