@@ -1,9 +1,12 @@
 """The onboard state estimate as the plant's signals (``sensing.mode: onboard``).
 
-``OnboardEstimator`` runs the core StateEstimator (core/estimator.py) on
-the IMU and the encoders and serves its estimate under the names and sizes
-of the plant outputs the controller reads, so either controller shell runs
-unchanged on it:
+``OnboardEstimate`` runs the core StateEstimator (core/estimator.py) on
+the IMU's and the encoders' samples, with the feet from the compiled
+kinematics (systems/kinematics.py), in one compiled call per sample
+(``onboard_sample``); the fused controller calls it in its tick.
+``OnboardEstimator``, the block diagram's system, runs it at the IMU period
+and serves the estimate under the names and sizes of the plant outputs the
+controller reads, so the controller's blocks run unchanged on it:
 
 Inputs:
     specific_force (3, m/s^2, torso frame), body_rate (3, rad/s, torso
