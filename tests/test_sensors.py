@@ -12,7 +12,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from runner_drake.config import SensingConfig
+from runner_drake.config import Scenario, SensingConfig, with_overrides
 from runner_drake.systems.sensors import JointEncoders, add_imu, seed_noise
 
 PERIOD = 0.002
@@ -121,3 +121,36 @@ def test_the_encoders_quantise_positions_and_difference_them():
     updated = enc.EvalUniquePeriodicDiscreteUpdate(ec).get_vector(0).CopyToVector()
     assert np.allclose(updated[:enc.nj], values)
     assert np.allclose(updated[enc.nj:], 3 * enc.resolution / PERIOD)
+
+
+def test_the_latency_line_steps_at_the_imu_period_when_it_can():
+    from runner_drake.systems.sensors import latency_line
+    assert latency_line(0.002, 0.005) == (0.002, 2)
+    assert latency_line(0.002, 0.004) == (0.002, 2)
+    assert latency_line(0.004, 0.010) == (0.004, 2)
+    assert latency_line(0.002, 0.001) == (0.001, 1)       # under one period: fine
+
+
+@pytest.mark.parametrize("imu_rate, latency", [(500.0, 0.003), (500.0, 0.005),
+                                               (500.0, 0.009), (250.0, 0.006)])
+def test_the_estimator_sees_the_same_samples_through_either_latency_line(
+        monkeypatch, imu_rate, latency):
+    """The line at the IMU period with floor(latency / period) steps and the
+    line at the finer common step give the estimator the same samples: the
+    same run, every estimator state, through a push."""
+    from runner_drake.config import common_step
+    from runner_drake.simulate import simulate
+    from runner_drake.systems import sensors
+    scenario = with_overrides(Scenario(), **{
+        "sensing.imu_rate": imu_rate, "sensing.latency": latency, "push.enabled": True,
+        "push.start": 0.2, "push.magnitude": 150.0, "simulation.sim_time": 0.6})
+    coarse = simulate(scenario).logs
+
+    def fine(period, latency):
+        step = common_step(period, latency)
+        return step, int(round(latency / step))
+
+    monkeypatch.setattr(sensors, "latency_line", fine)
+    reference = simulate(scenario).logs
+    for name in ("estimator_memory", "plant_state", "desired_state"):
+        np.testing.assert_array_equal(coarse[name][1], reference[name][1], err_msg=name)

@@ -10,8 +10,7 @@ IMU (:func:`add_imu`), all compiled Drake systems (no Python per sample):
       / ``gyro_noise``, a new sample each IMU period) and a constant bias on
       the accelerometer (``sensing.accel_bias``, each axis);
     -> sampled and held at ``sensing.imu_rate`` (``ZeroOrderHold``);
-    -> delayed by ``sensing.latency`` (``DiscreteTimeDelay``, updating at the
-       largest step dividing the IMU period and the latency).
+    -> delayed by ``sensing.latency`` (``DiscreteTimeDelay``: latency_line).
     Outputs: specific_force (3, m/s^2), body_rate (3, rad/s).
 
 Joint encoders (:class:`JointEncoders`): every joint's position quantised to
@@ -24,6 +23,8 @@ the joints' exact positions).
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from pydrake.common import RandomDistribution, RandomGenerator
@@ -113,6 +114,21 @@ def add_encoder_shafts(builder: DiagramBuilder, plant, model, *,
     return shafts.get_output_port()
 
 
+def latency_line(period: float, latency: float) -> tuple:
+    """(update step (s), steps) of the IMU's delay line for a sample period
+    and a latency. A latency that is not a multiple of the period needs a
+    line at the largest step dividing both (1 ms for 5 ms at 500 Hz), which
+    adds simulator steps between the plant's. The estimator reads the line
+    only at its own samples, every period, and there a line at the period
+    with floor(latency / period) steps gives it the same samples (tested:
+    tests/test_sensors.py), so that line is used whenever the latency is at
+    least one period."""
+    step = common_step(period, latency)
+    if step < period - 1e-12 and latency >= period - 1e-12:
+        return period, int(math.floor(latency / period + 1e-9))
+    return step, int(round(latency / step))
+
+
 def add_imu(builder: DiagramBuilder, plant, torso, sensing: SensingConfig, *,
             name: str = "imu"):
     """The torso IMU chain of the module docstring in ``builder``: returns
@@ -163,9 +179,9 @@ def add_imu(builder: DiagramBuilder, plant, torso, sensing: SensingConfig, *,
         builder.Connect(port, hold.get_input_port())
         port = hold.get_output_port()
         if sensing.latency > 0:
-            step = common_step(period, sensing.latency)
+            step, lag = latency_line(period, sensing.latency)
             delay = builder.AddNamedSystem(f"{name}_{label}_latency", DiscreteTimeDelay(
-                step, int(round(sensing.latency / step)), 3))
+                step, lag, 3))
             builder.Connect(port, delay.get_input_port())
             port = delay.get_output_port()
         ports.append(port)
