@@ -262,7 +262,7 @@ class FusedController(LeafSystem):
     def _compiled_tick_args(self):
         """fused_tick's arguments after (old, new, t, tick, shaft, f_B, w_B)."""
         from ..core.planner.widen import WidenPlanner
-        from .fused_tick import TICK_INDEX, TICK_SCALARS
+        from .fused_tick import FLOATS, INTS, TICK_INDEX, TICK_SCALARS, pack
         planner = self.blocks.get("lateral_step_planner")
         if planner is not None and not isinstance(planner, WidenPlanner):
             return None
@@ -316,13 +316,19 @@ class FusedController(LeafSystem):
             sensing = (self.resolution, est.rows, est.block.params)
         else:
             sensing = (empty, np.zeros(1, dtype=np.int64), empty)
-        return (index, np.array([float(scalars[name]) for name in TICK_SCALARS]),
-                sensing[0], sensing[1], kin.ints, kin.R_PF, kin.p_PF, kin.axis, kin.R_MB,
-                kin.p_MB, kin.mass, kin.com_B, kin.feet, np.zeros(self.nq), sensing[2],
-                filt.A, filt.B, filt.C, trigger_params, planner_params, knee_table, net.K,
-                self._steps, np.ascontiguousarray(net.mu0, dtype=float), jm.leg_table,
-                np.ascontiguousarray(self._lm_rows, dtype=np.int64), defaults,
-                np.ascontiguousarray(LATERAL_AXIS, dtype=float), np.empty(2 * jm.na))
+        floats, f_table = pack(dict(
+            scalars=np.array([float(scalars[name]) for name in TICK_SCALARS]),
+            resolution=sensing[0], R_PF=kin.R_PF, p_PF=kin.p_PF, axis=kin.axis,
+            R_MB=kin.R_MB, p_MB=kin.p_MB, mass=kin.mass, com_B=kin.com_B,
+            est_params=sensing[2], filter_A=filt.A, filter_B=filt.B, filter_C=filt.C,
+            trigger=np.array(trigger_params, dtype=float), planner=planner_params,
+            knee_table=knee_table, K=net.K, heun_steps=self._steps, mu0=net.mu0,
+            leg_table=jm.leg_table, defaults=defaults, lateral_axis=LATERAL_AXIS),
+            FLOATS, np.float64)
+        ints, j_table = pack(dict(est_rows=sensing[1], kin_ints=kin.ints, feet=kin.feet,
+                                  lm_rows=self._lm_rows), INTS, np.int64)
+        return (index, floats, f_table, ints, j_table, np.zeros(self.nq),
+                np.empty(2 * jm.na))
 
     def _update(self, context, discrete_state):
         t = context.get_time()

@@ -34,7 +34,7 @@ from ..core.filter import filter_step
 from ..core.joints import joint_targets
 from ..core.planner.base import PLAN_STEPS, PLANNER_LAYOUT
 from ..core.planner.widen import improved_planner_step
-from ..core.trigger import TRIGGER_LAYOUT, trigger_update
+from ..core.trigger import TRIGGER_LAYOUT, TriggerParams, trigger_update
 from .estimator import onboard_sample
 from .kinematics import whole_body
 from .sensing import _imu_jit
@@ -83,7 +83,7 @@ def _copy(src, a, dst, b, n):
 _copy = compiled(_copy)
 
 
-def fused_tick(old, new, t, tick, shaft, f_B, w_B, x_plant, vd_plant, index, scalars,
+def _tick(old, new, t, tick, shaft, f_B, w_B, x_plant, vd_plant, index, scalars,
                resolution, est_rows,
                kin_ints, kin_R_PF, kin_p_PF, kin_axis, kin_R_MB, kin_p_MB, kin_mass,
                kin_com_B, kin_feet, q_kin, est_params, filter_A, filter_B, filter_C,
@@ -243,6 +243,79 @@ def fused_tick(old, new, t, tick, shaft, f_B, w_B, x_plant, vd_plant, index, sca
                       np.zeros(4), np.zeros(4), np.zeros(4), defaults[n + 4:n + 8],
                       defaults[n + 8:n + 12], np.zeros(8), 0.0, out)
     new[I[_DESIRED]:I[_DESIRED] + out.shape[0]] = out
+
+
+_tick = compiled(_tick)
+
+
+#: The tick's constant arrays, packed into one float vector (FLOATS) and one
+#: int vector (INTS) so that a call passes a few arguments instead of some
+#: forty (numba's dispatch checks each): name -> number of dimensions.
+FLOATS = (("scalars", 1), ("resolution", 1), ("R_PF", 3), ("p_PF", 2), ("axis", 2),
+          ("R_MB", 3), ("p_MB", 2), ("mass", 1), ("com_B", 2), ("est_params", 1),
+          ("filter_A", 2), ("filter_B", 1), ("filter_C", 1), ("trigger", 1),
+          ("planner", 1), ("knee_table", 2), ("K", 2), ("heun_steps", 1), ("mu0", 1),
+          ("leg_table", 2), ("defaults", 1), ("lateral_axis", 1))
+INTS = (("est_rows", 1), ("kin_ints", 2), ("feet", 1), ("lm_rows", 1))
+(_F_SCALARS, _F_RES, _F_RPF, _F_PPF, _F_AXIS, _F_RMB, _F_PMB, _F_MASS, _F_COMB, _F_EST,
+ _F_FA, _F_FB, _F_FC, _F_TRIG, _F_PLAN, _F_KNEE, _F_K, _F_STEPS, _F_MU0, _F_LEGS,
+ _F_DEFAULTS, _F_LAT) = range(len(FLOATS))
+_J_ROWS, _J_INTS, _J_FEET, _J_LM = range(len(INTS))
+
+
+def pack(parts, dims, dtype):
+    """(the parts' concatenation, their (start, shape[3]) rows) for
+    fused_tick: ``parts`` maps each name of ``dims`` to its array."""
+    flat, table, start = [], [], 0
+    for name, ndim in dims:
+        a = np.ascontiguousarray(parts[name], dtype=dtype)
+        if a.ndim != ndim:
+            raise ValueError(f"{name}: {a.ndim} dimensions, expected {ndim}")
+        shape = list(a.shape) + [1] * (3 - a.ndim)
+        table.append([start] + shape)
+        flat.append(a.reshape(-1))
+        start += a.size
+    return np.concatenate(flat).astype(dtype), np.array(table, dtype=np.int64)
+
+
+def _v1(X, o):
+    return X[o[0]:o[0] + o[1]]
+
+
+_v1 = compiled(_v1)
+
+
+def _v2(X, o):
+    return X[o[0]:o[0] + o[1] * o[2]].reshape((o[1], o[2]))
+
+
+_v2 = compiled(_v2)
+
+
+def _v3(X, o):
+    return X[o[0]:o[0] + o[1] * o[2] * o[3]].reshape((o[1], o[2], o[3]))
+
+
+_v3 = compiled(_v3)
+
+
+def fused_tick(old, new, t, tick, shaft, f_B, w_B, x_plant, vd_plant, index, F, f_table, J,
+               j_table, q_kin, out):
+    """_tick with its constants unpacked from F and J (pack): the call the
+    fused controller makes each tick."""
+    tp = _v1(F, f_table[_F_TRIG])
+    trigger_params = TriggerParams(tp[0], tp[1], tp[2], tp[3], tp[4], tp[5], tp[6], tp[7],
+                                   tp[8], tp[9])
+    _tick(old, new, t, tick, shaft, f_B, w_B, x_plant, vd_plant, index,
+          _v1(F, f_table[_F_SCALARS]), _v1(F, f_table[_F_RES]), _v1(J, j_table[_J_ROWS]),
+          _v2(J, j_table[_J_INTS]), _v3(F, f_table[_F_RPF]), _v2(F, f_table[_F_PPF]),
+          _v2(F, f_table[_F_AXIS]), _v3(F, f_table[_F_RMB]), _v2(F, f_table[_F_PMB]),
+          _v1(F, f_table[_F_MASS]), _v2(F, f_table[_F_COMB]), _v1(J, j_table[_J_FEET]),
+          q_kin, _v1(F, f_table[_F_EST]), _v2(F, f_table[_F_FA]), _v1(F, f_table[_F_FB]),
+          _v1(F, f_table[_F_FC]), trigger_params, _v1(F, f_table[_F_PLAN]),
+          _v2(F, f_table[_F_KNEE]), _v2(F, f_table[_F_K]), _v1(F, f_table[_F_STEPS]),
+          _v1(F, f_table[_F_MU0]), _v2(F, f_table[_F_LEGS]), _v1(J, j_table[_J_LM]),
+          _v1(F, f_table[_F_DEFAULTS]), _v1(F, f_table[_F_LAT]), out)
 
 
 fused_tick = compiled(fused_tick)
