@@ -99,7 +99,7 @@ def can_reuse_prefix(built: RunnerDiagram) -> bool:
     split a step of a continuous state (the block diagram's Hopf network)."""
     scenario = built.scenario
     return (scenario.push.enabled and scenario.plant_config.time_step > 0
-            and built.diagram.CreateDefaultContext().num_continuous_states() == 0
+            and built.diagram.num_continuous_states() == 0
             and scenario.push.start > scenario.plant_config.time_step)
 
 

@@ -34,9 +34,7 @@ def test_an_idle_replay_that_falls_is_refused():
     scenario = with_overrides(Scenario(), **{"simulation.sim_time": 1.0})
 
     class Still(bench.IdleController):
-        trajectory = PiecewisePolynomial.ZeroOrderHold([0.0, 2.0], np.zeros((24, 2)))
-
-        def _update(self, context, discrete_state):   # targets never written:
+        def _update(self, context, discrete_state):   # every joint held at 0.5
             discrete_state.get_mutable_value(0)[self.layout.desired_state] = 0.5
 
     with pytest.raises(RuntimeError, match="did not run to its end"):

@@ -59,6 +59,7 @@ import numpy as np
 
 from .block import ALL, Block, Output
 from .compiled import compiled
+from .kinematics import quaternion_matrix
 from .layout import Layout
 
 GRAVITY = 9.81
@@ -88,19 +89,6 @@ def _cross(a, b):
 
 
 _cross = compiled(_cross)
-
-
-def quaternion_matrix(q):
-    """R(q) for a unit quaternion (w, x, y, z)."""
-    w, x, y, z = q[0], q[1], q[2], q[3]
-    R = np.empty((3, 3))
-    R[0, 0], R[0, 1], R[0, 2] = 1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)
-    R[1, 0], R[1, 1], R[1, 2] = 2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)
-    R[2, 0], R[2, 1], R[2, 2] = 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)
-    return R
-
-
-quaternion_matrix = compiled(quaternion_matrix)
 
 
 def quaternion_multiply(a, b):

@@ -34,21 +34,24 @@ from .compiled import compiled
 BASE, REVOLUTE, PRISMATIC, WELD = 0, 1, 2, 3
 
 
-def quaternion_rotation(q):
-    """R (3x3) of the quaternion q = (w, x, y, z), normalised first."""
-    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-    w, x, y, z = q[0] / n, q[1] / n, q[2] / n, q[3] / n
+def quaternion_matrix(q):
+    """R(q) for a unit quaternion (w, x, y, z)."""
+    w, x, y, z = q[0], q[1], q[2], q[3]
     R = np.empty((3, 3))
-    R[0, 0] = 1.0 - 2.0 * (y * y + z * z)
-    R[0, 1] = 2.0 * (x * y - w * z)
-    R[0, 2] = 2.0 * (x * z + w * y)
-    R[1, 0] = 2.0 * (x * y + w * z)
-    R[1, 1] = 1.0 - 2.0 * (x * x + z * z)
-    R[1, 2] = 2.0 * (y * z - w * x)
-    R[2, 0] = 2.0 * (x * z - w * y)
-    R[2, 1] = 2.0 * (y * z + w * x)
-    R[2, 2] = 1.0 - 2.0 * (x * x + y * y)
+    R[0, 0], R[0, 1], R[0, 2] = 1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)
+    R[1, 0], R[1, 1], R[1, 2] = 2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)
+    R[2, 0], R[2, 1], R[2, 2] = 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)
     return R
+
+
+quaternion_matrix = compiled(quaternion_matrix)
+
+
+def quaternion_rotation(q):
+    """R (3x3) of the quaternion q = (w, x, y, z), normalised first
+    (quaternion_matrix of q / |q|)."""
+    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    return quaternion_matrix(np.array([q[0] / n, q[1] / n, q[2] / n, q[3] / n]))
 
 
 quaternion_rotation = compiled(quaternion_rotation)

@@ -270,7 +270,8 @@ def _connect_estimator(builder, scenario, plant, model, known, controller, syste
                                         sensing.linear_encoder_resolution))
     builder.Connect(plant.get_state_output_port(), encoders.get_input_port())
     estimator = systems["state_estimator"] = builder.AddNamedSystem(
-        "state_estimator", OnboardEstimator(onboard_estimate(scenario, known)))
+        "state_estimator", OnboardEstimator(
+            onboard_estimate(scenario, known.plant, known.model, known.geometry)))
     builder.Connect(force, estimator.GetInputPort("specific_force"))
     builder.Connect(rate, estimator.GetInputPort("body_rate"))
     builder.Connect(encoders.get_output_port(), estimator.GetInputPort("encoders"))

@@ -181,14 +181,14 @@ def onboard_sample(m, x, vd, f_B, w_B, encoders, aligned_q, rows, ints, R_PF, p_
 onboard_sample = compiled(onboard_sample)
 
 
-def onboard_estimate(scenario, known) -> OnboardEstimate:
-    """The estimator of ``scenario`` on the controller's model ``known``
-    (systems.model.ControllerModel): its prior is the start pose, its foot
-    height the feet's mean radius."""
+def onboard_estimate(scenario, plant, model, geometry) -> OnboardEstimate:
+    """The estimator of ``scenario`` on the controller's model (its plant,
+    model instance and RunnerGeometry): its prior is the start pose, its
+    foot height the feet's mean radius."""
     from .model import start_pose
     return OnboardEstimate(
-        known.plant, known.model, scenario.sensing, start_pose(scenario, known.geometry),
-        foot_height=float(np.mean([leg.foot_radius for leg in known.geometry.legs.values()])))
+        plant, model, scenario.sensing, start_pose(scenario, geometry),
+        foot_height=float(np.mean([leg.foot_radius for leg in geometry.legs.values()])))
 
 
 def encoder_lag(sensing: SensingConfig) -> int:

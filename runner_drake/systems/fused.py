@@ -117,13 +117,6 @@ INTERNAL = {"cpg_derivative", "lm_enable", "lm_keep_running", "step_direction", 
             "encoders", "aligned_encoders", "estimated_state", "estimated_acceleration"}
 
 
-class _Known:
-    """The controller's model as systems.estimator.onboard_estimate takes it."""
-
-    def __init__(self, plant, model, geometry):
-        self.plant, self.model, self.geometry = plant, model, geometry
-
-
 def heun_substeps(tick: float, max_step: float) -> np.ndarray:
     """The RK2 step lengths (s) that cover one tick with steps of at most
     ``max_step``, as Drake's fixed-step integrator takes them."""
@@ -149,7 +142,6 @@ class FusedController(LeafSystem):
         torso = plant.GetBodyByName("torso", model)
         self.iq = torso.floating_positions_start()
         self.iv = torso.floating_velocities_start_in_v()
-        self.kinematics = RobotKinematics(plant, model)
 
         # Ticks: the plant step, or the largest step that divides both it and
         # the controller period (Scenario.check has refused a pair without
@@ -177,12 +169,15 @@ class FusedController(LeafSystem):
             # alignment delay and the estimator (systems/estimator.py).
             from .estimator import encoder_lag, onboard_estimate
             from .sensors import encoder_resolutions
-            self.estimate = onboard_estimate(scenario, _Known(plant, model, geometry))
+            self.estimate = onboard_estimate(scenario, plant, model, geometry)
             self.nj = self.estimate.nj
             self.sense_ratio = int(round(scenario.sensing.imu_period / self.h))
             self.imu_period = scenario.sensing.imu_period
             self.resolution = encoder_resolutions(plant, model, scenario.sensing)
             self.lag = encoder_lag(scenario.sensing)
+        # The robot's kinematics (the estimator's, on onboard sensing).
+        self.kinematics = (self.estimate.kinematics if self.onboard
+                           else RobotKinematics(plant, model))
 
         # The state vector.
         n = self.network.n
