@@ -2,19 +2,24 @@
 
 Times the same 16-run grid (4 magnitudes x 2 phases x reflex on/off, pushes
 at 0.5 s, 1.5 s simulated after) with ``--jobs 1`` and ``--jobs 2`` through
-``run_sweep`` (process start-up included, as a user sees it: with ``--jobs
-2`` this process and one spawned worker) and reports the ratio jobs-2 time
-/ jobs-1 time and runs per minute. Medians of ``--repeats`` (default 3). A benchmark, not a test.
+``run_sweep`` and reports the ratio jobs-2 time / jobs-1 time and runs per
+minute. Each timed sweep runs in a fresh process, timed from just after its
+imports: both pay the loading of the compiled kernels and the first builds,
+and with ``--jobs 2`` the worker's start-up (a LocalPool: this process and
+one worker) is inside the time, as a user sees it. The two settings
+alternate; medians of ``--repeats`` (default 3). A benchmark, not a test.
 """
 
 import argparse
 import json
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
+import runner_drake.simulate  # noqa: F401  imported before the timing starts
 from runner_drake.config import Scenario, set_overrides, with_overrides
 from runner_drake.experiments.sweep import grid, run_sweep
 
@@ -30,16 +35,21 @@ def grid_scenario(forces=FORCES) -> Scenario:
 
 
 def timed(base, jobs: int) -> float:
-    """One sweep's wall time, as a fresh process would see it: the prefixes
-    this process kept from an earlier sweep are dropped first."""
-    from runner_drake import simulate
-    simulate._PREFIXES.clear()
+    """One sweep's wall time in this process (which should be fresh: only
+    imported)."""
     with tempfile.TemporaryDirectory() as d:
         t0 = time.perf_counter()
         out = run_sweep(base, Path(d), jobs=jobs)
         wall = time.perf_counter() - t0
         assert out["done"] == len(grid(base))
     return wall
+
+
+def timed_fresh(argv, jobs: int) -> float:
+    """One sweep's wall time in a fresh process (``--one JOBS``)."""
+    done = subprocess.run([sys.executable, __file__, *argv, "--one", str(jobs)],
+                          capture_output=True, text=True, check=True)
+    return float(done.stdout.strip().splitlines()[-1])
 
 
 def main(argv=None) -> int:
@@ -51,13 +61,19 @@ def main(argv=None) -> int:
                     "default 60,120,180,240 (the 16-run grid)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="override a scenario field, e.g. --set sensing.mode=truth")
+    ap.add_argument("--one", type=int, metavar="JOBS", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     base = with_overrides(grid_scenario(args.forces), **set_overrides(args.set))
+    if args.one:
+        print(timed(base, args.one))
+        return 0
     runs = len(grid(base))
+    scenario_argv = ["--forces", ",".join(f"{f:g}" for f in args.forces),
+                     *(a for kv in args.set for a in ("--set", kv))]
     one, two = [], []
     for _ in range(args.repeats):
-        one.append(timed(base, 1))
-        two.append(timed(base, 2))
+        one.append(timed_fresh(scenario_argv, 1))
+        two.append(timed_fresh(scenario_argv, 2))
     med = statistics.median
     result = dict(runs=runs, jobs1_wall=med(one), jobs2_wall=med(two),
                   ratio_jobs2_over_jobs1=med(two) / med(one),

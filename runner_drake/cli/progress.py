@@ -21,6 +21,9 @@ class Progress:
         if args.quiet or not sys.stderr.isatty():
             return
         from tqdm import tqdm
+        # No monitor thread: a local pool forks its workers only from a
+        # process with no thread but its main one (experiments/runs.py).
+        tqdm.monitor_interval = 0
         fmt = None
         if isinstance(total, float):
             total = round(total, 3)

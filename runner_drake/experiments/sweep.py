@@ -40,7 +40,7 @@ import numpy as np
 from ..config import (ConfigError, Scenario, dump_scenario, load_scenario, parse_scalar,
                       to_raw, with_overrides)
 from ..metrics import outcome
-from .runs import make_pool, push_scenario, summary_of
+from .runs import make_pool, prefix_affinity, push_scenario, summary_of
 
 RESULTS_FILE = "results.csv"
 
@@ -346,8 +346,12 @@ def _execute(base, specs, *, jobs, scheduler):
             yield run_row(base, s, "local")
         return
     pool = make_pool(jobs)
+    sw = base.sweep
     try:
-        for _, row in pool.map_unordered(_local_row, [(base, s) for s in specs]):
+        for _, row in pool.map_unordered(
+                _local_row, [(base, s) for s in specs],
+                affinity=lambda task: prefix_affinity(
+                    task[1].scenario(task[0], sw.after, sw.replica_noise))):
             yield row
     finally:
         pool.shutdown(cancel_futures=True)
