@@ -1,13 +1,16 @@
-"""Sweep throughput: python benchmarks/sweep_scaling.py [--json PATH] [--repeats N] [--forces LIST]
+"""Sweep throughput: python benchmarks/sweep_scaling.py [--json PATH] [--repeats N]
+[--forces LIST] [--method fork|spawn]
 
 Times the same 16-run grid (4 magnitudes x 2 phases x reflex on/off, pushes
 at 0.5 s, 1.5 s simulated after) with ``--jobs 1`` and ``--jobs 2`` through
-``run_sweep`` and reports the ratio jobs-2 time / jobs-1 time and runs per
+``run_sweep`` and reports the ratio jobs-2 time / jobs-1 time (the median of
+each round's own ratio, with its spread (max - min) / median) and runs per
 minute. Each timed sweep runs in a fresh process, timed from just after its
 imports: both pay the loading of the compiled kernels and the first builds,
 and with ``--jobs 2`` the worker's start-up (a LocalPool: this process and
-one worker) is inside the time, as a user sees it. The two settings
-alternate; medians of ``--repeats`` (default 3). A benchmark, not a test.
+one worker, started as ``--method`` says) is inside the time, as a user
+sees it. The two settings alternate; medians of ``--repeats`` (default 3).
+A benchmark, not a test.
 """
 
 import argparse
@@ -61,22 +64,33 @@ def main(argv=None) -> int:
                     "default 60,120,180,240 (the 16-run grid)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="override a scenario field, e.g. --set sensing.mode=truth")
+    ap.add_argument("--method", choices=("fork", "spawn"), help=(
+        "how the local pool starts its worker (default: as runner-drake "
+        "chooses, experiments/runs.py start_method)"))
     ap.add_argument("--one", type=int, metavar="JOBS", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     base = with_overrides(grid_scenario(args.forces), **set_overrides(args.set))
     if args.one:
+        if args.method:
+            from runner_drake.experiments import runs
+            runs.start_method = lambda: args.method
         print(timed(base, args.one))
         return 0
     runs = len(grid(base))
     scenario_argv = ["--forces", ",".join(f"{f:g}" for f in args.forces),
-                     *(a for kv in args.set for a in ("--set", kv))]
+                     *(a for kv in args.set for a in ("--set", kv)),
+                     *(["--method", args.method] if args.method else [])]
     one, two = [], []
     for _ in range(args.repeats):
         one.append(timed_fresh(scenario_argv, 1))
         two.append(timed_fresh(scenario_argv, 2))
     med = statistics.median
-    result = dict(runs=runs, jobs1_wall=med(one), jobs2_wall=med(two),
-                  ratio_jobs2_over_jobs1=med(two) / med(one),
+    ratios = [b / a for a, b in zip(one, two)]
+    result = dict(runs=runs, start_method=args.method or "default", jobs1_wall=med(one),
+                  jobs2_wall=med(two),
+                  # Paired: the median of each round's own ratio, and its spread.
+                  ratio_jobs2_over_jobs1=med(ratios),
+                  ratio_spread=(max(ratios) - min(ratios)) / med(ratios),
                   runs_per_minute_jobs1=60 * runs / med(one),
                   runs_per_minute_jobs2=60 * runs / med(two),
                   repeats=args.repeats, walls=dict(jobs1=one, jobs2=two))
