@@ -139,3 +139,39 @@ def test_a_pooled_batch_gives_the_serial_summaries():
     for a, b in zip(serial, pooled):
         assert {k: v for k, v in a.items() if k not in timing} == \
             {k: v for k, v in b.items() if k not in timing}
+
+
+ORPHANED = """
+import math, os, signal
+from runner_drake.experiments.runs import LocalPool
+pool = LocalPool(3, method="fork")
+print(" ".join(str(w.process.pid) for w in pool._workers), flush=True)
+list(pool.map_unordered(math.sqrt, [1.0, 2.0, 3.0, 4.0]))
+os.kill(os.getpid(), signal.SIGKILL)
+"""
+
+
+def _running(pid: int) -> bool:
+    """The process exists and has not exited (a zombie has)."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads /proc")
+def test_workers_end_when_their_pool_is_killed():
+    """SIGKILL leaves no worker behind: each reads the end of its pipe."""
+    import subprocess
+    import sys
+    import time
+    done = subprocess.run([sys.executable, "-c", ORPHANED], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == -9, done.stderr
+    pids = [int(p) for p in done.stdout.split()]
+    assert len(pids) == 2
+    deadline = time.monotonic() + 10.0
+    while any(_running(p) for p in pids) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not any(_running(p) for p in pids)

@@ -89,8 +89,10 @@ def _serve(conn, inherited) -> None:
     """A LocalPool worker: runs ``fn(item)`` for each (fn, item) it
     receives and sends back ("ok", result) or ("error", exception), until
     it receives None or the pool's end of the pipe closes. ``inherited``
-    are the pool's ends of earlier workers' pipes, which a forked worker
-    closes so that each pipe ends with its own two processes. Ctrl-C is the
+    are the pool's ends of the pipes (its own and earlier workers'), which a
+    forked worker closes so that each pipe ends with its own two processes:
+    a worker whose pool dies, even by SIGKILL, reads the end of its pipe
+    and exits. Ctrl-C is the
     pool's to handle: it ends its workers."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     for other in inherited:
@@ -181,7 +183,10 @@ class LocalPool:
         self._workers: list[_Worker] = []
         for _ in range(self.jobs - 1):
             ours, theirs = ctx.Pipe()
-            inherited = [w.conn for w in self._workers] if self.method == "fork" else []
+            # A forked worker closes this process's ends of the pipes, its own
+            # included: a pipe whose other end dies then reads as closed.
+            inherited = ([w.conn for w in self._workers] + [ours]
+                         if self.method == "fork" else [])
             process = ctx.Process(target=_serve, args=(theirs, inherited), daemon=True,
                                   name=f"runner-drake-worker-{len(self._workers) + 1}")
             process.start()
