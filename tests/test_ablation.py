@@ -4,6 +4,7 @@ import csv
 import json
 
 import numpy as np
+import pytest
 
 from test_cli import run_cli
 from runner_drake.config import Scenario, with_overrides
@@ -47,5 +48,7 @@ def test_the_command_writes_its_table_figure_and_json(tmp_path):
     assert data["no_reflex_paper_protocol_limit_n"] >= 10.0
     assert (tmp_path / "ablation.png").read_bytes()[:4] == b"\x89PNG"
     assert "+a" in done.stdout and "every timing" in done.stdout
+    assert f"{data['simulations']} simulations in " in done.stdout
+    assert data["runs_per_minute"] == pytest.approx(60 * data["simulations"] / data["wall_time"])
     bad = run_cli("ablation", "--elements", "az", "--quiet")
     assert bad.returncode == 2 and "--elements" in bad.stderr

@@ -2,6 +2,7 @@
 table (rows, resume, provenance) on stubbed runs, and the command."""
 
 import csv
+import re
 import subprocess
 import sys
 
@@ -111,6 +112,7 @@ def test_the_command_runs_one_condition(tmp_path):
          "--out", str(tmp_path)], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     assert "defaults   none" in r.stdout and " F " in r.stdout
+    assert re.search(r"^\d+ simulations in [\d.]+ s \(\d+ runs a minute\)$", r.stdout, re.M)
     bad = subprocess.run(
         [sys.executable, "-m", "runner_drake.cli", "robustness", "--controllers", "brace"],
         capture_output=True, text=True, timeout=60)

@@ -26,6 +26,13 @@ def cmd_limit(args) -> int:
     return 0
 
 
+def _throughput(result) -> str:
+    """A batch's simulations, wall time and runs a minute, as one line."""
+    rate = result.get("runs_per_minute")
+    return (f"{result['simulations']} simulations in {result['wall_time']:.1f} s"
+            + (f" ({rate:.0f} runs a minute)" if rate else ""))
+
+
 def cmd_ablation(args) -> int:
     from pathlib import Path
     from ..errors import ConfigError
@@ -56,6 +63,7 @@ def cmd_ablation(args) -> int:
         ("paper_protocol_ratio", "x no reflex"), ("robust_limit_n", "every timing (N)"),
         ("no_reflex_robust_limit_n", "no reflex (N)"), ("harms", "harms"),
         ("acc_threshold", "threshold (m/s^2)")])
+    print(_throughput(result))
     for name, path in result["files"].items():
         print(f"{name}  {path}")
     return 0
@@ -92,6 +100,7 @@ def cmd_robustness(args) -> int:
         ("recovered", "recovered"), ("fell", "fell"),
         ("robust_limit_n", "robust limit (N)"), ("limit_at_cap", "at the cap")])
     print("outcomes: R recovered, U upright (not recovered), F fell, D diverged, E error")
+    print(_throughput(result))
     for name, path in result["files"].items():
         print(f"{name}  {path}")
     return 0

@@ -22,7 +22,8 @@ BENCH_HEADLINE = ["trot_rtf", "push_rtf", "plant_only_rtf", "overhead_ratio",
 SWEEP_HEADLINE = ["results", "total", "done", "new_runs", "skipped", "outcomes",
                   "runs_per_minute"]
 MAP_HEADLINE = ["figure", "results", "robust_limits", "tipping_force_narrow",
-                "tipping_force_spread", "tipping_force_spread_crouched", "done"]
+                "tipping_force_spread", "tipping_force_spread_crouched", "done",
+                "runs_per_minute"]
 
 # The unit of each headline key; "" for counts, words and flags.
 UNITS = {

@@ -136,6 +136,7 @@ def run_ablation(base: Scenario, *, letters: str = "abcdef", force: float = 220.
     finally:
         if pool is not None:
             pool.shutdown()
+    wall = time.perf_counter() - wall0
     return dict(
         elements={x: dict(field=ELEMENTS[x].field, faithful=ELEMENTS[x].faithful,
                           literal=ELEMENTS[x].literal, meaning=ELEMENTS[x].meaning)
@@ -145,7 +146,8 @@ def run_ablation(base: Scenario, *, letters: str = "abcdef", force: float = 220.
         no_reflex_robust_limit_n=bare_robust,
         no_reflex_by_push_point={k: dict(paper_protocol_limit_n=v[0], robust_limit_n=v[1])
                                  for k, v in bare.items()},
-        rows=rows, simulations=sims, wall_time=time.perf_counter() - wall0)
+        rows=rows, simulations=sims, wall_time=wall,
+        runs_per_minute=60.0 * sims / wall if sims else None)
 
 
 COLUMNS = ["row", "faithful", "push_point", "push_right_withstood", "push_right_recovered",
