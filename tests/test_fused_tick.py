@@ -24,6 +24,11 @@ CASES = {
     "truth sensing, no reflex": {"sensing.mode": "truth", "reflex.enabled": False},
     "controller at twice the plant step, IMU at 250 Hz": {
         "simulation.controller_period": 0.004, "sensing.imu_rate": 250.0},
+    "paper strategy (compiled at rest)": {"reflex.strategy": "paper",
+                                          "reflex.paper.threshold": "fixed"},
+    "paper strategy, its literal rules": {"reflex.strategy": "paper_literal"},
+    "paper strategy, truth sensing": {"reflex.strategy": "paper", "sensing.mode": "truth",
+                                      "reflex.paper.threshold": "fixed"},
 }
 
 
@@ -44,11 +49,32 @@ def test_the_compiled_tick_gives_the_python_tick_s_run(case):
     assert compiled.summary["reflex_firings"] == python.summary["reflex_firings"]
 
 
-def test_the_paper_planner_runs_the_python_tick():
+class CountingTicks(FusedController):
+    """Counts the ticks the paper planner's rest lets the compiled tick run."""
+    at_rest = 0
+    stepping = 0
+
+    def _planner_at_rest(self, x):
+        rest = super()._planner_at_rest(x)
+        if rest:
+            type(self).at_rest += 1
+        else:
+            type(self).stepping += 1
+        return rest
+
+
+def test_the_paper_planner_runs_the_compiled_tick_at_rest_only():
+    """With the paper strategy the compiled tick runs while its planner is
+    at rest and the Python tick while it steps: both in a pushed run."""
     built = build_diagram(with_overrides(Scenario(), **{"reflex.strategy": "paper"}))
-    assert built.systems["fused_controller"]._tick_args is None
-    built = build_diagram(Scenario())
-    assert built.systems["fused_controller"]._tick_args is not None
+    assert built.systems["fused_controller"]._paper_rest is not None
+    assert build_diagram(Scenario()).systems["fused_controller"]._paper_rest is None
+    scenario = with_overrides(Scenario(), **{
+        "reflex.strategy": "paper", "reflex.paper.threshold": "fixed", "push.enabled": True,
+        "push.start": 0.6, "simulation.sim_time": 1.6})
+    result = simulate(scenario, fused_class=CountingTicks)
+    assert result.summary["reflex_firings"] >= 1
+    assert CountingTicks.at_rest > 100 and CountingTicks.stepping > 10
 
 
 def test_truth_sensing_runs_the_compiled_tick():

@@ -30,7 +30,9 @@ buffer; the estimator, systems/estimator.py's OnboardEstimate). On truth
 sensing they are the plant's: the tick at t reads the plant after its step
 at t, the state the step at t + h starts from. With widen, brace or no
 reflex the tick is one compiled call (systems/fused_tick.py); with the
-paper strategy it runs the blocks in Python.
+paper strategy the compiled call runs while its planner is at rest (the
+reflex idle, nothing left from stepping) and the blocks run in Python
+otherwise (the planner's plan is Python).
 
 tests/test_controller.py checks the two shells give the same run,
 tests/test_fused_tick.py the compiled and the Python tick. The fused system
@@ -90,6 +92,8 @@ from ..config import Scenario, common_step
 from ..core.block import ALL, UNCHANGED, Inputs
 from ..core.blocks import controller_period, lateral_filter, reflex_blocks, trot_blocks
 from ..core.layout import Layout
+from ..core.planner.base import at_rest
+from ..core.planner.paper import PaperPlanner
 from ..frames import LATERAL_AXIS
 from ..core.encoders import encoder_sample, quantise
 from .fused_tick import fused_tick
@@ -221,6 +225,13 @@ class FusedController(LeafSystem):
         #: when a block has no compiled rule throughout (the paper strategy's
         #: planner) or ``python_tick`` asks for the Python one.
         self._tick_args = None if python_tick else self._compiled_tick_args()
+        #: With the paper's planner the compiled tick runs only while the
+        #: planner is at rest (fused_tick.py): where it reads that, (the
+        #: trigger's active flag, the planner's memory); else None.
+        self._paper_rest = None
+        if self._tick_args is not None and isinstance(
+                self.blocks.get("lateral_step_planner"), PaperPlanner):
+            self._paper_rest = (L.reflex_state.start, L[memory_name("lateral_step_planner")])
 
         # Ports.
         if self.onboard:
@@ -259,7 +270,8 @@ class FusedController(LeafSystem):
         from ..core.planner.widen import WidenPlanner
         from .fused_tick import FLOATS, INTS, TICK_INDEX, TICK_SCALARS, pack
         planner = self.blocks.get("lateral_step_planner")
-        if planner is not None and not isinstance(planner, WidenPlanner):
+        paper = isinstance(planner, PaperPlanner)
+        if planner is not None and not (paper or isinstance(planner, WidenPlanner)):
             return None
         L, net, jm = self.layout, self.network, self.mapping
         filt = self.blocks["lateral_acc_filter"]
@@ -278,7 +290,8 @@ class FusedController(LeafSystem):
             planner_memory=start(memory_name("lateral_step_planner")),
             hip_memory=start(memory_name("hip_amplitude")),
             knee_memory=start(memory_name("knee_amplitude")),
-            sense_ratio=self.sense_ratio if self.onboard else 1, ratio=self.ratio)
+            sense_ratio=self.sense_ratio if self.onboard else 1, ratio=self.ratio,
+            paper_planner=int(paper))
         index = np.array([values[name] for name in TICK_INDEX], dtype=np.int64)
         a, b, tau, w_st, w_sw = net.rates_args
         scalars = dict(imu_period=self.imu_period if self.onboard else 0.0,
@@ -297,8 +310,8 @@ class FusedController(LeafSystem):
                            swing_time=knee.swing_time, max_lift=knee.max_lift,
                            gain_boost=planner.gain_boost)
             assert knee.hip_scale == jm.hip_scale and hip.mu0 == net.config.mu0
-            trigger_params, planner_params, knee_table = (trigger.params, planner.params,
-                                                          knee.table)
+            trigger_params, planner_params, knee_table = (
+                trigger.params, empty if paper else planner.params, knee.table)
         else:
             from ..core.trigger import TriggerParams
             trigger_params = TriggerParams(*([0.0] * len(TriggerParams._fields)))
@@ -328,7 +341,8 @@ class FusedController(LeafSystem):
     def _update(self, context, discrete_state):
         t = context.get_time()
         old = context.get_discrete_state(0).get_value()
-        if self._tick_args is not None:
+        if self._tick_args is not None and (self._paper_rest is None
+                                            or self._planner_at_rest(old)):
             # In place on the new state (Drake hands it over holding the old
             # values).
             if self.onboard:
@@ -373,6 +387,12 @@ class FusedController(LeafSystem):
             new, new[self.layout.estimated_state] if self.onboard
             else self.state_port.Eval(context))
         discrete_state.set_value(0, new)
+
+    def _planner_at_rest(self, x) -> bool:
+        """The paper planner takes its rest branch in the state ``x`` (the
+        reflex idle and nothing left from stepping: StepPlanner.step)."""
+        active, memory = self._paper_rest
+        return not x[active] > 0.5 and at_rest(x[memory])
 
     def _sense(self, context, t, old, new):
         """One IMU period of the robot's sensing, each part from its value

@@ -12,7 +12,10 @@ costs one Python callback and one compiled call, on either sensing mode
 plant's state and accelerations as inputs). It covers the blocks that
 have compiled rules throughout: the trot without the reflex, and the
 reflex with the widen or brace strategy. The paper strategy's planner is
-Python; with it the controller runs the Python tick.
+Python (its plan needs Eq. 15's ZMP from the bodies' accelerations): with
+it the controller runs this tick while the planner is at rest (the reflex
+idle, nothing left from stepping), where the planner only keeps the LM
+oscillators' x, and the Python tick otherwise.
 tests/test_fused_tick.py checks that the two ticks give the same run.
 
 Where the tick reads and writes the state is one int vector (``index``,
@@ -50,12 +53,12 @@ TICK_INDEX = (
     "planner_memory", "lm_slide_amplitude", "lm_foot_offset", "leg_hold",
     "lm_force_limit", "plan", "lm_gain", "body_drop", "lm_keep_running",
     "hip_memory", "mu", "knee_memory", "knee_amplitude", "knee_lift",
-    "sense_ratio", "ratio", "nx", "nv")
+    "sense_ratio", "ratio", "nx", "nv", "paper_planner")
 (_N, _CPG_X, _CPG_Y, _DERIV, _REFLEX, _ONBOARD, _ENC, _NJ, _LAG, _ALIGNED, _EST_M, _EST_X, _EST_VD,
  _DESIRED, _IQ, _IV, _NQ, _F_MEM, _F_ORDER, _F_OUT, _T_MEM, _LM_ENABLE, _STEP_DIR,
  _REFLEX_STATE, _REFLEX_CAUSE, _P_MEM, _SLIDE, _OFFSET, _HOLD, _LIMIT, _PLAN, _LM_GAIN,
  _DROP, _KEEP, _H_MEM, _MU, _K_MEM, _KNEE_A, _KNEE_LIFT, _SENSE_RATIO, _RATIO, _NX,
- _NV) = range(len(TICK_INDEX))
+ _NV, _PAPER) = range(len(TICK_INDEX))
 
 #: The tick's scalars, in ``scalars`` by these names.
 TICK_SCALARS = ("imu_period", "fast_trigger", "raw_trigger", "mu0", "mu_stepping", "a_k0",
@@ -72,6 +75,7 @@ _T_CAUSE = TRIGGER_LAYOUT.index("cause")
 _PL = PLANNER_LAYOUT
 _P_SLIDE, _P_OFFSET, _P_HOLD = _PL.slide_amplitude.start, _PL.foot_offset.start, _PL.leg_hold.start
 _P_LIMIT, _P_PLAN, _P_DROP = _PL.lm_force_limit.start, _PL.plan.start, _PL.body_drop.start
+_P_PREV_X = _PL.prev_lm_x.start
 _P_SIZE = _PL.size
 
 
@@ -167,12 +171,23 @@ def _tick(old, new, t, tick, shaft, f_B, w_B, x_plant, vd_plant, index, scalars,
                 new[I[_STEP_DIR]] = memory[_T_DIRECTION] * memory[_T_ACTIVE]
                 _copy(memory, 0, new, rs, 4)
                 new[I[_REFLEX_CAUSE]] = memory[_T_CAUSE]
-            # The step planner (widen, brace), in place on the new memory
-            # (which holds the old one; unchanged when at rest).
+            # The step planner, in place on the new memory (which holds the
+            # old one). The paper's planner comes here only at rest (the
+            # reflex idle, nothing left from stepping): it keeps the LM
+            # oscillators' x for its zero-crossing test, as
+            # StepPlanner._remember, and its outputs stay. Widen and brace:
+            # their step (unchanged when at rest).
             p0 = I[_P_MEM]
             s = new[p0:p0 + _P_SIZE]
-            what = improved_planner_step(s, active, direction, x_old, y_old, feet_lateral,
-                                         com_lateral, com_lateral_velocity, planner_params)
+            if I[_PAPER] > 0:
+                what = 0
+                for i in range(4):
+                    if x_old[4 + i] != 0.0:
+                        s[_P_PREV_X + i] = x_old[4 + i]
+            else:
+                what = improved_planner_step(s, active, direction, x_old, y_old,
+                                             feet_lateral, com_lateral, com_lateral_velocity,
+                                             planner_params)
             if what != 0:
                 _copy(s, _P_SLIDE, new, I[_SLIDE], 4)
                 _copy(s, _P_OFFSET, new, I[_OFFSET], 4)
