@@ -39,3 +39,16 @@ def test_an_idle_replay_that_falls_is_refused():
 
     with pytest.raises(RuntimeError, match="did not run to its end"):
         bench.idle_replay(scenario, Still)
+
+
+def test_the_idle_floor_of_a_push_that_falls_replays_the_fall():
+    """A push the robot does not withstand: the closed loop ends at its fall
+    and the idle controller replays it up to there, through the same fall,
+    instead of refusing (the bench of a falling push still has a floor)."""
+    scenario = with_overrides(Scenario(), **{
+        "reflex.enabled": False, "push.enabled": True, "push.start": 0.5,
+        "push.magnitude": 400.0, "simulation.sim_time": 2.0, "simulation.log_period": 0.0})
+    loop = bench.simulate(scenario)
+    assert loop.summary["fell"]
+    desired = loop.logs["desired_state"]
+    assert bench.idle_controller_wall_time(scenario, desired, fell=True) > 0.0

@@ -89,12 +89,15 @@ class IdleController(FusedController):
             self.trajectory.value(context.get_time() + self.h).ravel()
 
 
-def idle_controller_wall_time(scenario: Scenario, desired_log) -> float | None:
+def idle_controller_wall_time(scenario: Scenario, desired_log, *,
+                              fell: bool = False) -> float | None:
     """Wall time of the closed-loop diagram (logs, fall check and all) with
     the fused controller doing no work (IdleController replaying
     ``desired_log``): what the diagram and one Python callback per tick
     cost before any controller arithmetic, the floor of the overhead ratio.
-    None for the block diagram."""
+    The replay runs to the log's end, as the plant-alone replay does; when
+    the closed loop ``fell`` there, its replay runs through the same fall
+    (stop_on_fall off). None for the block diagram."""
     if scenario.simulation.implementation != "fused":
         return None
     t, data = desired_log
@@ -104,16 +107,20 @@ def idle_controller_wall_time(scenario: Scenario, desired_log) -> float | None:
         pass
 
     Replay.trajectory = trajectory
-    return idle_replay(scenario, Replay).summary["wall_time"]
+    replayed = with_overrides(scenario, **{"simulation.sim_time": float(t[-1]),
+                                           "simulation.stop_on_fall": not fell})
+    return idle_replay(replayed, Replay, falls=fell).summary["wall_time"]
 
 
-def idle_replay(scenario: Scenario, replay_class):
+def idle_replay(scenario: Scenario, replay_class, *, falls: bool = False):
     """The closed loop run with ``replay_class`` (an IdleController with its
-    trajectory) as the controller; a replay that fell or stopped early
-    measures nothing, and is refused."""
+    trajectory) as the controller. A replay that stopped early, diverged or
+    fell (unless it replays a closed loop that ``falls``) measures nothing,
+    and is refused."""
     result = simulate(scenario, fused_class=replay_class)
     s = result.summary
-    if s["fell"] or s["diverged"] or s["sim_time"] < s["requested_sim_time"] - 1e-9:
+    if ((s["fell"] and not falls) or s["diverged"]
+            or s["sim_time"] < s["requested_sim_time"] - 1e-9):
         raise RuntimeError(f"the idle controller's replay did not run to its end "
                            f"(fell: {s['fell']}, reached {s['sim_time']:g} s): "
                            "its floor would measure nothing")
@@ -147,7 +154,7 @@ def benchmark(repeats: int = 5, sim_time: float = 8.0, base: Scenario | None = N
         trot_walls.append(closed_loop(trot)[0])
         push_walls.append(closed_loop(push)[0])
         plant_walls.append(plant_only_wall_time(push, desired))
-        idle_walls.append(idle_controller_wall_time(push, desired))
+        idle_walls.append(idle_controller_wall_time(push, desired, fell=summary["fell"]))
         sensor_walls.append(plant_only_wall_time(push, desired, sensors=True))
     push_sim_time = float(desired[0][-1])
     med = statistics.median
