@@ -50,31 +50,32 @@ def test_the_compiled_tick_gives_the_python_tick_s_run(case):
 
 
 class CountingTicks(FusedController):
-    """Counts the ticks the paper planner's rest lets the compiled tick run."""
-    at_rest = 0
-    stepping = 0
+    """Counts the paper planner's ticks by the tick that runs them."""
+    compiled = 0
+    python = 0
 
-    def _planner_at_rest(self, x):
-        rest = super()._planner_at_rest(x)
-        if rest:
-            type(self).at_rest += 1
+    def _needs_pendulum(self, x):
+        needs = super()._needs_pendulum(x)
+        if needs:
+            type(self).python += 1
         else:
-            type(self).stepping += 1
-        return rest
+            type(self).compiled += 1
+        return needs
 
 
-def test_the_paper_planner_runs_the_compiled_tick_at_rest_only():
-    """With the paper strategy the compiled tick runs while its planner is
-    at rest and the Python tick while it steps: both in a pushed run."""
+def test_the_paper_planner_takes_the_python_tick_only_to_plan_a_step():
+    """With the paper strategy the Python tick runs only on the ticks where
+    the planner plans a step (the reflex active and an LM oscillator
+    crossing zero): a few in a pushed run, the compiled tick the rest."""
     built = build_diagram(with_overrides(Scenario(), **{"reflex.strategy": "paper"}))
-    assert built.systems["fused_controller"]._paper_rest is not None
-    assert build_diagram(Scenario()).systems["fused_controller"]._paper_rest is None
+    assert built.systems["fused_controller"]._paper_ticks is not None
+    assert build_diagram(Scenario()).systems["fused_controller"]._paper_ticks is None
     scenario = with_overrides(Scenario(), **{
         "reflex.strategy": "paper", "reflex.paper.threshold": "fixed", "push.enabled": True,
         "push.start": 0.6, "simulation.sim_time": 1.6})
     result = simulate(scenario, fused_class=CountingTicks)
     assert result.summary["reflex_firings"] >= 1
-    assert CountingTicks.at_rest > 100 and CountingTicks.stepping > 10
+    assert CountingTicks.compiled > 400 and 1 <= CountingTicks.python < 40
 
 
 def test_truth_sensing_runs_the_compiled_tick():

@@ -13,6 +13,7 @@ from runner_drake.core.joints import linkage_ratio
 from runner_drake.core.lipm import lipm_propagate
 from runner_drake.core.planner import PLANNERS, make_planner
 from runner_drake.core.planner.crouch import crouch_step
+from runner_drake.core.planner.paper import paper_commands, paper_idle_step
 from runner_drake.systems.model import make_runner
 
 
@@ -456,6 +457,16 @@ def test_widen_plan_by_hand_at_a_fraction_of_the_reach(geometry):
     assert run.output("lm_foot_offset")[1] == pytest.approx(0.5 * p.reach[1] - 0.001)
 
 
+def hold(p, s, active, x, y, steps):
+    """The paper planner's stance hold (paper_commands) with ``steps``: leg
+    -> the step A planned at its zero crossing this tick."""
+    stepping, amounts = np.zeros(4, dtype=np.bool_), np.zeros(4)
+    for i, a in steps.items():
+        stepping[i], amounts[i] = True, a
+    paper_commands(s, active, np.asarray(x, float), np.asarray(y, float), stepping, amounts,
+                   p.params)
+
+
 def test_the_paper_stance_hold_by_its_formula(geometry):
     """A new A in mid-swing: the foot goes f = f_0 + (A - f_0) (p - p_0) /
     (1 - p_0) along the swing progress p = (1 + x_lm) / 2 from where it is;
@@ -468,7 +479,7 @@ def test_the_paper_stance_hold_by_its_formula(geometry):
     x = np.zeros(8)
     x[4] = -0.6                                       # LF's LM oscillator: p = 0.2
     y = np.array([-0.4, 0.5, 0.5, -0.4, 0, 0, 0, 0])
-    p._hold(s, True, x, y, {0: 0.08})
+    hold(p, s, True, x, y, {0: 0.08})
     r = p.ratio[0]
 
     def foot(x_lm):
@@ -482,7 +493,7 @@ def test_the_paper_stance_hold_by_its_formula(geometry):
     # Touchdown at p = 1: held there, then in stance no amplitude.
     x[4] = 1.0
     s[L.prev_hip_y] = y[:4]
-    p._hold(s, True, x, np.array([0.1, 0.5, 0.5, -0.4, 0, 0, 0, 0]), {})
+    hold(p, s, True, x, np.array([0.1, 0.5, 0.5, -0.4, 0, 0, 0, 0]), {})
     assert s[L.lm_held][0] == pytest.approx(0.08)
     assert (s[L.foot_offset][0], s[L.slide_amplitude][0]) == (pytest.approx(0.08), 0.0)
     # A step planned late in a swing (p_0 >= 0.95) goes to A at once.
@@ -490,18 +501,18 @@ def test_the_paper_stance_hold_by_its_formula(geometry):
     s2[L.prev_hip_y] = [-0.5, 0.5, 0.5, -0.5]
     x2 = np.zeros(8)
     x2[4] = 0.92                                       # p = 0.96
-    p._hold(s2, True, x2, y, {0: 0.05})
+    hold(p, s2, True, x2, y, {0: 0.05})
     assert (s2[L.foot_offset][0], s2[L.slide_amplitude][0]) == (0.05, 0.0)
     # Released: a foot that lands within 1 mm of home is home.
     s3 = np.array(p.memory0, dtype=float)
     s3[L.prev_hip_y] = [-0.5, 0.5, 0.5, -0.5]
     s3[L.foot_offset][0] = 0.0009
-    p._hold(s3, False, np.zeros(8), np.array([0.2, 0.5, 0.5, -0.4, 0, 0, 0, 0]), {})
+    hold(p, s3, False, np.zeros(8), np.array([0.2, 0.5, 0.5, -0.4, 0, 0, 0, 0]), {})
     assert s3[L.lm_held][0] == 0.0
     s3 = np.array(p.memory0, dtype=float)
     s3[L.prev_hip_y] = [-0.5, 0.5, 0.5, -0.5]
     s3[L.foot_offset][0] = 0.0011
-    p._hold(s3, False, np.zeros(8), np.array([0.2, 0.5, 0.5, -0.4, 0, 0, 0, 0]), {})
+    hold(p, s3, False, np.zeros(8), np.array([0.2, 0.5, 0.5, -0.4, 0, 0, 0, 0]), {})
     assert s3[L.lm_held][0] == pytest.approx(0.0011)
 
 
@@ -569,3 +580,36 @@ def test_the_improved_planner_step_at_rest_and_stepping(geometry):
     assert improved_planner_step(s, True, 1.0, x, y, np.zeros(4), 0.0, 0.0, p.params) == 2
     np.testing.assert_array_equal(s[L.prev_lm_x], [0.5, 9.0, -0.7, 0.8])
     assert s[L.plan.start + 2] == 1.0
+
+
+@pytest.mark.parametrize("stance", ["hold", "sweep"])
+def test_the_paper_planner_s_compiled_step_where_it_needs_no_pendulum(geometry, stance):
+    """paper_idle_step (the fused shell's compiled tick) against the block's
+    own step on the ticks that plan no step: idle (at rest, or with steps
+    left, a leg whose LM oscillator crosses zero stepping back to 0) and
+    active with no zero crossing. The same memory to the bit, the same code."""
+    from runner_drake.core.block import ALL, MEMORY, Inputs
+    p, _ = planner(geometry, "paper", paper__stance=stance)
+    L = PLANNER_LAYOUT
+    rng = np.random.default_rng(3)
+    checked = set()
+    for trial in range(200):
+        s = np.array(p.memory0, dtype=float)
+        if trial % 4:                          # something left from stepping
+            for part in ("slide_amplitude", "foot_offset", "lm_step", "lm_held"):
+                s[L[part]] = rng.uniform(-0.02, 0.02, 4) * (rng.random(4) < 0.5)
+            s[L.lm_progress0] = rng.uniform(0.0, 1.0, 4)
+        s[L.prev_lm_x] = rng.uniform(-1.0, 1.0, 4)
+        s[L.prev_hip_y] = rng.uniform(-1.0, 1.0, 4)
+        active = trial % 3 == 0
+        x, y = rng.uniform(-1.0, 1.0, 8), rng.uniform(-1.0, 1.0, 8)
+        if active:                             # no LM zero crossing
+            x[4:] = np.abs(x[4:]) * np.sign(s[L.prev_lm_x])
+        want, what = p.step(s.copy(), 0.0, Inputs(
+            **inputs(float(active), 1.0, x, y)))
+        got = s.copy()
+        code = paper_idle_step(got, active, x, y, p.params)
+        assert {1: MEMORY, 2: ALL}[code] == what
+        np.testing.assert_array_equal(got, want)
+        checked.add((active, what))
+    assert checked == {(False, MEMORY), (False, ALL), (True, ALL)}

@@ -30,9 +30,9 @@ buffer; the estimator, systems/estimator.py's OnboardEstimate). On truth
 sensing they are the plant's: the tick at t reads the plant after its step
 at t, the state the step at t + h starts from. With widen, brace or no
 reflex the tick is one compiled call (systems/fused_tick.py); with the
-paper strategy the compiled call runs while its planner is at rest (the
-reflex idle, nothing left from stepping) and the blocks run in Python
-otherwise (the planner's plan is Python).
+paper strategy the compiled call runs on every tick but those where its
+planner plans a step (the reflex active and an LM oscillator crossing
+zero), where the blocks run in Python (the plan needs Eq. 15's ZMP).
 
 tests/test_controller.py checks the two shells give the same run,
 tests/test_fused_tick.py the compiled and the Python tick. The fused system
@@ -92,8 +92,7 @@ from ..config import Scenario, common_step
 from ..core.block import ALL, UNCHANGED, Inputs
 from ..core.blocks import controller_period, lateral_filter, reflex_blocks, trot_blocks
 from ..core.layout import Layout
-from ..core.planner.base import at_rest
-from ..core.planner.paper import PaperPlanner
+from ..core.planner.paper import PaperPlanner, lm_crossed
 from ..frames import LATERAL_AXIS
 from ..core.encoders import encoder_sample, quantise
 from .fused_tick import fused_tick
@@ -225,13 +224,15 @@ class FusedController(LeafSystem):
         #: when a block has no compiled rule throughout (the paper strategy's
         #: planner) or ``python_tick`` asks for the Python one.
         self._tick_args = None if python_tick else self._compiled_tick_args()
-        #: With the paper's planner the compiled tick runs only while the
-        #: planner is at rest (fused_tick.py): where it reads that, (the
-        #: trigger's active flag, the planner's memory); else None.
-        self._paper_rest = None
+        #: With the paper's planner the compiled tick runs on the ticks whose
+        #: plan needs no pendulum (fused_tick.py): where it reads that (the
+        #: trigger's active flag, the planner's memory, the oscillators' x);
+        #: else None.
+        self._paper_ticks = None
         if self._tick_args is not None and isinstance(
                 self.blocks.get("lateral_step_planner"), PaperPlanner):
-            self._paper_rest = (L.reflex_state.start, L[memory_name("lateral_step_planner")])
+            self._paper_ticks = (L.reflex_state.start, L[memory_name("lateral_step_planner")],
+                                 L.cpg_x)
 
         # Ports.
         if self.onboard:
@@ -310,8 +311,8 @@ class FusedController(LeafSystem):
                            swing_time=knee.swing_time, max_lift=knee.max_lift,
                            gain_boost=planner.gain_boost)
             assert knee.hip_scale == jm.hip_scale and hip.mu0 == net.config.mu0
-            trigger_params, planner_params, knee_table = (
-                trigger.params, empty if paper else planner.params, knee.table)
+            trigger_params, planner_params, knee_table = (trigger.params, planner.params,
+                                                          knee.table)
         else:
             from ..core.trigger import TriggerParams
             trigger_params = TriggerParams(*([0.0] * len(TriggerParams._fields)))
@@ -341,8 +342,8 @@ class FusedController(LeafSystem):
     def _update(self, context, discrete_state):
         t = context.get_time()
         old = context.get_discrete_state(0).get_value()
-        if self._tick_args is not None and (self._paper_rest is None
-                                            or self._planner_at_rest(old)):
+        if self._tick_args is not None and (self._paper_ticks is None
+                                            or not self._needs_pendulum(old)):
             # In place on the new state (Drake hands it over holding the old
             # values).
             if self.onboard:
@@ -388,11 +389,11 @@ class FusedController(LeafSystem):
             else self.state_port.Eval(context))
         discrete_state.set_value(0, new)
 
-    def _planner_at_rest(self, x) -> bool:
-        """The paper planner takes its rest branch in the state ``x`` (the
-        reflex idle and nothing left from stepping: StepPlanner.step)."""
-        active, memory = self._paper_rest
-        return not x[active] > 0.5 and at_rest(x[memory])
+    def _needs_pendulum(self, x) -> bool:
+        """The paper planner plans a step from the state ``x``: the reflex
+        active and some LM oscillator crossing zero (PaperPlanner.plan)."""
+        active, memory, cpg_x = self._paper_ticks
+        return x[active] > 0.5 and lm_crossed(x[memory], x[cpg_x])
 
     def _sense(self, context, t, old, new):
         """One IMU period of the robot's sensing, each part from its value

@@ -12,10 +12,11 @@ costs one Python callback and one compiled call, on either sensing mode
 plant's state and accelerations as inputs). It covers the blocks that
 have compiled rules throughout: the trot without the reflex, and the
 reflex with the widen or brace strategy. The paper strategy's planner is
-Python (its plan needs Eq. 15's ZMP from the bodies' accelerations): with
-it the controller runs this tick while the planner is at rest (the reflex
-idle, nothing left from stepping), where the planner only keeps the LM
-oscillators' x, and the Python tick otherwise.
+Python where it plans a step (the pendulum needs Eq. 15's ZMP from the
+bodies' accelerations): with it the controller runs this tick on every
+tick that needs no pendulum (the reflex idle, or active with no LM zero
+crossing: core/planner/paper.py's paper_idle_step) and the Python tick on
+the others.
 tests/test_fused_tick.py checks that the two ticks give the same run.
 
 Where the tick reads and writes the state is one int vector (``index``,
@@ -35,7 +36,8 @@ from ..core.cpg import _hopf_rates_jit, heun_hopf_steps
 from ..core.encoders import encoder_sample
 from ..core.filter import filter_step
 from ..core.joints import joint_targets
-from ..core.planner.base import PLAN_STEPS, PLANNER_LAYOUT
+from ..core.planner.base import PLAN_STEPS, PLANNER_LAYOUT, lm_moving
+from ..core.planner.paper import PAPER_PARAMS, paper_idle_step
 from ..core.planner.widen import improved_planner_step
 from ..core.trigger import TRIGGER_LAYOUT, TriggerParams, trigger_update
 from .estimator import onboard_sample
@@ -75,8 +77,8 @@ _T_CAUSE = TRIGGER_LAYOUT.index("cause")
 _PL = PLANNER_LAYOUT
 _P_SLIDE, _P_OFFSET, _P_HOLD = _PL.slide_amplitude.start, _PL.foot_offset.start, _PL.leg_hold.start
 _P_LIMIT, _P_PLAN, _P_DROP = _PL.lm_force_limit.start, _PL.plan.start, _PL.body_drop.start
-_P_PREV_X = _PL.prev_lm_x.start
 _P_SIZE = _PL.size
+_PAPER_KEEP, _PAPER_LEAD = PAPER_PARAMS.index("keep_running"), PAPER_PARAMS.index("lead_screw_gain")
 
 
 def _copy(src, a, dst, b, n):
@@ -172,18 +174,13 @@ def _tick(old, new, t, tick, shaft, f_B, w_B, x_plant, vd_plant, index, scalars,
                 _copy(memory, 0, new, rs, 4)
                 new[I[_REFLEX_CAUSE]] = memory[_T_CAUSE]
             # The step planner, in place on the new memory (which holds the
-            # old one). The paper's planner comes here only at rest (the
-            # reflex idle, nothing left from stepping): it keeps the LM
-            # oscillators' x for its zero-crossing test, as
-            # StepPlanner._remember, and its outputs stay. Widen and brace:
-            # their step (unchanged when at rest).
+            # old one): widen and brace, their step (unchanged when at rest);
+            # the paper's, its step on the ticks that need no pendulum (the
+            # reflex idle, or active with no LM zero crossing).
             p0 = I[_P_MEM]
             s = new[p0:p0 + _P_SIZE]
             if I[_PAPER] > 0:
-                what = 0
-                for i in range(4):
-                    if x_old[4 + i] != 0.0:
-                        s[_P_PREV_X + i] = x_old[4 + i]
+                what = paper_idle_step(s, active, x_old, y_old, planner_params) - 1
             else:
                 what = improved_planner_step(s, active, direction, x_old, y_old,
                                              feet_lateral, com_lateral, com_lateral_velocity,
@@ -194,11 +191,16 @@ def _tick(old, new, t, tick, shaft, f_B, w_B, x_plant, vd_plant, index, scalars,
                 _copy(s, _P_HOLD, new, I[_HOLD], 4)
                 _copy(s, _P_LIMIT, new, I[_LIMIT], 4)
                 _copy(s, _P_PLAN, new, I[_PLAN], 3)
-                gain = scalars[_BOOST] if s[PLAN_STEPS] > 0 else 1.0
+                if I[_PAPER] > 0:        # the lead screw; the zero-crossing release
+                    gain = planner_params[_PAPER_LEAD]
+                    keep = 1.0 if (planner_params[_PAPER_KEEP] > 0.5 and lm_moving(s)) else 0.0
+                else:
+                    gain = scalars[_BOOST] if s[PLAN_STEPS] > 0 else 1.0
+                    keep = 0.0
                 for i in range(4):
                     new[I[_LM_GAIN] + i] = gain
                 new[I[_DROP]] = s[_P_DROP]
-                new[I[_KEEP]] = 0.0
+                new[I[_KEEP]] = keep
             # The hip amplitude.
             h0 = I[_H_MEM]
             hs, changed = hip_update(old[h0:h0 + _H_SIZE], active, x_old[:4],

@@ -11,7 +11,9 @@ import numpy as np
 from ...frames import FORWARD_AXIS, LATERAL_AXIS
 from ..lipm import capture_point, lipm_propagate
 from ..block import Output
-from .base import PLAN_OFFSET, PLAN_STEP, PLAN_STEPS, PLANNER_LAYOUT as L, StepPlanner
+from ..compiled import compiled
+from .base import (PLAN_OFFSET, PLAN_STEP, PLAN_STEPS, PLANNER_LAYOUT as L, StepPlanner,
+                   at_rest)
 
 
 class PaperPlanner(StepPlanner):
@@ -78,6 +80,9 @@ class PaperPlanner(StepPlanner):
         super().__init__(config, geometry, swing_time, period, mu0)
         gain = np.full(4, float(rules.lead_screw_gain))
         self.outputs["lm_gain"] = Output(4, lambda m: gain, "LM gain factor (lead screw)")
+        #: paper_commands' and paper_idle_step's constants (PAPER_PARAMS).
+        self.params = np.array([self.unit, float(self.hold), float(self.keep_running),
+                                float(rules.lead_screw_gain), *self.ratio])
 
     def swing_time_left(self, x_hip: float, y_hip: float) -> float:
         """Time to touchdown (s) from the hip oscillator's phase: in swing
@@ -150,38 +155,104 @@ class PaperPlanner(StepPlanner):
             steps[i] = step
             s[PLAN_OFFSET], s[PLAN_STEP] = offset, step
             s[PLAN_STEPS] += 1.0 if t_left < self.swing_time else 0.0
-        if self.hold:
-            self._hold(s, active, x, y, steps)
-        else:
-            for i, step in steps.items():
-                s[L.slide_amplitude][i] = step / self.ratio[i]
-        s[L.prev_hip_y] = y[:4]
+        stepping = np.zeros(4, dtype=np.bool_)
+        new_steps = np.zeros(4)
+        for i, value in steps.items():
+            stepping[i], new_steps[i] = True, value
+        paper_commands(s, active, np.ascontiguousarray(x, dtype=float),
+                       np.ascontiguousarray(y, dtype=float), stepping, new_steps, self.params)
 
-    def _hold(self, s, active, x, y, steps) -> None:
-        """The stance hold's command per leg (the class docstring)."""
-        amplitude, offset = s[L.slide_amplitude], s[L.foot_offset]
-        target, held, p0 = s[L.lm_step], s[L.lm_held], s[L.lm_progress0]
+
+#: PaperPlanner.params: [1 / sqrt(mu0), stance hold (1) or sweep (0), the
+#: zero-crossing release (1), the lead-screw gain, the linkage ratio of each
+#: leg (4)].
+PAPER_PARAMS = ("unit", "hold", "keep_running", "lead_screw_gain", "ratio")
+_UNIT, _HOLD_MODE, _KEEP, _LEAD, _RATIO = range(5)
+_SLIDE, _OFF, _PREV_X = L.slide_amplitude.start, L.foot_offset.start, L.prev_lm_x.start
+_STEP, _HELD, _P0, _PREV_Y = (L.lm_step.start, L.lm_held.start, L.lm_progress0.start,
+                              L.prev_hip_y.start)
+
+
+def paper_commands(s, active, x, y, has_step, step, P):
+    """The legs' LM commands from this tick's steps, in place on the memory
+    ``s`` (the class docstring: ``hold`` or ``sweep``): ``has_step[i]`` when
+    leg i's LM oscillator crossed zero this tick, with its new step A
+    ``step[i]`` (m). Then the hip oscillators' y for the next tick."""
+    if P[_HOLD_MODE] > 0.5:
+        unit = P[_UNIT]
         for i in range(4):
-            x_lm = x[4 + i] * self.unit
+            ratio = P[_RATIO + i]
+            x_lm = x[4 + i] * unit
             p = min(max(0.5 * (1.0 + x_lm), 0.0), 1.0)
-            foot = offset[i] + amplitude[i] * self.ratio[i] * x_lm
-            swing, was_swing = y[i] <= 0.0, s[L.prev_hip_y][i] <= 0.0
+            foot = s[_OFF + i] + s[_SLIDE + i] * ratio * x_lm
+            swing, was_swing = y[i] <= 0.0, s[_PREV_Y + i] <= 0.0
             if was_swing and not swing:                      # touchdown
-                held[i] = foot
-                if not active and target[i] == 0.0 and abs(foot) < 1e-3:
-                    held[i] = 0.0                             # back home
+                s[_HELD + i] = foot
+                if not active and s[_STEP + i] == 0.0 and abs(foot) < 1e-3:
+                    s[_HELD + i] = 0.0                       # back home
             elif swing and not was_swing:                    # lift-off
-                p0[i] = p
-            if i in steps:
+                s[_P0 + i] = p
+            if has_step[i]:
                 if swing:                                    # a new A in mid-swing
-                    held[i], p0[i] = foot, p
-                target[i] = steps[i]
+                    s[_HELD + i] = foot
+                    s[_P0 + i] = p
+                s[_STEP + i] = step[i]
             if swing:
-                if p0[i] < 0.95:
-                    gap = target[i] - held[i]
-                    offset[i] = held[i] + gap * (0.5 - p0[i]) / (1.0 - p0[i])
-                    amplitude[i] = gap / (2.0 * (1.0 - p0[i])) / self.ratio[i]
+                p0 = s[_P0 + i]
+                if p0 < 0.95:
+                    gap = s[_STEP + i] - s[_HELD + i]
+                    s[_OFF + i] = s[_HELD + i] + gap * (0.5 - p0) / (1.0 - p0)
+                    s[_SLIDE + i] = gap / (2.0 * (1.0 - p0)) / ratio
                 else:
-                    offset[i], amplitude[i] = target[i], 0.0
+                    s[_OFF + i] = s[_STEP + i]
+                    s[_SLIDE + i] = 0.0
             else:
-                offset[i], amplitude[i] = held[i], 0.0
+                s[_OFF + i] = s[_HELD + i]
+                s[_SLIDE + i] = 0.0
+    else:
+        for i in range(4):
+            if has_step[i]:
+                s[_SLIDE + i] = step[i] / P[_RATIO + i]
+    for i in range(4):
+        s[_PREV_Y + i] = y[i]
+
+
+paper_commands = compiled(paper_commands)
+
+
+def lm_crossed(s, x) -> bool:
+    """Some leg's LM oscillator changed sign since the planner's memory
+    ``s`` last kept it (PaperPlanner.plan's zero-crossing test)."""
+    for i in range(4):
+        if np.sign(x[4 + i]) != np.sign(s[_PREV_X + i]):
+            return True
+    return False
+
+
+lm_crossed = compiled(lm_crossed)
+
+
+def paper_idle_step(s, active, x, y, P) -> int:
+    """StepPlanner.step of PaperPlanner on the memory ``s``, in place, for a
+    tick whose plan needs no pendulum (the reflex idle, or active with no LM
+    zero crossing: the Python tick takes the others): 1 (at rest, only the
+    LM oscillators' zero-crossing memory moved) or 2 (a plan: every output
+    may change). Idle, a leg whose oscillator crossed zero steps back to 0."""
+    if not active and at_rest(s):
+        code = 1
+    else:
+        has_step = np.zeros(4, dtype=np.bool_)
+        step = np.zeros(4)
+        if not active:
+            for i in range(4):
+                if np.sign(x[4 + i]) != np.sign(s[_PREV_X + i]):
+                    has_step[i] = True
+        paper_commands(s, active, x, y, has_step, step, P)
+        code = 2
+    for i in range(4):            # the LM oscillators' x (a zero keeps the sign)
+        if x[4 + i] != 0.0:
+            s[_PREV_X + i] = x[4 + i]
+    return code
+
+
+paper_idle_step = compiled(paper_idle_step)
