@@ -605,6 +605,14 @@ def test_the_paper_planner_s_compiled_step_where_it_needs_no_pendulum(geometry, 
         x, y = rng.uniform(-1.0, 1.0, 8), rng.uniform(-1.0, 1.0, 8)
         if active:                             # no LM zero crossing
             x[4:] = np.abs(x[4:]) * np.sign(s[L.prev_lm_x])
+        if trial % 5 == 1 and not active:      # an LM oscillator at exactly 0
+            x[4 + trial % 4] = 0.0
+        if trial % 7 == 2:                     # a leg landing 0.5 mm from home
+            k = trial % 4
+            s[L.prev_hip_y.start + k], y[k] = -0.3, 0.3
+            s[L.foot_offset.start + k], s[L.slide_amplitude.start + k] = 0.0005, 0.0
+            s[L.lm_step.start + k] = 0.0
+            s[L.lm_step.start + (k + 1) % 4] = 0.01
         want, what = p.step(s.copy(), 0.0, Inputs(
             **inputs(float(active), 1.0, x, y)))
         got = s.copy()
@@ -613,3 +621,66 @@ def test_the_paper_planner_s_compiled_step_where_it_needs_no_pendulum(geometry, 
         np.testing.assert_array_equal(got, want)
         checked.add((active, what))
     assert checked == {(False, MEMORY), (False, ALL), (True, ALL)}
+
+
+@pytest.mark.parametrize("leg", range(4))
+def test_the_paper_planner_s_commands_leg_by_leg(geometry, leg):
+    """A step for one leg moves that leg only, by its own linkage ratio:
+    in mid-swing (hold) from where it is, f = A (p - p_0) / (1 - p_0); as a
+    slide amplitude A / ratio (sweep)."""
+    p, _ = planner(geometry, "paper", paper__stance="hold")
+    L = PLANNER_LAYOUT
+    s = np.array(p.memory0, dtype=float)
+    s[L.prev_hip_y] = -0.5                           # every leg swinging
+    x = np.zeros(8)
+    x[4:] = [-0.6, -0.4, -0.2, 0.2]
+    x[4 + leg] = -0.2                                # p_0 = 0.4
+    y = np.array([-0.4] * 4 + [0.0] * 4)
+    hold(p, s, True, x, y, {leg: 0.06})
+    r = p.ratio[leg]
+    f = s[L.foot_offset][leg] + s[L.slide_amplitude][leg] * r * 0.4    # p = 0.7
+    assert f == pytest.approx(0.06 * (0.7 - 0.4) / 0.6)
+    assert s[L.lm_progress0][leg] == pytest.approx(0.4) and s[L.lm_step][leg] == 0.06
+    others = [i for i in range(4) if i != leg]
+    assert not s[L.foot_offset][others].any() and not s[L.slide_amplitude][others].any()
+    assert not s[L.lm_step][others].any()
+    assert list(s[L.prev_hip_y]) == [-0.4] * 4
+    # The next tick, still in swing (p = 0.5), no new step: the move goes on.
+    before = s.copy()
+    x[4 + leg] = 0.0
+    hold(p, s, True, x, y, {})
+    np.testing.assert_array_equal(s, before)
+    # A step planned late in the swing (p_0 >= 0.95) goes to A at once.
+    late = np.array(p.memory0, dtype=float)
+    late[L.prev_hip_y] = -0.5
+    x[4 + leg] = 0.92
+    hold(p, late, True, x, y, {leg: 0.05})
+    assert (late[L.foot_offset][leg], late[L.slide_amplitude][leg]) == (0.05, 0.0)
+    assert not late[L.foot_offset][others].any() and not late[L.slide_amplitude][others].any()
+    sweep, _ = planner(geometry, "paper", paper__stance="sweep")
+    s = np.array(sweep.memory0, dtype=float)
+    hold(sweep, s, True, x, y, {leg: 0.06})
+    assert s[L.slide_amplitude][leg] == 0.06 / sweep.ratio[leg]
+    assert not s[L.slide_amplitude][others].any()
+
+
+def test_the_paper_planner_s_zero_crossing_test():
+    """lm_crossed: some LM oscillator's sign differs from the one kept (a
+    zero is a sign of its own)."""
+    from runner_drake.core.planner.paper import lm_crossed
+    L = PLANNER_LAYOUT
+    s = np.zeros(L.size)
+    s[L.prev_lm_x] = [0.3, -0.2, 0.5, -0.1]
+    x = np.zeros(8)
+    x[:4] = [-1.0, 1.0, -1.0, 1.0]                   # the hips do not count
+    x[4:] = [0.1, -0.9, 0.2, -0.4]
+    assert not lm_crossed(s, x)
+    for leg in range(4):
+        flipped = x.copy()
+        flipped[4 + leg] *= -1.0
+        assert lm_crossed(s, flipped), leg
+        zero = x.copy()
+        zero[4 + leg] = 0.0
+        assert lm_crossed(s, zero), leg
+    s[L.prev_lm_x] = 0.0
+    assert not lm_crossed(s, np.zeros(8))
