@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import multiprocessing
+from importlib import import_module
 import queue
 import signal
 import sys
@@ -92,8 +93,7 @@ def _serve(conn, inherited) -> None:
     are the pool's ends of the pipes (its own and earlier workers'), which a
     forked worker closes so that each pipe ends with its own two processes:
     a worker whose pool dies, even by SIGKILL, reads the end of its pipe
-    and exits. Ctrl-C is the
-    pool's to handle: it ends its workers."""
+    and exits. Ctrl-C is the pool's to handle: it ends its workers."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     for other in inherited:
         other.close()
@@ -177,8 +177,8 @@ class LocalPool:
     def __init__(self, jobs: int, method: str | None = None):
         self.jobs = int(jobs)
         self.method = method or start_method()
-        if self.method == "fork":
-            from .. import simulate  # noqa: F401 (imported once, before the workers fork)
+        if self.method == "fork":         # imported once, before the workers fork
+            import_module("..simulate", __package__)
         ctx = multiprocessing.get_context(self.method)
         self._workers: list[_Worker] = []
         for _ in range(self.jobs - 1):
@@ -236,6 +236,7 @@ class LocalPool:
                         status, value = conn.recv()
                     except (EOFError, OSError):
                         w.pending = False
+                        w.process.join(timeout=5.0)       # for its exit code
                         finished.put((i, "error", RuntimeError(
                             f"worker process {w.process.name} died "
                             f"(exit code {w.process.exitcode}) running item {i}")))
