@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import json
 import multiprocessing
-from importlib import import_module
 import queue
 import signal
 import sys
 import threading
 from concurrent.futures import as_completed
+from importlib import import_module
 from multiprocessing.connection import wait
 
 from ..config import Scenario, with_overrides
