@@ -65,11 +65,11 @@ RULES: dict[str, tuple[str, ...]] = {
         "lipm_frequency", "lipm_transition", "lipm_propagate", "capture_point",
         "tipping_impulse", "capturability_distance", "foot_reach"),
     "runner_drake/core/planner/base.py": (
-        "lm_moving", "at_rest", "StepPlanner.step", "StepPlanner._remember",
-        "StepPlanner.plan"),
+        "lm_moving", "at_rest", "keep_lm_x", "StepPlanner.step", "StepPlanner.plan"),
     "runner_drake/core/planner/paper.py": (
         "PaperPlanner.swing_time_left", "PaperPlanner.step_for", "PaperPlanner.pendulum_state",
-        "PaperPlanner.plan", "PaperPlanner._hold"),
+        "PaperPlanner.plan", "paper_commands", "lm_crossings", "lm_crossed",
+        "paper_idle_step"),
     "runner_drake/core/planner/widen.py": ("brace_hold", "widen_plan",
                                            "improved_planner_step", "WidenPlanner.step"),
     "runner_drake/core/planner/crouch.py": ("crouch_drop",),

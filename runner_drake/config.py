@@ -743,6 +743,17 @@ class Scenario(_Section):
         return (_scenario_from_raw, (to_raw(self),))
 
 
+def flat_raw(raw: dict, prefix: str = "") -> dict:
+    """A nested dict (to_raw's) as dotted name -> value."""
+    out = {}
+    for key, value in raw.items():
+        if isinstance(value, dict):
+            out.update(flat_raw(value, f"{prefix}{key}."))
+        else:
+            out[f"{prefix}{key}"] = value
+    return out
+
+
 def to_raw(config) -> dict:
     """The plain nested dict of a scenario or section (Drake's configs as
     dicts of their fields): what :func:`scenario_from_dict` takes."""

@@ -66,16 +66,18 @@ class CountingTicks(FusedController):
 def test_the_paper_planner_takes_the_python_tick_only_to_plan_a_step():
     """With the paper strategy the Python tick runs only on the ticks where
     the planner plans a step (the reflex active and an LM oscillator
-    crossing zero): a few in a pushed run, the compiled tick the rest."""
+    crossing zero): a handful of the 800 in a 1.6 s pushed run, the
+    compiled tick the rest."""
     built = build_diagram(with_overrides(Scenario(), **{"reflex.strategy": "paper"}))
     assert built.systems["fused_controller"]._paper_ticks is not None
     assert build_diagram(Scenario()).systems["fused_controller"]._paper_ticks is None
     scenario = with_overrides(Scenario(), **{
         "reflex.strategy": "paper", "reflex.paper.threshold": "fixed", "push.enabled": True,
         "push.start": 0.6, "simulation.sim_time": 1.6})
+    CountingTicks.compiled = CountingTicks.python = 0
     result = simulate(scenario, fused_class=CountingTicks)
     assert result.summary["reflex_firings"] >= 1
-    assert CountingTicks.compiled > 400 and 1 <= CountingTicks.python < 40
+    assert CountingTicks.compiled > 700 and 1 <= CountingTicks.python < 10
 
 
 def test_truth_sensing_runs_the_compiled_tick():

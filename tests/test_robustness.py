@@ -8,18 +8,17 @@ import sys
 
 import pytest
 
-from runner_drake.config import ConfigError, Scenario, to_raw, validate, with_overrides
+from runner_drake.config import ConfigError, Scenario, flat_raw, to_raw, validate, with_overrides
 from runner_drake.experiments import robustness as R
-from runner_drake.experiments.sweep import _flat
 
 
 def test_each_condition_changes_only_what_it_names():
     base = Scenario()
-    before = _flat(to_raw(base))
+    before = flat_raw(to_raw(base))
     for c in R.CONDITIONS:
         s = c.scenario(base, 22.0)
         validate(s)
-        after = _flat(to_raw(s))
+        after = flat_raw(to_raw(s))
         changed = {k for k in before if before[k] != after[k]}
         over = c.overrides(base, 22.0) if callable(c.overrides) else c.overrides
         assert changed <= set(over), (c.name, changed)

@@ -1,5 +1,6 @@
 """Running many scenarios (experiments/runs.py): the local pool and its plan."""
 
+import functools
 import math
 import os
 
@@ -79,7 +80,7 @@ def test_local_pool_raises_a_workers_exception():
 
 def test_local_pool_reports_a_dead_worker():
     pool = LocalPool(2, method="fork")
-    fn = __import__("functools").partial(_exit_unless_in, os.getpid())
+    fn = functools.partial(_exit_unless_in, os.getpid())
     try:
         with pytest.raises(RuntimeError, match=r"worker process .* died \(exit code 7\)"):
             list(pool.map_unordered(fn, [7] * 4))

@@ -12,7 +12,7 @@ from concurrent.futures import as_completed
 from importlib import import_module
 from multiprocessing.connection import wait
 
-from ..config import Scenario, with_overrides
+from ..config import Scenario, flat_raw, with_overrides
 
 
 def push_scenario(base: Scenario, *, magnitude: float, start: float,
@@ -51,15 +51,8 @@ def prefix_affinity(scenario: Scenario) -> frozenset:
     gives the runs of one prefix to one worker where it can, and a worker
     alike ones (_Plan)."""
     from ..simulate import prefix_key
-    return frozenset(_flat_items(json.loads(prefix_key(scenario))))
-
-
-def _flat_items(raw: dict, prefix: str = ""):
-    for key, value in raw.items():
-        if isinstance(value, dict):
-            yield from _flat_items(value, f"{prefix}{key}.")
-        else:
-            yield f"{prefix}{key}", _frozen(value)
+    return frozenset((name, _frozen(value))
+                     for name, value in flat_raw(json.loads(prefix_key(scenario))).items())
 
 
 def _frozen(value):

@@ -37,8 +37,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config import (ConfigError, Scenario, dump_scenario, load_scenario, parse_scalar,
-                      to_raw, with_overrides)
+from ..config import (ConfigError, Scenario, dump_scenario, flat_raw, load_scenario,
+                      parse_scalar, to_raw, with_overrides)
 from ..metrics import outcome
 from .runs import make_pool, prefix_affinity, push_scenario, summary_of
 
@@ -92,20 +92,10 @@ GRID_FIELDS = ("forces", "directions_deg", "phases", "durations", "reflex", "str
                "replicas")
 
 
-def _flat(raw: dict, prefix: str = "") -> dict:
-    out = {}
-    for key, value in raw.items():
-        if isinstance(value, dict):
-            out.update(_flat(value, f"{prefix}{key}."))
-        else:
-            out[f"{prefix}{key}"] = value
-    return out
-
-
 def provenance_fields(scenario: Scenario) -> dict:
     """dotted name -> value of every field that shapes a run (all but the
     grid's lists)."""
-    fields = _flat(to_raw(scenario))
+    fields = flat_raw(to_raw(scenario))
     for name in GRID_FIELDS:
         fields.pop(f"sweep.{name}")
     return fields

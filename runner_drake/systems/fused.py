@@ -221,8 +221,7 @@ class FusedController(LeafSystem):
         x0[L.desired_state] = self._targets(
             x0, x0[L.estimated_state] if self.onboard else np.zeros(self.nq + nv))
         #: The tick's arguments to fused_tick (the compiled tick), or None
-        #: when a block has no compiled rule throughout (the paper strategy's
-        #: planner) or ``python_tick`` asks for the Python one.
+        #: when ``python_tick`` asks for the Python one.
         self._tick_args = None if python_tick else self._compiled_tick_args()
         #: With the paper's planner the compiled tick runs on the ticks whose
         #: plan needs no pendulum (fused_tick.py): where it reads that (the
@@ -268,12 +267,9 @@ class FusedController(LeafSystem):
 
     def _compiled_tick_args(self):
         """fused_tick's arguments after (old, new, t, tick, shaft, f_B, w_B)."""
-        from ..core.planner.widen import WidenPlanner
         from .fused_tick import FLOATS, INTS, TICK_INDEX, TICK_SCALARS, pack
         planner = self.blocks.get("lateral_step_planner")
         paper = isinstance(planner, PaperPlanner)
-        if planner is not None and not (paper or isinstance(planner, WidenPlanner)):
-            return None
         L, net, jm = self.layout, self.network, self.mapping
         filt = self.blocks["lateral_acc_filter"]
         nv = self.plant.num_velocities()

@@ -180,12 +180,12 @@ def _tick(old, new, t, tick, shaft, f_B, w_B, x_plant, vd_plant, index, scalars,
             p0 = I[_P_MEM]
             s = new[p0:p0 + _P_SIZE]
             if I[_PAPER] > 0:
-                what = paper_idle_step(s, active, x_old, y_old, planner_params) - 1
+                what = paper_idle_step(s, active, x_old, y_old, planner_params)
             else:
                 what = improved_planner_step(s, active, direction, x_old, y_old,
                                              feet_lateral, com_lateral, com_lateral_velocity,
                                              planner_params)
-            if what != 0:
+            if what == 2:                # widen.WHAT: every output may change
                 _copy(s, _P_SLIDE, new, I[_SLIDE], 4)
                 _copy(s, _P_OFFSET, new, I[_OFFSET], 4)
                 _copy(s, _P_HOLD, new, I[_HOLD], 4)

@@ -64,6 +64,20 @@ def at_rest(s) -> bool:
 at_rest = compiled(at_rest)
 
 
+_PREV_X = L.prev_lm_x.start
+
+
+def keep_lm_x(s, x) -> None:
+    """Keeps the LM oscillators' x (``x[4:8]``) in the planner memory ``s``
+    for the next zero-crossing test (a zero keeps the last sign)."""
+    for i in range(4):
+        if x[4 + i] != 0.0:
+            s[_PREV_X + i] = x[4 + i]
+
+
+keep_lm_x = compiled(keep_lm_x)
+
+
 class StepPlanner(Block):
     """Chooses the lateral footholds and turns them into LM commands.
 
@@ -150,21 +164,14 @@ class StepPlanner(Block):
         if rest and self.idle_unchanged:
             return memory, UNCHANGED
         s = np.array(memory, dtype=float)
-        x = inputs.get("cpg_x")
+        x = np.ascontiguousarray(inputs.get("cpg_x"), dtype=float)
         y = inputs.get("cpg_y")
-        x_lm = x[4:]
         if rest:
-            self._remember(s, x_lm)
+            keep_lm_x(s, x)
             return s, MEMORY
         self.plan(s, inputs, active, direction, x, y)
-        self._remember(s, x_lm)
+        keep_lm_x(s, x)
         return s, ALL
-
-    @staticmethod
-    def _remember(s, x_lm) -> None:
-        """The LM oscillators' x for the next zero-crossing test (a zero
-        keeps the last sign)."""
-        s[L.prev_lm_x] = np.where(x_lm == 0.0, s[L.prev_lm_x], x_lm)
 
     def plan(self, s, inputs, active: bool, direction: float, x, y) -> None:
         """Writes this tick's plan into the memory ``s`` (in place)."""

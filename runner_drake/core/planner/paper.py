@@ -13,7 +13,7 @@ from ..lipm import capture_point, lipm_propagate
 from ..block import Output
 from ..compiled import compiled
 from .base import (PLAN_OFFSET, PLAN_STEP, PLAN_STEPS, PLANNER_LAYOUT as L, StepPlanner,
-                   at_rest)
+                   at_rest, keep_lm_x)
 
 
 class PaperPlanner(StepPlanner):
@@ -139,7 +139,7 @@ class PaperPlanner(StepPlanner):
                 1.0 / max(n[0], 1e-3))
 
     def plan(self, s, inputs, active, direction, x, y) -> None:
-        crossed = np.where(np.sign(x[4:]) != np.sign(s[L.prev_lm_x]))[0]
+        crossed = np.where(lm_crossings(s, np.ascontiguousarray(x, dtype=float)))[0]
         if len(crossed) and active:
             com, vel, zmp, gain = self.pendulum_state(inputs, y)
         steps = {}
@@ -220,13 +220,22 @@ def paper_commands(s, active, x, y, has_step, step, P):
 paper_commands = compiled(paper_commands)
 
 
-def lm_crossed(s, x) -> bool:
-    """Some leg's LM oscillator changed sign since the planner's memory
-    ``s`` last kept it (PaperPlanner.plan's zero-crossing test)."""
+def lm_crossings(s, x):
+    """Which legs' LM oscillators (``x[4:8]``) changed sign since the
+    planner's memory ``s`` last kept them (a zero is a sign of its own):
+    PaperPlanner.plan's zero-crossing test."""
+    crossed = np.zeros(4, dtype=np.bool_)
     for i in range(4):
-        if np.sign(x[4 + i]) != np.sign(s[_PREV_X + i]):
-            return True
-    return False
+        crossed[i] = np.sign(x[4 + i]) != np.sign(s[_PREV_X + i])
+    return crossed
+
+
+lm_crossings = compiled(lm_crossings)
+
+
+def lm_crossed(s, x) -> bool:
+    """Some leg's LM oscillator crossed zero (lm_crossings)."""
+    return lm_crossings(s, x).any()
 
 
 lm_crossed = compiled(lm_crossed)
@@ -235,23 +244,17 @@ lm_crossed = compiled(lm_crossed)
 def paper_idle_step(s, active, x, y, P) -> int:
     """StepPlanner.step of PaperPlanner on the memory ``s``, in place, for a
     tick whose plan needs no pendulum (the reflex idle, or active with no LM
-    zero crossing: the Python tick takes the others): 1 (at rest, only the
-    LM oscillators' zero-crossing memory moved) or 2 (a plan: every output
-    may change). Idle, a leg whose oscillator crossed zero steps back to 0."""
+    zero crossing: the Python tick takes the others), coded as widen.WHAT:
+    1 (at rest, only the LM oscillators' zero-crossing memory moved) or 2 (a
+    plan: every output may change). Idle, a leg whose oscillator crossed
+    zero steps back to 0."""
     if not active and at_rest(s):
         code = 1
     else:
-        has_step = np.zeros(4, dtype=np.bool_)
-        step = np.zeros(4)
-        if not active:
-            for i in range(4):
-                if np.sign(x[4 + i]) != np.sign(s[_PREV_X + i]):
-                    has_step[i] = True
-        paper_commands(s, active, x, y, has_step, step, P)
+        crossed = lm_crossings(s, x) if not active else np.zeros(4, dtype=np.bool_)
+        paper_commands(s, active, x, y, crossed, np.zeros(4), P)
         code = 2
-    for i in range(4):            # the LM oscillators' x (a zero keeps the sign)
-        if x[4 + i] != 0.0:
-            s[_PREV_X + i] = x[4 + i]
+    keep_lm_x(s, x)
     return code
 
 

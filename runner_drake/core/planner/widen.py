@@ -8,10 +8,10 @@ from ..block import ALL, MEMORY, UNCHANGED
 from ..compiled import compiled
 from ..joints import UNLIMITED
 from .base import (BODY_DROP, PLAN_OFFSET, PLAN_STEP, PLAN_STEPS, PLANNER_LAYOUT as L,
-                   StepPlanner, at_rest)
+                   StepPlanner, at_rest, keep_lm_x)
 from .crouch import crouch_drop
 
-_SLIDE, _OFFSET, _PREV = L.slide_amplitude.start, L.foot_offset.start, L.prev_lm_x.start
+_SLIDE, _OFFSET = L.slide_amplitude.start, L.foot_offset.start
 _HOLD, _LIMIT = L.leg_hold.start, L.lm_force_limit.start
 
 #: The constants of the improved planners' rules (widen_plan, brace_hold,
@@ -26,8 +26,8 @@ IMPROVED_PARAMS = ("period", "lipm_q", "weight", "com_height", "spread_speed",
 _RIGHT = len(IMPROVED_PARAMS)
 _REACH = _RIGHT + 4
 
-#: What improved_planner_step changed (the block interface's UNCHANGED,
-#: MEMORY, ALL).
+#: What a compiled planner step changed, by its code (the block interface's
+#: UNCHANGED, MEMORY, ALL): improved_planner_step's and paper_idle_step's.
 WHAT = (UNCHANGED, MEMORY, ALL)
 
 
@@ -116,17 +116,14 @@ widen_plan = compiled(widen_plan)
 def improved_planner_step(s, active, direction, x, y, feet_lateral, com_lateral,
                           com_lateral_velocity, P):
     """StepPlanner.step for widen and brace on the memory ``s``, in place:
-    0 (unchanged: idle with nothing left from stepping), 1 (only the
-    LM oscillators' zero-crossing memory moved) or 2 (a plan: every output
-    may change); WHAT maps the code to the block interface's word."""
+    0 (unchanged: idle with nothing left from stepping) or 2 (a plan: every
+    output may change); WHAT maps the code to the block interface's word."""
     rest = (not active) and at_rest(s)
     if rest:
         return 0
     widen_plan(s, active, direction, y[:4], feet_lateral, com_lateral, com_lateral_velocity,
                P)
-    for i in range(4):            # the LM oscillators' x (a zero keeps the sign)
-        if x[4 + i] != 0.0:
-            s[_PREV + i] = x[4 + i]
+    keep_lm_x(s, x)
     return 2
 
 
