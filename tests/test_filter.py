@@ -9,7 +9,8 @@ from pydrake.systems.analysis import DiscreteTimeApproximation
 from pydrake.systems.primitives import LinearSystem
 
 from helpers import Stepper
-from runner_drake.core.filter import LateralFilter, butterworth_state_space
+from runner_drake.core.filter import (LateralFilter, butterworth_state_space,
+                                      discrete_butterworth)
 
 
 @pytest.mark.parametrize("order", [1, 2, 3, 4])
@@ -91,3 +92,35 @@ def test_the_default_filter_is_the_papers_second_order_at_the_walking_frequency(
     assert abs(f.response(1e-4)) == pytest.approx(1.0, abs=1e-6)
     assert 20 * math.log10(abs(f.response(walking))) == pytest.approx(-3.01, abs=0.05)
     assert 20 * math.log10(abs(f.response(10 * walking))) == pytest.approx(-40.0, abs=1.0)
+
+
+def test_the_design_solves_on_one_blas_thread_and_hands_out_copies(monkeypatch):
+    """cont2discrete runs with every BLAS limited to one thread (a woken
+    OpenBLAS pool spins beside the simulation), gives scipy's own result
+    bit for bit, once a process for each filter, and each caller gets
+    arrays of its own."""
+    from scipy import signal
+    from threadpoolctl import threadpool_info
+
+    from runner_drake.core import filter as filter_module
+
+    threads, calls = [], []
+    real = signal.cont2discrete
+
+    def spy(*args, **kwargs):
+        calls.append(args)
+        threads.extend(i["num_threads"] for i in threadpool_info()
+                       if i["user_api"] == "blas")
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(filter_module.signal, "cont2discrete", spy)
+    filter_module._zoh_design.cache_clear()
+    first = discrete_butterworth(1.3, 3, 0.004)
+    second = discrete_butterworth(1.3, 3, 0.004)
+    assert len(calls) == 1 and threads and set(threads) == {1}
+    expected = real(butterworth_state_space(1.3, 3), 0.004, method="zoh")[:4]
+    for mine, again, theirs in zip(first, second, expected):
+        assert np.array_equal(mine, theirs) and np.array_equal(again, theirs)
+    first[0][0, 0] = 99.0
+    assert discrete_butterworth(1.3, 3, 0.004)[0][0, 0] == expected[0][0, 0]
+    filter_module._zoh_design.cache_clear()

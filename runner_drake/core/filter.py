@@ -11,10 +11,12 @@ a zero-order hold at the controller period (scipy.signal.cont2discrete):
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
 from scipy import signal
+from threadpoolctl import threadpool_limits
 
 from ..errors import ConfigError
 from .block import ALL, Block, Output
@@ -36,9 +38,23 @@ def butterworth_state_space(cutoff_hz: float, order: int):
 
 def discrete_butterworth(cutoff_hz: float, order: int, period: float):
     """(A_d, B_d, C_d, D_d): the filter zero-order-hold discretised at
-    ``period`` (s). D_d is 0 (the Butterworth low-pass is strictly proper)."""
+    ``period`` (s). D_d is 0 (the Butterworth low-pass is strictly proper).
+    The arrays are the caller's own (a copy of the process's one design)."""
+    return tuple(np.array(m, copy=True) for m in
+                 _zoh_design(float(cutoff_hz), int(order), float(period)))
+
+
+@functools.lru_cache(maxsize=32)
+def _zoh_design(cutoff_hz: float, order: int, period: float):
+    """The discretisation, once a process for each filter. The matrix
+    exponential inside cont2discrete solves with OpenBLAS, which hands even
+    an order-2 system's solve to its thread pool; the woken threads then
+    spin for about 0.1 s, taking that much of a core from the simulation
+    built next, or from a batch's other process. One thread solves the
+    same, bit for bit."""
     A, B, C, D = butterworth_state_space(cutoff_hz, order)
-    Ad, Bd, Cd, Dd, _ = signal.cont2discrete((A, B, C, D), period, method="zoh")
+    with threadpool_limits(limits=1, user_api="blas"):
+        Ad, Bd, Cd, Dd, _ = signal.cont2discrete((A, B, C, D), period, method="zoh")
     return Ad, Bd, Cd, Dd
 
 
