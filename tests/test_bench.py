@@ -30,6 +30,20 @@ def test_the_idle_controller_replays_the_closed_loop(mode):
                                atol=1e-9)
 
 
+@pytest.mark.parametrize("sensors", [False, True])
+def test_the_served_targets_drive_the_plant_as_the_compiled_source(sensors):
+    """The callback floor's TargetReplay gives the plant, at every step,
+    the targets the TrajectorySource gives: the same run (through a push)."""
+    scenario = with_overrides(Scenario(), **{
+        "push.enabled": True, "push.start": 0.5, "simulation.sim_time": 1.2,
+        "simulation.log_period": 0.0})
+    desired = bench.simulate(scenario).logs["desired_state"]
+    _, compiled = bench.replay(scenario, desired, sensors=sensors)
+    _, served = bench.replay(scenario, desired, sensors=sensors, served=True)
+    assert abs(compiled[2]) > 0.0          # the torso has moved
+    np.testing.assert_allclose(served, compiled, rtol=0.0, atol=1e-12)
+
+
 def test_an_idle_replay_that_falls_is_refused():
     scenario = with_overrides(Scenario(), **{"simulation.sim_time": 1.0})
 

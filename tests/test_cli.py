@@ -102,6 +102,8 @@ def test_bench_reports_the_speed_keys(tmp_path):
     assert result["idle_controller_overhead_ratio"] > 0
     # The compiled floor: the plant, the IMU chain and the logs, no Python.
     assert result["compiled_floor_ratio"] > 0
+    # The callback floor: the compiled floor and one Python callback a tick.
+    assert result["callback_floor_ratio"] > 0
 
 
 COMMON = {"--scenario", "--set", "--sim-time", "--json", "--quiet"}

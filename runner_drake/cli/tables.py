@@ -17,8 +17,8 @@ PUSH_HEADLINE = ["push_force", "push_direction_deg", "push_start", "push_duratio
 LIMIT_HEADLINE = ["max_force", "grid_limit", "simulations", "per_timing_limits",
                   "reflex_enabled", "strategy", "wall_time", "runs_per_minute"]
 BENCH_HEADLINE = ["trot_rtf", "push_rtf", "plant_only_rtf", "overhead_ratio",
-                  "idle_controller_overhead_ratio", "compiled_floor_ratio", "time_step",
-                  "contact_approximation", "repeats"]
+                  "idle_controller_overhead_ratio", "compiled_floor_ratio",
+                  "callback_floor_ratio", "time_step", "contact_approximation", "repeats"]
 SWEEP_HEADLINE = ["results", "total", "done", "new_runs", "skipped", "outcomes",
                   "runs_per_minute"]
 MAP_HEADLINE = ["figure", "results", "robust_limits", "tipping_force_narrow",
@@ -36,7 +36,7 @@ UNITS = {
     "lateral_steps": "", "max_force": "N", "grid_limit": "N", "simulations": "",
     "per_timing_limits": "N", "reflex_enabled": "", "strategy": "", "trot_rtf": "x",
     "push_rtf": "x", "plant_only_rtf": "x", "overhead_ratio": "", "acc_threshold": "m/s^2",
-    "idle_controller_overhead_ratio": "", "compiled_floor_ratio": "", "time_step": "s", "contact_approximation": "",
+    "idle_controller_overhead_ratio": "", "compiled_floor_ratio": "", "callback_floor_ratio": "", "time_step": "s", "contact_approximation": "",
     "repeats": "", "runs_per_minute": "/min", "results": "", "total": "", "done": "", "new_runs": "", "skipped": "",
     "outcomes": "", "figure": "", "robust_limits": "", "tipping_force_narrow": "N",
     "tipping_force_spread": "N", "tipping_force_spread_crouched": "N",

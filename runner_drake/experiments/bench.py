@@ -6,8 +6,11 @@ through a compiled Drake source (``TrajectorySource`` of a first-order-hold
 controller's cost. The idle-controller run is the closed-loop diagram with a
 controller that does no work: the floor of the overhead ratio. The
 compiled floor is the plant with the onboard IMU chain and the closed
-loop's logs, all compiled Drake systems: what no Python at all costs.
-Timing belongs here, never in the tests.
+loop's logs, all compiled Drake systems: what no Python at all costs. The
+callback floor is the compiled floor with the targets served from the state
+of a Python system (TargetReplay) that one callback a tick updates: what
+pydrake's one Python callback a tick costs, before the rest of the
+closed-loop diagram. Timing belongs here, never in the tests.
 """
 
 from __future__ import annotations
@@ -16,7 +19,7 @@ import statistics
 import time
 
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
@@ -40,18 +43,54 @@ def closed_loop(scenario: Scenario):
     return result.summary["wall_time"], result.summary, result.logs["desired_state"]
 
 
-def plant_only_wall_time(scenario: Scenario, desired_log, *, sensors: bool = False) -> float:
+def plant_only_wall_time(scenario: Scenario, desired_log, *, sensors: bool = False,
+                         served: bool = False) -> float:
     """Wall time of the same plant, push and duration driven by a replay of
     ``desired_log`` (times, [q_d; v_d]). With ``sensors`` the diagram also
     has the onboard IMU chain (systems/sensors.add_imu: Drake's sensors,
     noise, sampling, latency) and the closed loop's plant-state and push
     logs: everything of the closed loop that is compiled, with no Python at
-    all (on onboard sensing; the same as the plant alone on truth)."""
+    all (on onboard sensing; the same as the plant alone on truth). With
+    ``served`` the targets come from a TargetReplay instead of a compiled
+    source: one Python callback a controller period, nothing else."""
+    return replay(scenario, desired_log, sensors=sensors, served=served)[0]
+
+
+class TargetReplay(LeafSystem):
+    """The replayed targets served from this system's state, which one
+    Python callback every ``period`` sets to the trajectory's value at the
+    coming step, as the fused controller keeps its own: the plant sees at
+    each step what a TrajectorySource would give it there.
+
+    Output: desired_state (2 na: [q_d (rad, m); v_d (rad/s, m/s)]).
+    State (discrete, 2 na): the targets of the coming plant step.
+    """
+
+    def __init__(self, trajectory, period: float):
+        super().__init__()
+        self.trajectory, self.period = trajectory, period
+        index = self.DeclareDiscreteState(BasicVector(trajectory.value(0.0).ravel()))
+        self.DeclareStateOutputPort("desired_state", index)
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+
+    def _update(self, context, discrete_state):
+        discrete_state.get_mutable_value(0)[:] = \
+            self.trajectory.value(context.get_time() + self.period).ravel()
+
+
+def replay(scenario: Scenario, desired_log, *, sensors: bool = False,
+           served: bool = False):
+    """(wall time, the plant's final state) of the replay
+    plant_only_wall_time describes."""
     builder = DiagramBuilder()
     plant, sg, model, geometry, index = make_runner(builder, scenario)
     t, data = desired_log
     traj = PiecewisePolynomial.FirstOrderHold(t, data)
-    source = builder.AddSystem(TrajectorySource(traj))
+    if served:
+        period = scenario.simulation.controller_period or scenario.plant_config.time_step
+        source = builder.AddSystem(TargetReplay(traj, period))
+    else:
+        source = builder.AddSystem(TrajectorySource(traj))
     builder.Connect(source.get_output_port(), plant.get_desired_state_input_port(model))
     push = builder.AddSystem(LateralPush(plant, scenario.push))
     builder.Connect(push.GetOutputPort("spatial_forces"),
@@ -67,13 +106,14 @@ def plant_only_wall_time(scenario: Scenario, desired_log, *, sensors: bool = Fal
     diagram = builder.Build()
     sim = Simulator(diagram)
     ctx = sim.get_mutable_context()
-    plant.SetFreeBodyPose(plant.GetMyMutableContextFromRoot(ctx),
-                          plant.GetBodyByName("torso", model),
+    plant_context = plant.GetMyMutableContextFromRoot(ctx)
+    plant.SetFreeBodyPose(plant_context, plant.GetBodyByName("torso", model),
                           start_pose(scenario, geometry))
     sim.Initialize()
     wall0 = time.perf_counter()
     sim.AdvanceTo(float(t[-1]))
-    return time.perf_counter() - wall0
+    wall = time.perf_counter() - wall0
+    return wall, plant.get_state_output_port().Eval(plant_context).copy()
 
 
 class IdleController(FusedController):
@@ -137,9 +177,9 @@ def _spread(values) -> float | None:
 
 def benchmark(repeats: int = 5, sim_time: float = 8.0, base: Scenario | None = None) -> dict:
     """Medians over ``repeats`` rounds of the default trot and push
-    experiments, the plant-only replay of the push, the idle controller and
-    the compiled floor.
-    Each round runs the five back to back, so that the ratios are paired:
+    experiments, the plant-only replay of the push, the idle controller,
+    the compiled floor and the callback floor.
+    Each round runs the six back to back, so that the ratios are paired:
     ``overhead_ratio`` is the median of each round's push over its plant
     replay, which cancels a drift of the machine's speed between rounds;
     ``spread`` gives each figure's (max - min) / median over the rounds."""
@@ -149,19 +189,22 @@ def benchmark(repeats: int = 5, sim_time: float = 8.0, base: Scenario | None = N
     # The replay needs the targets at every plant step: one untimed run.
     _, summary, desired = closed_loop(
         with_overrides(push, **{"simulation.log_period": 0.0}))
-    trot_walls, push_walls, plant_walls, idle_walls, sensor_walls = [], [], [], [], []
+    trot_walls, push_walls, plant_walls, idle_walls, sensor_walls, served_walls = \
+        [], [], [], [], [], []
     for _ in range(repeats):
         trot_walls.append(closed_loop(trot)[0])
         push_walls.append(closed_loop(push)[0])
         plant_walls.append(plant_only_wall_time(push, desired))
         idle_walls.append(idle_controller_wall_time(push, desired, fell=summary["fell"]))
         sensor_walls.append(plant_only_wall_time(push, desired, sensors=True))
+        served_walls.append(plant_only_wall_time(push, desired, sensors=True, served=True))
     push_sim_time = float(desired[0][-1])
     med = statistics.median
     overhead = [p / q for p, q in zip(push_walls, plant_walls)]
     idle = ([i / q for i, q in zip(idle_walls, plant_walls)]
             if idle_walls[0] is not None else None)
     compiled_floor = [c / q for c, q in zip(sensor_walls, plant_walls)]
+    callback_floor = [c / q for c, q in zip(served_walls, plant_walls)]
     return dict(
         trot_rtf=sim_time / med(trot_walls),
         push_rtf=push_sim_time / med(push_walls),
@@ -171,10 +214,14 @@ def benchmark(repeats: int = 5, sim_time: float = 8.0, base: Scenario | None = N
         idle_controller_overhead_ratio=med(idle) if idle else None,
         # The plant with the sensors and logs: no Python at all.
         compiled_floor_ratio=med(compiled_floor),
+        # The compiled floor with the targets served by one Python callback
+        # a tick: what a pydrake callback costs, without the rest of the loop.
+        callback_floor_ratio=med(callback_floor),
         spread=dict(trot=_spread(trot_walls), push=_spread(push_walls),
                     plant_only=_spread(plant_walls), overhead_ratio=_spread(overhead),
                     idle_controller_overhead_ratio=_spread(idle) if idle else None,
-                    compiled_floor_ratio=_spread(compiled_floor)),
+                    compiled_floor_ratio=_spread(compiled_floor),
+                    callback_floor_ratio=_spread(callback_floor)),
         time_step=base.plant_config.time_step,
         controller_period=base.simulation.controller_period or base.plant_config.time_step,
         implementation=base.simulation.implementation,
@@ -186,5 +233,6 @@ def benchmark(repeats: int = 5, sim_time: float = 8.0, base: Scenario | None = N
         push_fell=summary["fell"],
         repeats=repeats,
         wall_times=dict(trot=trot_walls, push=push_walls, plant_only=plant_walls,
-                        idle_controller=idle_walls, compiled_floor=sensor_walls),
+                        idle_controller=idle_walls, compiled_floor=sensor_walls,
+                        callback_floor=served_walls),
     )
