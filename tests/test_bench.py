@@ -40,7 +40,9 @@ def test_the_served_targets_drive_the_plant_as_the_compiled_source(sensors):
     desired = bench.simulate(scenario).logs["desired_state"]
     _, compiled = bench.replay(scenario, desired, sensors=sensors)
     _, served = bench.replay(scenario, desired, sensors=sensors, served=True)
-    assert abs(compiled[2]) > 0.0          # the torso has moved
+    # The torso has trotted and been pushed from x = y = 0 (q: [quaternion;
+    # x, y, z; joints]): 0.22 m in this run.
+    assert np.hypot(compiled[4], compiled[5]) > 0.1
     np.testing.assert_allclose(served, compiled, rtol=0.0, atol=1e-12)
 
 

@@ -24,6 +24,7 @@ from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from ..config import Scenario, with_overrides
+from ..core.blocks import controller_period
 from ..simulate import simulate
 from ..systems.model import start_pose
 from ..systems.fused import FusedController
@@ -87,8 +88,7 @@ def replay(scenario: Scenario, desired_log, *, sensors: bool = False,
     t, data = desired_log
     traj = PiecewisePolynomial.FirstOrderHold(t, data)
     if served:
-        period = scenario.simulation.controller_period or scenario.plant_config.time_step
-        source = builder.AddSystem(TargetReplay(traj, period))
+        source = builder.AddSystem(TargetReplay(traj, controller_period(scenario)))
     else:
         source = builder.AddSystem(TrajectorySource(traj))
     builder.Connect(source.get_output_port(), plant.get_desired_state_input_port(model))
@@ -223,7 +223,7 @@ def benchmark(repeats: int = 5, sim_time: float = 8.0, base: Scenario | None = N
                     compiled_floor_ratio=_spread(compiled_floor),
                     callback_floor_ratio=_spread(callback_floor)),
         time_step=base.plant_config.time_step,
-        controller_period=base.simulation.controller_period or base.plant_config.time_step,
+        controller_period=controller_period(base),
         implementation=base.simulation.implementation,
         contact_approximation=base.plant_config.discrete_contact_approximation,
         mujoco_reference_rtf=MUJOCO_REFERENCE_RTF,
