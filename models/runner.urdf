@@ -7,7 +7,7 @@
   reads every derived quantity (hip offsets, thigh and shank lengths l_h, l_k,
   neutral angles theta and gamma, hip-to-foot distance d, standing height, LM
   joint range) from the MultibodyPlant built from this file
-  (runner_drake/model.py, RunnerGeometry); nothing here is retyped in Python.
+  (runner_drake/systems/model.py, RunnerGeometry); nothing here is retyped in Python.
 
   Frames: x forward, y left, z up (Drake convention). The paper's lateral axis
   (positive to the robot's right) is -y; runner_drake/frames.py holds that map.
@@ -20,7 +20,9 @@
     thigh l_h, shank l_k 0.21 m, 0.21 m
     neutral angles       theta = gamma = 30 deg from vertical (joint zero = standing posture:
                          the foot is directly below the hip, d = 2 * 0.21 * cos 30 deg = 0.364 m)
-    foot                 sphere, radius 0.02 m (compliant hydroelastic)
+    foot                 sphere, radius 0.02 m (compliant hydroelastic); no friction
+                         here: the scenario's ground.friction is the foot-ground
+                         coefficient (runner_drake/systems/model.py set_robot_friction)
     per leg              LM housing 0.6 kg, thigh 0.9 kg, shank 0.4 kg, foot 0.1 kg
     total                22.0 kg
     LM joint PD          2000 N/m, 100 N s/m (in-plant): compliant enough for a smooth
@@ -146,8 +148,6 @@
         <drake:mesh_resolution_hint value="0.04"/>
         <drake:hunt_crossley_dissipation value="5.0"/>
         <drake:relaxation_time value="0.01"/>
-        <drake:mu_dynamic value="0.8"/>
-        <drake:mu_static value="0.8"/>
       </drake:proximity_properties>
     </collision>
   </link>
@@ -243,8 +243,6 @@
         <drake:mesh_resolution_hint value="0.04"/>
         <drake:hunt_crossley_dissipation value="5.0"/>
         <drake:relaxation_time value="0.01"/>
-        <drake:mu_dynamic value="0.8"/>
-        <drake:mu_static value="0.8"/>
       </drake:proximity_properties>
     </collision>
   </link>
@@ -340,8 +338,6 @@
         <drake:mesh_resolution_hint value="0.04"/>
         <drake:hunt_crossley_dissipation value="5.0"/>
         <drake:relaxation_time value="0.01"/>
-        <drake:mu_dynamic value="0.8"/>
-        <drake:mu_static value="0.8"/>
       </drake:proximity_properties>
     </collision>
   </link>
@@ -437,8 +433,6 @@
         <drake:mesh_resolution_hint value="0.04"/>
         <drake:hunt_crossley_dissipation value="5.0"/>
         <drake:relaxation_time value="0.01"/>
-        <drake:mu_dynamic value="0.8"/>
-        <drake:mu_static value="0.8"/>
       </drake:proximity_properties>
     </collision>
   </link>

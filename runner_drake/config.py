@@ -215,8 +215,10 @@ class RobotConfig(_Section):
 @dataclass
 class GroundConfig(_Section):
     """The rigid hydroelastic ground: flat, tilted or rough."""
-    friction: float = _param(0.8, lo=0.0, hi=3.0, lo_open=True,
-                             doc="ground Coulomb friction (static = dynamic)")
+    friction: float = _param(0.8, lo=0.0, hi=3.0, lo_open=True, doc=(
+        "the Coulomb coefficient (static = dynamic) a foot meets on the ground: "
+        "the ground and every robot geometry carry it, so Drake's combination "
+        "2 m1 m2 / (m1 + m2) of the two gives exactly this (the URDF holds none)"))
     slope_deg: float = _param(0.0, lo=-20.0, hi=20.0, doc=(
         "the ground tilted about the walking direction (deg; positive: the "
         "robot's left side higher); the robot starts standing on it"))
@@ -592,6 +594,9 @@ class ReflexConfig(_Section):
                     "element): use reflex.strategy = 'paper'")
 
 
+PUSH_POINTS = ("cog", "body_com", "side")
+
+
 @dataclass
 class PushConfig(_Section):
     """The lateral impact (paper Section V-C: 220 N at the CoG, t = 2.5 s, 0.2 s)."""
@@ -604,17 +609,31 @@ class PushConfig(_Section):
         "180 = left, 90 = forward; fixed in the world (the robot starts "
         "heading along world +x)"))
     body: str = _param("torso", doc="body the force acts on")
-    point: str = _param("cog", choices=("cog", "body_com"), doc=(
+    point: str = _param("cog", choices=PUSH_POINTS, doc=(
         "where on the body the force acts: 'cog' the robot's centre of gravity "
         "at the standing posture (the paper, Section V-C: the force is applied "
         "'on the CoG point'), fixed in the body; 'body_com' the body's own "
-        "centre of mass (for the torso 0.041 m above the robot's CoG)"))
+        "centre of mass (for the torso 0.041 m above the robot's CoG); 'side' "
+        "the body box's side face the push enters (the left face for a push to "
+        "the right), push.height above the standing CoG: a kick or a collision"))
+    height: float = _param(0.0, lo=-0.5, hi=0.5, doc=(
+        "with push.point = 'side': the point's height above the robot's "
+        "standing CoG (m, body z); it must lie on the side face"))
     offset: list[float] = _param([0.0, 0.0, 0.0], doc=(
         "application point relative to push.point, body frame (m)"))
+
+    @property
+    def impulse(self) -> float:
+        """The push's impulse (N s): magnitude times duration."""
+        return self.magnitude * self.duration
 
     def check(self) -> None:
         if len(self.offset) != 3:
             raise ConfigError(f"push.offset must have 3 entries, got {len(self.offset)}")
+        if self.height != 0.0 and self.point != "side":
+            raise ConfigError(
+                f"push.height = {self.height:g} m cannot take effect with push.point = "
+                f"{self.point!r}: set push.point = 'side'")
 
 
 @dataclass

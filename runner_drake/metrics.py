@@ -165,7 +165,9 @@ def summarize(built, logs, *, wall_time, end_time, fall, diverged, stopped_on=No
         p = scenario.push
         summary.update(push_force=p.magnitude, push_start=p.start,
                        push_duration=p.duration, push_direction_deg=p.direction_deg,
-                       push_impulse=p.magnitude * p.duration)
+                       push_impulse=p.impulse, push_point=p.point)
+        if p.point == "side":
+            summary["push_height_m"] = p.height
         # How far the push carried the robot sideways: a push at the CoG
         # above the feet's friction (mu m g) slides the robot rather than
         # tipping it, so a large push can be withstood by sliding.

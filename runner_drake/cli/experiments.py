@@ -13,15 +13,19 @@ MAP_PHASES = "6"
 
 
 def cmd_limit(args) -> int:
-    from ..experiments.limit import push_timings, robust_limit
+    from ..experiments.limit import PROTOCOLS, protocol_scenario, push_timings, robust_limit
     scenario = _batch_scenario(args)
+    if args.protocol:
+        scenario = protocol_scenario(scenario, args.protocol)
     over = _push_overrides(args)
     if over:
         scenario = with_overrides(scenario, **over)
     timings = push_timings(scenario, args.timings)
+    max_force = args.max_force or PROTOCOLS[args.protocol or "paper"].max_force
     with Progress(args, "sim", desc="limit") as bar:
         result = robust_limit(scenario, timings=timings, jobs=args.jobs,
-                              max_force=args.max_force, progress=bar.add)
+                              max_force=max_force, progress=bar.add)
+    result["protocol"] = args.protocol
     _emit(result, args, LIMIT_HEADLINE)
     return 0
 

@@ -18,11 +18,16 @@ def _replay(drawn: str) -> list[opt.Option]:
         f"write a Meshcat replay{drawn} that opens offline in a browser")))]
 
 
+PROTOCOL = [("--protocol", dict(choices=("paper", "kick"), help=(
+    "the push: 'paper' 0.2 s at the CoG, 'kick' 0.1 s on the torso's side at its "
+    "top (sets push.point, push.height and push.duration; default: the scenario's "
+    "push, the paper's)")))]
 LIMIT = [
     ("--timings", dict(type=opt._positive_int, default=6, metavar="N", help=(
         "push start times spread over one gait cycle (default 6)"))),
-    ("--max-force", dict(type=opt._positive_float, default=600.0, metavar="N",
-                         help="stop the search here (N; default 600)")),
+    ("--max-force", dict(type=opt._positive_float, metavar="N", help=(
+        "stop the search here (N; default 600, 1500 with --protocol kick)"))),
+    *PROTOCOL,
 ]
 FIGURES = [
     ("--out", dict(metavar="DIR", default="figures",

@@ -11,10 +11,11 @@ TROT_HEADLINE = ["fell", "fall_time", "sim_time", "wall_time", "real_time_factor
                  "peak_filtered_lateral_acc", "roll_deg", "pitch_deg", "yaw_drift_deg",
                  "reflex_firings"]
 PUSH_HEADLINE = ["push_force", "push_direction_deg", "push_start", "push_duration",
-                 "fell", "fall_time", "recovered", "peak_filtered_lateral_acc",
+                 "push_impulse", "push_point", "fell", "fall_time", "recovered", "peak_filtered_lateral_acc",
                  "reflex_on_time", "reflex_fired_by", "reflex_off_time", "lateral_steps", "roll_deg",
-                 "pitch_deg", "real_time_factor"]
-LIMIT_HEADLINE = ["max_force", "grid_limit", "simulations", "per_timing_limits",
+                 "pitch_deg", "lateral_travel_m", "real_time_factor"]
+LIMIT_HEADLINE = ["protocol", "push_point", "duration", "max_force", "max_impulse", "at_cap",
+                  "grid_limit", "simulations", "per_timing_limits",
                   "reflex_enabled", "strategy", "wall_time", "runs_per_minute"]
 BENCH_HEADLINE = ["trot_rtf", "push_rtf", "plant_only_rtf", "overhead_ratio",
                   "idle_controller_overhead_ratio", "compiled_floor_ratio",
@@ -40,7 +41,8 @@ UNITS = {
     "repeats": "", "runs_per_minute": "/min", "results": "", "total": "", "done": "", "new_runs": "", "skipped": "",
     "outcomes": "", "figure": "", "robust_limits": "", "tipping_force_narrow": "N",
     "tipping_force_spread": "N", "tipping_force_spread_crouched": "N",
-    "lateral_travel_m": "m",
+    "lateral_travel_m": "m", "push_impulse": "N s", "max_impulse": "N s", "duration": "s",
+    "protocol": "", "at_cap": "", "push_point": "", "push_height_m": "m",
 }
 
 COMPARE_COLUMNS = [("controller", "controller"), ("fell", "fell"), ("fall_time", "fall t (s)"),
@@ -48,7 +50,7 @@ COMPARE_COLUMNS = [("controller", "controller"), ("fell", "fell"), ("fall_time",
                    ("peak_filtered_lateral_acc", "peak acc (m/s^2)"),
                    ("reflex_on_time", "reflex on (s)"), ("reflex_off_time", "reflex off (s)"),
                    ("lateral_steps", "steps"), ("roll_deg", "roll (deg)"),
-                   ("pitch_deg", "pitch (deg)")]
+                   ("pitch_deg", "pitch (deg)"), ("lateral_travel_m", "travel (m)")]
 
 
 def _fmt(v) -> str:

@@ -39,14 +39,20 @@ def capture_point(x: float, xd: float, q: float) -> float:
 
 
 def tipping_impulse(mass: float, com_height: float, edge_distance: float,
-                    roll_inertia: float, g: float = GRAVITY) -> float:
-    """Largest lateral impulse J (N s) at the CoM that does not tip the body
-    over a support edge at lateral distance r (the tipping-energy yardstick,
-    docs/PAPER.md):
-    J_max = sqrt(2 I_e m g (sqrt(r^2 + z^2) - z)) / z, I_e = I_roll + m (r^2 + z^2)."""
+                    roll_inertia: float, g: float = GRAVITY, lever: float | None = None) -> float:
+    """Largest lateral impulse J (N s) that does not tip the body over a
+    support edge at lateral distance r (the tipping-energy yardstick,
+    docs/PAPER.md), for an impulse whose line of action is ``lever`` (m)
+    above the ground (default the CoM height z, a push at the CoM):
+    J_max = sqrt(2 I_e m g (sqrt(r^2 + z^2) - z)) / H, I_e = I_roll + m (r^2 + z^2),
+    H = lever: the impulse gives the body the angular momentum J H about
+    the edge, and tips it once that rotation's energy lifts the CoM over it."""
     r, z = edge_distance, com_height
+    H = z if lever is None else lever
+    if H <= 0.0:
+        raise ConfigError(f"the push acts {H:g} m above the ground: it must act above it")
     I_e = roll_inertia + mass * (r * r + z * z)
-    return math.sqrt(2.0 * I_e * mass * g * (math.hypot(r, z) - z)) / z
+    return math.sqrt(2.0 * I_e * mass * g * (math.hypot(r, z) - z)) / H
 
 
 def capturability_distance(n_steps: int, max_step: float, step_time: float,
@@ -74,7 +80,7 @@ def foot_reach(geometry, leg: str, slide_travel: float) -> float:
 
 
 def yardsticks(geometry, config, push_duration: float,
-               swing_time: float = 0.3) -> dict:
+               swing_time: float = 0.3, push_height: float | None = None) -> dict:
     """The physical yardsticks for this model (docs/PAPER.md): the largest push
     (N, held for ``push_duration``) the tipping-energy bound and the LIPM
     N-step capturability allow, without and with the LM reach.
@@ -84,6 +90,10 @@ def yardsticks(geometry, config, push_duration: float,
     push-side feet under the hips), steps of the swing time landing up to
     r0 + reach from the CoM. The push counts as an impulse J = F T, so
     v = J / m at the CoM and the LIPM capture offset is v / q.
+    ``push_height`` (m above the standing CoM, a push on the torso's side):
+    the tipping bounds take the moment arm z + h of its line of action (the
+    crouch lowers both), the LIPM bounds do not depend on it; None or 0 is
+    a push at the CoM.
     """
     m = geometry.total_mass
     z = config.com_height or geometry.standing_com_height
@@ -92,17 +102,18 @@ def yardsticks(geometry, config, push_duration: float,
     reach = min(foot_reach(geometry, leg, config.slide_travel) for leg in LEGS)
     I = geometry.roll_inertia
     T = push_duration
+    h = push_height or 0.0
     out = dict(mass=m, com_height=z, half_stance_width=r0, foot_reach=reach,
-               lipm_q=q, push_duration=T)
+               lipm_q=q, push_duration=T, push_height=h, push_lever=z + h)
     for name, r in (("narrow", r0), ("spread", r0 + reach)):
-        J = tipping_impulse(m, z, r, I)
+        J = tipping_impulse(m, z, r, I, lever=z + h)
         out[f"tipping_impulse_{name}"] = J
         out[f"tipping_force_{name}"] = J / T
     if config.crouch.depth > 0.0:
         # The same bound with the CoM lowered by the crouch (the improved
         # strategies), push side spread: what the crouched stance allows.
         zc = z - config.crouch.depth
-        J = tipping_impulse(m, zc, r0 + reach, I)
+        J = tipping_impulse(m, zc, r0 + reach, I, lever=zc + h)
         out.update(crouched_com_height=zc, tipping_impulse_spread_crouched=J,
                    tipping_force_spread_crouched=J / T)
     for n in (0, 1, 2, 10):

@@ -92,7 +92,7 @@ def replay(scenario: Scenario, desired_log, *, sensors: bool = False,
     else:
         source = builder.AddSystem(TrajectorySource(traj))
     builder.Connect(source.get_output_port(), plant.get_desired_state_input_port(model))
-    push = builder.AddSystem(LateralPush(plant, scenario.push))
+    push = builder.AddSystem(LateralPush(plant, scenario.push, sg))
     builder.Connect(push.GetOutputPort("spatial_forces"),
                     plant.get_applied_spatial_force_input_port())
     if sensors:

@@ -10,10 +10,53 @@ value below it is checked at every timing.
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
-
-from ..config import Scenario
+from ..config import Scenario, with_overrides
 from .runs import make_pool, push_scenario, run_many
+
+
+@dataclass(frozen=True)
+class Protocol:
+    """A named push for the limit search: where it lands, how long it
+    lasts, and the search's default cap."""
+    name: str
+    point: str              # push.point
+    top: bool               # with point 'side': at the torso's top edge
+    duration: float         # s
+    max_force: float        # N, the search's default cap
+    meaning: str
+
+
+#: The limit protocols (``runner-drake limit --protocol``).
+PROTOCOLS = {p.name: p for p in (
+    Protocol("paper", "cog", False, 0.2, 600.0,
+             "the paper's: 0.2 s at the robot's CoG (Section V-C)"),
+    Protocol("kick", "side", True, 0.1, 1500.0,
+             "a kick or a collision: 0.1 s on the torso's side face at its top edge"),
+)}
+
+
+def side_top_height(scenario: Scenario) -> float:
+    """The height (m) of push.body's top edge above the robot's standing
+    CoG: push.height of a push on the side face at the top."""
+    from pydrake.systems.framework import DiagramBuilder
+    from ..systems.model import add_runner
+    from ..systems.push import body_box, cog_in_body
+    plant, scene_graph, _ = add_runner(DiagramBuilder(), scenario)
+    body = plant.GetBodyByName(scenario.push.body)
+    centre, half = body_box(plant, scene_graph, body)
+    return float(centre[2] + half[2] - cog_in_body(plant, body)[2])
+
+
+def protocol_scenario(base: Scenario, protocol: str) -> Scenario:
+    """``base`` with the push of the named protocol (PROTOCOLS): its
+    point, height and duration; magnitude and start are the search's."""
+    p = PROTOCOLS[protocol]
+    over = {"push.point": p.point, "push.duration": p.duration, "push.height": 0.0}
+    if p.top:
+        over["push.height"] = side_top_height(with_overrides(base, **{"push.point": "side"}))
+    return with_overrides(base, **over)
 
 
 def push_timings(scenario: Scenario, count: int = 6, first: float = 2.5):
@@ -52,6 +95,16 @@ def robust_limit(base: Scenario, *, timings=None, grid: float = 10.0,
     finally:
         if own and pool is not None:
             pool.shutdown()
+
+
+def _lever_height(base) -> float:
+    """The push's height above the standing CoG (m): push.height on the
+    side, the offset's z otherwise (0 at the CoG)."""
+    if base.push.point == "side":
+        return base.push.height + base.push.offset[2]
+    if base.push.point == "cog":
+        return base.push.offset[2]
+    return None
 
 
 def _search(base, timings, grid, resolution, max_force, run, results, wall0):
@@ -95,14 +148,20 @@ def _search(base, timings, grid, resolution, max_force, run, results, wall0):
         per_timing_limits={f"{t:.4f}": float(v) for t, v in per_timing_5.items()},
         per_timing_grid_limits={f"{t:.4f}": float(v or 0.0) for t, v in per_timing.items()},
         duration=base.push.duration,
+        push_point=base.push.point,
+        push_height_m=base.push.height if base.push.point == "side" else None,
+        max_impulse=float(max_withstood * base.push.duration),
+        search_cap=float(max_force),
+        at_cap=bool(max_withstood >= max_force),
         reflex_enabled=base.reflex.enabled,
         strategy=base.reflex.strategy if base.reflex.enabled else None,
         wall_time=time.perf_counter() - wall0,
         runs_per_minute=60.0 * len(results) / max(time.perf_counter() - wall0, 1e-9),
         yardsticks=yardsticks(geometry, base.reflex, base.push.duration,
-                              base.cpg.swing_time),
+                              base.cpg.swing_time, push_height=_lever_height(base)),
         outcomes=[dict(force=m, start=t, withstood=withstood(s), fell=s.get("fell"),
                        error=s.get("error"), sim_time=s.get("sim_time"),
+                       impulse=s.get("push_impulse"), lateral_travel_m=s.get("lateral_travel_m"),
                        stopped_on_outcome=s.get("stopped_on_outcome"))
                   for (m, t), s in sorted(results.items())],
     )

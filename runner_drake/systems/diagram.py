@@ -379,7 +379,7 @@ def build_diagram(scenario: Scenario, *, meshcat=None, progress=None,
     systems["controller"] = controller
 
     push = systems["lateral_push"] = builder.AddNamedSystem(
-        "lateral_push", LateralPush(plant, scenario.push))
+        "lateral_push", LateralPush(plant, scenario.push, scene_graph))
     builder.Connect(push.GetOutputPort("spatial_forces"),
                     plant.get_applied_spatial_force_input_port())
 

@@ -67,6 +67,7 @@ def add_runner(builder, scenario=None, *, world: bool = True):
         raise ConfigError(f"robot.urdf = {str(path)!r}: Drake cannot load it: {first}") \
             from None
     check_model(plant, model, path)
+    set_robot_friction(plant, scene_graph, model, scenario.ground.friction)
     if world:
         _add_world(plant, model, scenario)
     else:
@@ -78,6 +79,31 @@ def add_runner(builder, scenario=None, *, world: bool = True):
     if not scenario.robot.leg_collisions:
         _exclude_self_collisions(plant, scene_graph, model)
     return plant, scene_graph, model
+
+
+def combined_friction(mu_a: float, mu_b: float) -> float:
+    """The Coulomb coefficient Drake uses between two geometries of
+    coefficients ``mu_a`` and ``mu_b``: 2 mu_a mu_b / (mu_a + mu_b) (static
+    and dynamic each, point and hydroelastic contact alike)."""
+    return 2.0 * mu_a * mu_b / (mu_a + mu_b) if mu_a + mu_b > 0 else 0.0
+
+
+def set_robot_friction(plant, scene_graph, model, friction: float) -> None:
+    """Gives every collision geometry of the robot the Coulomb coefficient
+    ``friction`` (static = dynamic), replacing what the URDF says. The
+    ground carries the same coefficient (:func:`_add_ground`), so by
+    :func:`combined_friction` a foot meets the ground at exactly
+    ``ground.friction``: the scenario is the one home of that number."""
+    inspector = scene_graph.model_inspector()
+    for i in plant.GetBodyIndices(model):
+        for gid in plant.GetCollisionGeometriesForBody(plant.get_body(i)):
+            props = ProximityProperties(inspector.GetProximityProperties(gid))
+            value = CoulombFriction(friction, friction)
+            if props.HasProperty("material", "coulomb_friction"):
+                props.UpdateProperty("material", "coulomb_friction", value)
+            else:
+                props.AddProperty("material", "coulomb_friction", value)
+            scene_graph.AssignRole(plant.get_source_id(), gid, props, RoleAssign.kReplace)
 
 
 def _exclude_self_collisions(plant, scene_graph, model) -> None:
@@ -125,8 +151,9 @@ def check_model(plant, model, path) -> None:
 
 def _add_ground(plant, friction: float, X_WG=None) -> None:
     """A rigid hydroelastic half-space at z = 0 of the ground frame ``X_WG``
-    (default the world's), and a visual box (Meshcat does not draw
-    half-spaces)."""
+    (default the world's) of Coulomb coefficient ``friction`` (the robot's
+    geometries carry the same, :func:`set_robot_friction`), and a visual box
+    (Meshcat does not draw half-spaces)."""
     X_WG = X_WG if X_WG is not None else RigidTransform()
     props = ProximityProperties()
     AddRigidHydroelasticProperties(props)

@@ -11,6 +11,7 @@ from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from ..config import PushConfig
+from ..errors import ConfigError
 from ..frames import FORWARD_AXIS, LATERAL_AXIS
 
 
@@ -21,16 +22,61 @@ def push_direction_world(direction_deg: float) -> np.ndarray:
     return math.cos(a) * LATERAL_AXIS + math.sin(a) * FORWARD_AXIS
 
 
-def application_point(plant, body, point: str) -> np.ndarray:
-    """The push's point in ``body``'s frame (m): ``point = 'cog'`` the
-    centre of mass of the body's model instance at the joint-zero (standing)
-    posture, ``'body_com'`` the body's own centre of mass."""
-    if point == "body_com":
-        return np.asarray(body.default_com(), float)
+def cog_in_body(plant, body) -> np.ndarray:
+    """The centre of mass of ``body``'s model instance at the joint-zero
+    (standing) posture, in ``body``'s frame (m)."""
     ctx = plant.CreateDefaultContext()
     p_WCoG = plant.CalcCenterOfMassPositionInWorld(ctx, [body.model_instance()])
     X_WB = plant.EvalBodyPoseInWorld(ctx, body)
     return X_WB.inverse().multiply(p_WCoG)
+
+
+def body_box(plant, scene_graph, body) -> tuple:
+    """(centre (3, m), half extents (3, m)) in ``body``'s frame of its box
+    collision geometry; a ConfigError naming push.point if it has none."""
+    from pydrake.geometry import Box
+    inspector = scene_graph.model_inspector()
+    for gid in plant.GetCollisionGeometriesForBody(body):
+        shape = inspector.GetShape(gid)
+        if isinstance(shape, Box):
+            X_BG = inspector.GetPoseInFrame(gid)
+            if not X_BG.rotation().IsExactlyIdentity():
+                continue
+            return (np.asarray(X_BG.translation(), float),
+                    np.array([shape.width(), shape.depth(), shape.height()]) / 2.0)
+    raise ConfigError(f"push.point = 'side' needs a box collision geometry on push.body = "
+                      f"{body.name()!r} (its side face is where the push lands)")
+
+
+def application_point(plant, body, point: str, height: float = 0.0,
+                      scene_graph=None) -> np.ndarray:
+    """The push's point in ``body``'s frame (m), before push.offset:
+    ``point = 'cog'`` the robot's standing CoG (:func:`cog_in_body`),
+    ``'body_com'`` the body's own centre of mass, ``'side'`` the CoG moved
+    ``height`` up (body z) and onto the body box's left face (+y); the push
+    lands on the face it enters (:func:`side_point`). A height beyond the
+    face is a ConfigError naming push.height."""
+    if point == "body_com":
+        return np.asarray(body.default_com(), float)
+    p = cog_in_body(plant, body)
+    if point != "side":
+        return p
+    centre, half = body_box(plant, scene_graph, body)
+    z = p[2] + height
+    top, bottom = centre[2] + half[2], centre[2] - half[2]
+    if not bottom - 1e-9 <= z <= top + 1e-9:
+        raise ConfigError(
+            f"push.height = {height:g} m puts the push off {body.name()!r}'s side face: "
+            f"must be in [{bottom - p[2]:.4f}, {top - p[2]:.4f}] m above the standing CoG")
+    return np.array([p[0], centre[1] + half[1], min(max(z, bottom), top)])
+
+
+def side_point(p_left_B: np.ndarray, force_W: np.ndarray) -> np.ndarray:
+    """A ``side`` push's point for the force ``force_W`` (N, world): the
+    face it enters, the left face (``p_left_B``, +y) for a push towards the
+    robot's right, the mirror (-y) for one towards its left."""
+    lateral = float(LATERAL_AXIS @ np.asarray(force_W, float))
+    return p_left_B if lateral >= 0.0 else p_left_B * np.array([1.0, -1.0, 1.0])
 
 
 #: The period of an event that fires once (s).
@@ -43,8 +89,11 @@ class LateralPush(LeafSystem):
     Parameters (PushConfig): magnitude (N), start (s), duration (s),
     direction_deg (0 = the robot's right), body (default the torso), point
     (``cog``: the robot's standing centre of gravity, fixed in the body, the
-    paper's "on the CoG point"; ``body_com``: the body's own CoM) and offset
-    from that point (m, body frame; default 0).
+    paper's "on the CoG point"; ``body_com``: the body's own CoM; ``side``:
+    on the body box's side face the push enters, ``height`` (m) above the
+    standing CoG: a kick or a collision, with a moment arm) and offset from
+    that point (m, body frame; default 0). ``scene_graph`` (the plant's) is
+    needed for ``side`` only.
 
     State: the applied force, switched by two timed events, so the outputs
     are state ports that cost no Python per plant step. The switches fall
@@ -71,12 +120,14 @@ class LateralPush(LeafSystem):
         force (3, N, world): the applied force, zero outside the window.
     """
 
-    def __init__(self, plant, config: PushConfig):
+    def __init__(self, plant, config: PushConfig, scene_graph=None):
         super().__init__()
         self.config = config
         body = plant.GetBodyByName(config.body)
         self.body_index = body.index()
-        self.p_BoBq_B = (application_point(plant, body, config.point)
+        self.side = config.point == "side"
+        self.p_BoBq_B = (application_point(plant, body, config.point, config.height,
+                                           scene_graph)
                          + np.asarray(config.offset)).copy()
         self.force_W = config.magnitude * push_direction_world(config.direction_deg)
         if not config.enabled:
@@ -111,10 +162,14 @@ class LateralPush(LeafSystem):
         self.GetMyMutableContextFromRoot(context).get_mutable_numeric_parameter(
             self._timed_force).SetFromVector(np.asarray(force_W, float))
 
+    def point(self, force_W) -> np.ndarray:
+        """Where the force ``force_W`` (N, world) acts, in the body's frame (m)."""
+        return side_point(self.p_BoBq_B, force_W) if self.side else self.p_BoBq_B
+
     def _spatial(self, f_W) -> list:
         f = ExternallyAppliedSpatialForce()
         f.body_index = self.body_index
-        f.p_BoBq_B = self.p_BoBq_B
+        f.p_BoBq_B = self.point(f_W)
         f.F_Bq_W = SpatialForce(np.zeros(3), np.asarray(f_W, float))
         return [f]
 
