@@ -442,7 +442,12 @@ class FastTriggerConfig(_Section):
     release_speed: float = _param(0.25, lo=0.0, doc=(
         "stepping ends only once |lateral CoM speed| is also below this (m/s)"))
     release_roll_deg: float = _param(4.0, lo=0.0, hi=90.0, lo_open=True, doc=(
-        "stepping ends only once |roll| is also below this (deg)"))
+        "stepping ends only once |roll - ground roll| is also below this (deg): "
+        "the torso's roll about the ground's tilt the stance feet give"))
+    ground_tilt_time: float = _param(1.0, lo=0.0, hi=60.0, doc=(
+        "time constant (s) of the low-pass filter on the ground roll the "
+        "stance feet give (held while the reflex is active); 0 measures the "
+        "release band about level"))
     refractory_time: float = _param(1.2, lo=0.0, doc=(
         "after a release the speed and unfiltered-acceleration conditions "
         "rest this long (s), so the rebound of a recovery does not re-fire "

@@ -264,12 +264,16 @@ def reflex_summary(built, logs, summary) -> dict:
     # A run ended early by its recovery (stop_on_outcome) is judged there.
     ran_long_enough = (summary["sim_time"] >= summary["requested_sim_time"] - 1e-9
                        or summary.get("stopped_on_outcome") == "recovered")
-    # On a tilted ground the trot's roll band is about the slope's roll.
-    level_roll = np.degrees(rpy[0, window]) - scenario.ground.slope_deg
+    # On a tilted ground the trot's band is about the ground: the torso's
+    # roll and pitch in the ground's frame, whatever its heading.
+    if scenario.ground.slope_deg != 0.0 and window.any():
+        roll_g, pitch_g = ground_relative_attitude(built, logs, t_r[window])
+    else:
+        roll_g, pitch_g = rpy[0, window], rpy[1, window]
     upright_band = bool(
         window.any()
-        and np.max(np.abs(level_roll)) <= sim.recovery_roll_deg
-        and np.max(np.abs(np.degrees(rpy[1, window]))) <= sim.recovery_pitch_deg)
+        and np.max(np.abs(np.degrees(roll_g))) <= sim.recovery_roll_deg
+        and np.max(np.abs(np.degrees(pitch_g))) <= sim.recovery_pitch_deg)
     quiet = bool(calm.any() and np.max(np.abs(acc_f[0, calm])) <= scenario.reflex.acc_threshold)
     out["recovered"], out["recovery_note"] = recovery_verdict(
         fell=summary["fell"], diverged=summary["diverged"], ran_long_enough=ran_long_enough,
@@ -279,6 +283,26 @@ def reflex_summary(built, logs, summary) -> dict:
                             reflex_off or 0.0),
         reflex_released=reflex_off is not None)
     return out
+
+
+def ground_relative_attitude(built, logs, times) -> tuple:
+    """(roll, pitch) (rad, arrays) of the torso in the ground's frame
+    (systems.model.ground_frame: tilted by ground.slope_deg about world x)
+    at the plant-state samples nearest ``times``: on a slope a torso
+    standing on the ground at any heading reads 0, 0."""
+    from .core.kinematics import quaternion_matrix
+    t, x = logs["plant_state"]
+    iq = built.plant.GetBodyByName("torso", built.model).floating_positions_start()
+    k = np.searchsorted(t, times).clip(0, len(t) - 1)
+    a = math.radians(built.scenario.ground.slope_deg)
+    R_WG = np.array([[1.0, 0.0, 0.0], [0.0, math.cos(a), -math.sin(a)],
+                     [0.0, math.sin(a), math.cos(a)]])
+    roll, pitch = np.empty(len(k)), np.empty(len(k))
+    for n, j in enumerate(k):
+        R = R_WG.T @ quaternion_matrix(np.ascontiguousarray(x[iq:iq + 4, j]))
+        roll[n] = math.atan2(R[2, 1], R[2, 2])
+        pitch[n] = -math.asin(max(-1.0, min(1.0, R[2, 0])))
+    return roll, pitch
 
 
 def recovery_verdict(*, fell, diverged, ran_long_enough, active_end, upright_band, quiet,

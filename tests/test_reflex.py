@@ -192,8 +192,12 @@ from runner_drake.core.trigger import TRIGGER_LAYOUT, TriggerParams, trigger_upd
 L = TRIGGER_LAYOUT
 P = TriggerParams(acc_threshold=2.0, speed_threshold=0.25, raw_acc_threshold=0.5,
                   raw_acc_time=0.003, refractory_time=0.5, release_speed=0.125,
-                  release_roll_deg=2.0, min_active_time=0.5, period=0.001, arm_time=0.0)
+                  release_roll_deg=2.0, min_active_time=0.5, period=0.001, arm_time=0.0,
+                  ground_tilt_time=0.0)
 STANCE = np.array([0.5, -0.5, 0.5, -0.5])
+#: Feet (world, m; Drake's frame, y left) on level ground: lf, rf, rh, lh.
+LEVEL = np.array([[0.24, 0.22, 0.0], [0.24, -0.22, 0.0], [-0.24, -0.22, 0.0],
+                  [-0.24, 0.22, 0.0]])
 
 
 def idle(**fields):
@@ -201,9 +205,9 @@ def idle(**fields):
 
 
 def update(memory, t=1.0, acc=0.0, vel=0.0, raw=0.0, has_raw=True, roll=0.0,
-           has_roll=True, hip_y=STANCE, fast=True, p=P):
+           has_roll=True, hip_y=STANCE, fast=True, p=P, feet=LEVEL):
     return trigger_update(memory, t, acc, vel, raw, has_raw, roll, has_roll,
-                          np.asarray(hip_y, float), fast, p)[0]
+                          np.asarray(hip_y, float), fast, p, np.asarray(feet, float))[0]
 
 
 def active(t_on=0.5, direction=1.0, **fields):
@@ -327,3 +331,72 @@ def test_a_touchdown_is_a_hip_y_from_zero_or_below_to_above():
     assert update(m, hip_y=[0.2, -0.5, -0.5, -0.5])[L["active"]][0] == 1.0
     m[L.prev_hip_y] = [-0.5, -0.5, -0.5, -0.1]
     assert update(m, hip_y=[-0.5, -0.5, -0.5, 0.0])[L["active"]][0] == 1.0
+
+
+# The ground's roll the stance feet give (core.trigger.stance_roll) and the
+# release band about it.
+
+from runner_drake.core.trigger import MIN_STANCE_WIDTH, stance_roll
+
+
+def tilted(deg):
+    """LEVEL's feet on a ground rolled ``deg`` about the walking direction
+    (positive: the left side up)."""
+    a = math.radians(deg)
+    R = np.array([[1.0, 0.0, 0.0], [0.0, math.cos(a), -math.sin(a)],
+                  [0.0, math.sin(a), math.cos(a)]])
+    return LEVEL @ R.T
+
+
+@pytest.mark.parametrize("deg", [-6.0, -1.0, 0.0, 3.0, 6.0])
+def test_stance_roll_is_the_tilt_between_left_and_right_stance_feet(deg):
+    for hip_y in (STANCE, -STANCE, [0.5, 0.5, 0.5, 0.5]):   # either diagonal, all four
+        assert stance_roll(tilted(deg), np.asarray(hip_y, float)) == \
+            pytest.approx(math.radians(deg), abs=1e-12)
+    # A foot lifted off (not in stance by its hip's phase) does not count.
+    feet = tilted(deg)
+    feet[1, 2] += 0.05                  # rf is in swing (y < 0) with STANCE
+    assert stance_roll(feet, STANCE) == pytest.approx(math.radians(deg), abs=1e-12)
+
+
+def test_stance_roll_needs_a_stance_foot_on_each_side_far_enough_apart():
+    assert math.isnan(stance_roll(LEVEL, np.array([0.5, -0.5, -0.5, 0.5])))  # left only
+    assert math.isnan(stance_roll(LEVEL, np.array([-0.5, 0.5, 0.5, -0.5])))  # right only
+    fore = np.array([0.5, 0.5, -0.5, -0.5])          # lf and rf, side by side
+    near = LEVEL.copy()
+    near[:, 1] *= 0.99 * MIN_STANCE_WIDTH / (2 * 0.22)
+    assert math.isnan(stance_roll(near, fore))
+    near[:, 1] *= 1.02 / 0.99
+    assert stance_roll(near, fore) == 0.0
+
+
+def test_the_release_band_is_about_the_ground_the_stance_feet_give():
+    """On a 6 deg slope the torso standing rolled with the ground is calm
+    once the filtered ground roll has followed the feet; a band about level
+    (ground_tilt_time 0) never releases it. Mirrored for the other slope."""
+    p = P._replace(ground_tilt_time=0.05)
+    for deg in (6.0, -6.0):
+        roll = math.radians(deg)
+        m = idle()
+        for k in range(400):                          # 0.4 s of trot, 8 time constants
+            m = update(m, t=0.5 + k * P.period, feet=tilted(deg), p=p)
+        assert m[L["ground_roll"]][0] == pytest.approx(roll, rel=1e-3)
+        m[L["active"]], m[L["t_on"]], m[L["direction"]] = 1.0, 0.0, 1.0
+        assert release_after(m, roll=roll, feet=tilted(deg), p=p)
+        assert not release_after(m, roll=roll + math.radians(2.1), feet=tilted(deg), p=p)
+        assert not release_after(m, roll=0.0, feet=tilted(deg), p=p)   # level is 6 deg off
+        assert not release_after(active(), roll=roll, feet=tilted(deg))  # about level
+
+
+def test_the_ground_roll_follows_with_its_time_constant_and_holds_while_active():
+    p = P._replace(ground_tilt_time=0.1)
+    m = update(idle(), feet=tilted(5.0), p=p)
+    assert m[L["ground_roll"]][0] == pytest.approx(math.radians(5.0) * P.period / 0.1)
+    # Held while the reflex is active, whatever the feet say.
+    m = active(ground_roll=0.02)
+    assert update(m, feet=tilted(20.0), p=p)[L["ground_roll"]][0] == 0.02
+    # The paper's trigger does not measure it.
+    assert update(idle(), feet=tilted(5.0), p=p, fast=False)[L["ground_roll"]][0] == 0.0
+    # No stance foot on one side: unchanged.
+    m = update(idle(ground_roll=0.01), feet=tilted(5.0), hip_y=[0.5, -0.5, -0.5, 0.5], p=p)
+    assert m[L["ground_roll"]][0] == 0.01

@@ -13,6 +13,7 @@ from collections import namedtuple
 
 import numpy as np
 
+from ..frames import LEGS, SIDE
 from .block import ALL, MEMORY, Block, Output
 from .compiled import compiled
 from .layout import Layout
@@ -20,9 +21,11 @@ from .layout import Layout
 #: The trigger's memory: the reflex state (its first four parts, the
 #: ``reflex_state`` output), how many times it fired, the signed time the
 #: unfiltered acceleration has been over its threshold (s), what fired it
-#: last (CAUSES), and the hip oscillators' y at the last update.
+#: last (CAUSES), the hip oscillators' y at the last update, and the
+#: ground's roll the stance feet give, low-pass filtered (rad; the fast
+#: trigger's release band is about it).
 TRIGGER_LAYOUT = Layout(active=1, direction=1, t_on=1, t_off=1, firings=1, raw_time=1,
-                        cause=1, prev_hip_y=4)
+                        cause=1, prev_hip_y=4, ground_roll=1)
 _ACTIVE = TRIGGER_LAYOUT.index("active")
 _DIRECTION = TRIGGER_LAYOUT.index("direction")
 _T_ON = TRIGGER_LAYOUT.index("t_on")
@@ -31,6 +34,11 @@ _FIRINGS = TRIGGER_LAYOUT.index("firings")
 _RAW_TIME = TRIGGER_LAYOUT.index("raw_time")
 _CAUSE = TRIGGER_LAYOUT.index("cause")
 _PREV_Y = TRIGGER_LAYOUT.prev_hip_y.start
+_GROUND = TRIGGER_LAYOUT.index("ground_roll")
+#: Which legs stand on the robot's left (frames.SIDE), in LEGS order.
+_LEFT = np.array([SIDE[leg] > 0 for leg in LEGS])
+#: The stance feet must be this far apart sideways (m) to give a ground roll.
+MIN_STANCE_WIDTH = 0.05
 #: reflex_state = [active, direction, t_on, t_off].
 REFLEX_STATE_SIZE = _T_OFF + 1
 #: What fired the reflex, by the code the ``reflex_cause`` output holds.
@@ -41,19 +49,61 @@ CAUSES = {0: None, 1: "filtered acceleration", 2: "CoM speed", 3: "raw accelerat
 TriggerParams = namedtuple("TriggerParams", (
     "acc_threshold", "speed_threshold", "raw_acc_threshold", "raw_acc_time",
     "refractory_time", "release_speed", "release_roll_deg", "min_active_time", "period",
-    "arm_time"))
+    "arm_time", "ground_tilt_time"))
 
 
-def trigger_update(memory, t, acc, vel, raw, has_raw, roll, has_roll, hip_y, fast, p):
+def stance_roll(feet, hip_y):
+    """The ground's roll (rad, about the walking direction, positive with
+    the left side up: the torso roll's sense) that the stance feet give:
+    the slope of the line from the mean of the right-side stance feet
+    (hip oscillator y > 0) to the mean of the left-side ones, height over
+    their distance along world y (the ground's roll about world x: with the
+    heading turned by yaw on a slope the torso stands at the smaller roll
+    atan(tan(slope) cos(yaw)), 1.1 deg less at 6 deg and 36 deg of yaw, well
+    inside the release band). NaN without a stance foot on each side, or with
+    them closer than MIN_STANCE_WIDTH sideways. ``feet`` (4, 3): world
+    positions (m; Drake's frame, y left)."""
+    yl = zl = yr = zr = 0.0
+    nl = nr = 0
+    for i in range(4):
+        if hip_y[i] > 0.0:
+            if _LEFT[i]:
+                yl += feet[i, 1]
+                zl += feet[i, 2]
+                nl += 1
+            else:
+                yr += feet[i, 1]
+                zr += feet[i, 2]
+                nr += 1
+    if nl == 0 or nr == 0:
+        return math.nan
+    width = yl / nl - yr / nr
+    if width < MIN_STANCE_WIDTH:
+        return math.nan
+    return math.atan2(zl / nl - zr / nr, width)
+
+
+stance_roll = compiled(stance_roll)
+
+
+def trigger_update(memory, t, acc, vel, raw, has_raw, roll, has_roll, hip_y, fast, p, feet):
     """The trigger's rules (ReflexTrigger's docstring), one update: (new
     memory, whether reflex_state changed).
 
     acc: filtered lateral acceleration (m/s^2); vel: CoM lateral velocity
     (m/s); raw: unfiltered lateral acceleration (m/s^2), read when has_raw;
     roll (rad), read when has_roll; hip_y: y of the 4 hip oscillators; fast:
-    ``trigger: fast``; p: TriggerParams.
+    ``trigger: fast``; p: TriggerParams; feet (4, 3): the feet's world
+    positions (m), read by the fast trigger for the ground's roll.
     """
     x = memory.copy()
+    if fast and x[_ACTIVE] < 0.5 and p.ground_tilt_time > 0.0:
+        # The ground under the trot, low-pass filtered over ground_tilt_time
+        # and held while the reflex is active (a push rolls the body and
+        # lifts feet; the ground does not change).
+        ground = stance_roll(feet, hip_y)
+        if ground == ground:
+            x[_GROUND] += min(p.period / p.ground_tilt_time, 1.0) * (ground - x[_GROUND])
     touchdown = False
     for i in range(4):
         if x[_PREV_Y + i] <= 0.0 < hip_y[i]:
@@ -90,7 +140,7 @@ def trigger_update(memory, t, acc, vel, raw, has_raw, roll, has_roll, hip_y, fas
         if fast:
             calm = calm and abs(vel) <= p.release_speed
             if calm and has_roll:
-                calm = abs(math.degrees(roll)) <= p.release_roll_deg
+                calm = abs(math.degrees(roll - x[_GROUND])) <= p.release_roll_deg
         long_enough = t - x[_T_ON] >= p.min_active_time
         if calm and long_enough and touchdown:
             x[_ACTIVE] = 0.0
@@ -124,9 +174,13 @@ class ReflexTrigger(Block):
       step in the direction of the push).
     * active -> idle when |lateral_acc_filtered| <= acc_threshold (and, with
       the fast trigger, |com_lateral_velocity| <= fast.release_speed and
-      |roll| <= fast.release_roll_deg), at least ``min_active_time`` after
-      firing, at a touchdown: a hip oscillator's y crossed from swing (<= 0)
-      to stance (> 0) in this update.
+      |roll - ground roll| <= fast.release_roll_deg), at least
+      ``min_active_time`` after firing, at a touchdown: a hip oscillator's y
+      crossed from swing (<= 0) to stance (> 0) in this update. The ground
+      roll is the tilt of the line between the left and the right stance
+      feet (stance_roll), low-pass filtered over fast.ground_tilt_time while
+      the reflex is idle and held while it is active: on a slope the torso
+      stands rolled with the ground, and that is calm.
 
     Inputs:
         lateral_acc_filtered (1, m/s^2, positive right).
@@ -134,6 +188,8 @@ class ReflexTrigger(Block):
         lateral_acc (1, m/s^2): unfiltered (fast trigger only).
         roll (1, rad): torso roll (fast trigger only).
         hip_y (4): y of hip oscillators 1-4.
+        feet_position (12, m): the feet's world positions, foot by foot
+            (fast trigger only: the ground's roll).
 
     Memory: TRIGGER_LAYOUT; t_on / t_off are the last firing / release times
         (NaN before).
@@ -146,7 +202,7 @@ class ReflexTrigger(Block):
 
     name = "reflex_trigger"
     inputs = {"lateral_acc_filtered": 1, "com_lateral_velocity": 1, "lateral_acc": 1,
-              "roll": 1, "hip_y": 4}
+              "roll": 1, "hip_y": 4, "feet_position": 12}
     layout = TRIGGER_LAYOUT
 
     def __init__(self, config, period: float, acc_threshold: float | None = None,
@@ -165,7 +221,7 @@ class ReflexTrigger(Block):
             float(fast.raw_acc_threshold), float(fast.raw_acc_time),
             float(fast.refractory_time), float(fast.release_speed),
             float(fast.release_roll_deg), float(config.min_active_time), float(period),
-            self.arm_time)
+            self.arm_time, float(fast.ground_tilt_time))
         self.memory0 = TRIGGER_LAYOUT.pack(t_on=np.nan, t_off=np.nan)
         L = TRIGGER_LAYOUT
         self.outputs = {
@@ -182,11 +238,16 @@ class ReflexTrigger(Block):
         vel = inputs.get("com_lateral_velocity")
         raw = inputs.get("lateral_acc") if self.uses_raw else None
         roll = inputs.get("roll") if self.fast else None
+        feet = inputs.get("feet_position") if self.fast else None
+        # Without the feet (not wired, or the paper's trigger) no ground roll.
+        feet = (np.full((4, 3), math.nan) if feet is None
+                else np.ascontiguousarray(feet, dtype=float).reshape(4, 3))
         x, changed = trigger_update(
             np.ascontiguousarray(memory, dtype=float), t,
             float(inputs.get("lateral_acc_filtered")[0]),
             float(vel[0]) if vel is not None else 0.0,
             float(raw[0]) if raw is not None else 0.0, raw is not None,
             float(roll[0]) if roll is not None else 0.0, roll is not None,
-            np.ascontiguousarray(inputs.get("hip_y"), dtype=float), self.fast, self.params)
+            np.ascontiguousarray(inputs.get("hip_y"), dtype=float), self.fast, self.params,
+            feet)
         return x, ALL if changed else MEMORY

@@ -166,7 +166,7 @@ def _tick(old, new, t, tick, shaft, f_B, w_B, x_plant, vd_plant, index, scalars,
             memory, changed = trigger_update(
                 old[t0:t0 + size], t, old[I[_F_OUT]], com_lateral_velocity,
                 lateral_acc, scalars[_RAW] > 0.5, roll, scalars[_FAST] > 0.5,
-                y_old[:4], scalars[_FAST] > 0.5, trigger_params)
+                y_old[:4], scalars[_FAST] > 0.5, trigger_params, feet)
             new[t0:t0 + size] = memory
             if changed:
                 new[I[_LM_ENABLE]] = memory[_T_ACTIVE]
@@ -322,7 +322,7 @@ def fused_tick(old, new, t, tick, shaft, f_B, w_B, x_plant, vd_plant, index, F, 
     fused controller makes each tick."""
     tp = _v1(F, f_table[_F_TRIG])
     trigger_params = TriggerParams(tp[0], tp[1], tp[2], tp[3], tp[4], tp[5], tp[6], tp[7],
-                                   tp[8], tp[9])
+                                   tp[8], tp[9], tp[10])
     _tick(old, new, t, tick, shaft, f_B, w_B, x_plant, vd_plant, index,
           _v1(F, f_table[_F_SCALARS]), _v1(F, f_table[_F_RES]), _v1(J, j_table[_J_ROWS]),
           _v2(J, j_table[_J_INTS]), _v3(F, f_table[_F_RPF]), _v2(F, f_table[_F_PPF]),
