@@ -15,6 +15,7 @@ from runner_drake.core.lipm import (
     lipm_propagate,
     lipm_transition,
     tipping_impulse,
+    yardsticks,
 )
 from runner_drake.systems.model import make_runner
 
@@ -101,3 +102,33 @@ def test_yardsticks_include_the_crouched_stance(geometry):
     assert y["tipping_force_spread_crouched"] > y["tipping_force_spread"]
     assert "tipping_force_spread_crouched" not in yardsticks(
         geometry, with_overrides(ReflexConfig(), **{"crouch.depth": 0.0}), 0.2, 0.3)
+
+
+def test_tipping_yardstick_with_the_push_above_the_com():
+    """An impulse whose line of action is H above the ground gives J H of
+    angular momentum about the edge: the bound scales as z / H."""
+    z, r, I = 0.34, 0.22, 0.44
+    at_com = tipping_impulse(22.0, z, r, I)
+    assert tipping_impulse(22.0, z, r, I, lever=z) == at_com
+    assert tipping_impulse(22.0, z, r, I, lever=z + 0.1) == pytest.approx(at_com * z / (z + 0.1))
+    # By hand: sqrt(2 I_e m g (sqrt(r^2 + z^2) - z)) / H.
+    I_e = I + 22.0 * (r * r + z * z)
+    assert tipping_impulse(22.0, z, r, I, lever=0.5) == pytest.approx(
+        np.sqrt(2 * I_e * 22.0 * 9.81 * (np.hypot(r, z) - z)) / 0.5)
+    with pytest.raises(ConfigError, match="above the ground"):
+        tipping_impulse(22.0, z, r, I, lever=0.0)
+
+
+def test_yardsticks_take_the_push_height_for_tipping_only(geometry):
+    reflex = ReflexConfig()
+    cog = yardsticks(geometry, reflex, 0.1)
+    top = yardsticks(geometry, reflex, 0.1, push_height=0.1)
+    z = cog["com_height"]
+    assert top["push_lever"] == pytest.approx(z + 0.1)
+    for name in ("narrow", "spread"):
+        assert top[f"tipping_impulse_{name}"] == pytest.approx(
+            cog[f"tipping_impulse_{name}"] * z / (z + 0.1))
+    zc = cog["crouched_com_height"]
+    assert top["tipping_impulse_spread_crouched"] == pytest.approx(
+        cog["tipping_impulse_spread_crouched"] * zc / (zc + 0.1))
+    assert top["capture_force_1_steps"] == cog["capture_force_1_steps"]

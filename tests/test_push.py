@@ -124,3 +124,92 @@ def test_the_plant_feels_the_force_for_duration_from_one_step_after_start():
     assert abs(step_acc[k[start]] - step_acc[k[start - 1]]) < 2.0
     assert step_acc[k[end + 1]] - step_acc[k[end]] > 8.0
     assert abs(step_acc[k[end]] - step_acc[k[end - 1]]) < 2.0
+
+
+# A push on the torso's side (push.point: side), the limit protocols.
+
+from runner_drake.config import ConfigError, Scenario, with_overrides
+from runner_drake.experiments.limit import PROTOCOLS, protocol_scenario, side_top_height
+from runner_drake.frames import LATERAL_AXIS
+from runner_drake.systems.push import cog_in_body
+
+
+@pytest.fixture(scope="module")
+def runner():
+    builder = DiagramBuilder()
+    plant, sg, *_ = make_runner(builder)
+    return plant, sg
+
+
+@pytest.mark.parametrize("direction, face", [(0.0, 1.0), (180.0, -1.0), (30.0, 1.0),
+                                             (150.0, -1.0)])
+def test_a_side_push_lands_on_the_face_it_enters(runner, direction, face):
+    """A push towards the robot's right enters the torso's left face (+y,
+    the box's half width 0.21 m), one to its left the right face; at the
+    CoG's x and push.height above its z."""
+    plant, sg = runner
+    torso = plant.GetBodyByName("torso")
+    push = LateralPush(plant, PushConfig(enabled=True, point="side", height=0.05,
+                                         direction_deg=direction), sg)
+    f, _ = force(push, 2.6)
+    cog = cog_in_body(plant, torso)
+    np.testing.assert_allclose(f.p_BoBq_B, [cog[0], face * 0.21, cog[2] + 0.05], atol=1e-12)
+    assert np.sign(LATERAL_AXIS @ f.F_Bq_W.translational()) == face
+
+
+def test_a_side_push_off_the_face_or_a_height_without_it_is_an_error(runner):
+    plant, sg = runner
+    top = 0.06 - cog_in_body(plant, plant.GetBodyByName("torso"))[2]
+    with pytest.raises(ConfigError, match=r"push\.height = 0\.2 m puts the push off"):
+        LateralPush(plant, PushConfig(enabled=True, point="side", height=0.2), sg)
+    LateralPush(plant, PushConfig(enabled=True, point="side", height=top), sg)
+    with pytest.raises(ConfigError, match=r"push\.height = 0\.1 m cannot take effect"):
+        with_overrides(Scenario(), **{"push.height": 0.1})
+
+
+def test_the_kick_protocol_pushes_0_1_s_at_the_top_edge_and_the_paper_s_at_the_cog(runner):
+    plant, _ = runner
+    cog_z = cog_in_body(plant, plant.GetBodyByName("torso"))[2]
+    assert -0.06 < cog_z < -0.02                     # the legs pull the CoG down
+    kick = protocol_scenario(Scenario(), "kick")
+    assert (kick.push.point, kick.push.duration) == ("side", 0.1)
+    assert kick.push.height == pytest.approx(0.06 - cog_z, abs=1e-12)   # the box's top
+    assert side_top_height(Scenario()) == kick.push.height
+    paper = protocol_scenario(kick, "paper")
+    assert (paper.push.point, paper.push.duration, paper.push.height) == ("cog", 0.2, 0.0)
+    assert PROTOCOLS["kick"].max_force > PROTOCOLS["paper"].max_force
+
+
+def _roll_after_push(plant_builder_scenario, point, height, direction):
+    """Torso roll (rad) 0.1 s after a 0.1 s, 200 N push on the standing
+    robot (joint PD at the standing posture)."""
+    from pydrake.systems.primitives import ConstantVectorSource
+    from runner_drake.systems.model import start_pose
+    scenario = Scenario()
+    builder = DiagramBuilder()
+    plant, sg, model, geo, index = make_runner(builder, scenario)
+    src = builder.AddSystem(ConstantVectorSource(np.zeros(2 * index.num_actuators)))
+    builder.Connect(src.get_output_port(), plant.get_desired_state_input_port(model))
+    push = builder.AddSystem(LateralPush(plant, PushConfig(
+        enabled=True, magnitude=200.0, start=0.3, duration=0.1, point=point, height=height,
+        direction_deg=direction), sg))
+    builder.Connect(push.GetOutputPort("spatial_forces"),
+                    plant.get_applied_spatial_force_input_port())
+    sim = Simulator(builder.Build())
+    pctx = plant.GetMyMutableContextFromRoot(sim.get_mutable_context())
+    plant.SetFreeBodyPose(pctx, plant.GetBodyByName("torso"), start_pose(scenario, geo))
+    sim.AdvanceTo(0.5)
+    R = plant.EvalBodyPoseInWorld(pctx, plant.GetBodyByName("torso")).rotation()
+    return R.ToRollPitchYaw().roll_angle()
+
+
+@pytest.mark.parametrize("direction, sign", [(0.0, 1.0), (180.0, -1.0)])
+def test_a_push_at_the_top_rolls_the_body_more_than_at_the_cog(direction, sign):
+    """The moment arm: the same impulse at the torso's top edge rolls the
+    robot towards the push (roll positive: right side down) more than at the
+    CoG, to either side."""
+    top = side_top_height(Scenario())
+    at_cog = _roll_after_push(None, "cog", 0.0, direction)
+    at_top = _roll_after_push(None, "side", top, direction)
+    assert sign * at_cog > 0.0
+    assert sign * at_top > 1.5 * sign * at_cog
