@@ -29,7 +29,7 @@ def run(config, acc, vel=lambda t: 0.0, t_end=3.0):
     log = []
     for k in range(int(round(t_end / DT)) + 1):
         t = k * DT
-        trig.step(t, lateral_acc_filtered=acc(t), com_lateral_velocity=vel(t),
+        trig.step(t, lateral_acc_filtered=acc(t), heading_lateral_velocity=vel(t),
                   hip_y=hip_y(t))
         log.append((t, *trig.output("reflex_state"), trig.output("step_direction")[0]))
     return np.array(log)
@@ -70,7 +70,7 @@ def test_an_armed_trigger_fires_only_from_its_arm_time():
     on = None
     for k in range(1500):
         t = k * DT
-        trig.step(t, lateral_acc_filtered=1.5, com_lateral_velocity=0.0, hip_y=hip_y(t))
+        trig.step(t, lateral_acc_filtered=1.5, heading_lateral_velocity=0.0, hip_y=hip_y(t))
         if on is None and trig.output("reflex_state")[0] > 0.5:
             on = t
     assert on == pytest.approx(1.0)
@@ -122,7 +122,7 @@ def test_fast_trigger_fires_on_a_lasting_unfiltered_acceleration():
                                            "fast.raw_acc_time": 0.005}), DT))
     fired = []
     for k in range(8):
-        trig.step(k * DT, lateral_acc_filtered=0.5, com_lateral_velocity=0.0,
+        trig.step(k * DT, lateral_acc_filtered=0.5, heading_lateral_velocity=0.0,
                   hip_y=hip_y(0.0), lateral_acc=-7.0, roll=0.0)
         fired.append(trig.output("lm_enable")[0])
     assert fired == [0, 0, 0, 0, 1, 1, 1, 1]       # after 5 samples of 1 ms
@@ -131,11 +131,11 @@ def test_fast_trigger_fires_on_a_lasting_unfiltered_acceleration():
     # A 3 ms impact spike, or one that changes sign, does not fire it.
     spike = Stepper(ReflexTrigger(reflex(trigger="fast"), DT))
     for k, a in enumerate([20, -25, 18, 1, 30, 30, 30, 0, 0]):
-        spike.step(k * DT, lateral_acc_filtered=0.5, com_lateral_velocity=0.0,
+        spike.step(k * DT, lateral_acc_filtered=0.5, heading_lateral_velocity=0.0,
                    hip_y=hip_y(0.0), lateral_acc=a, roll=0.0)
         assert spike.output("lm_enable")[0] == 0.0
     paper = Stepper(ReflexTrigger(reflex(trigger="paper"), DT))
-    paper.step(0.0, lateral_acc_filtered=0.5, com_lateral_velocity=1.0,
+    paper.step(0.0, lateral_acc_filtered=0.5, heading_lateral_velocity=1.0,
                hip_y=hip_y(0.0), lateral_acc=-7.0, roll=0.0)
     assert paper.output("lm_enable")[0] == 0.0
 
@@ -146,7 +146,7 @@ def test_fast_release_waits_for_the_roll_to_settle():
     for k in range(int(round(2.0 / DT)) + 1):
         t = k * DT
         roll = math.radians(6.0) if t < 1.4 else 0.0       # tilted until 1.4 s
-        trig.step(t, lateral_acc_filtered=0.0, com_lateral_velocity=0.5 if t < 1.05 else 0.0,
+        trig.step(t, lateral_acc_filtered=0.0, heading_lateral_velocity=0.5 if t < 1.05 else 0.0,
                   hip_y=hip_y(t), roll=roll)
         if k * DT == pytest.approx(1.2):
             assert trig.output("lm_enable")[0] == 1.0   # touchdown, still tilted
@@ -175,7 +175,7 @@ def test_fast_trigger_rests_after_a_release():
 def test_the_cause_of_a_firing_is_kept(acc, vel, cause):
     trig = Stepper(ReflexTrigger(reflex(**{"fast.speed_threshold": 0.25}), DT))
     assert CAUSES[int(trig.output("reflex_cause")[0])] is None
-    trig.step(0.0, lateral_acc_filtered=acc, com_lateral_velocity=vel, hip_y=hip_y(0.0),
+    trig.step(0.0, lateral_acc_filtered=acc, heading_lateral_velocity=vel, hip_y=hip_y(0.0),
               lateral_acc=0.0, roll=0.0)
     assert trig.output("lm_enable")[0] == 1.0
     assert CAUSES[int(trig.output("reflex_cause")[0])] == cause

@@ -52,6 +52,17 @@ TriggerParams = namedtuple("TriggerParams", (
     "arm_time", "ground_tilt_time"))
 
 
+def heading_lateral(v, yaw):
+    """The component (positive to the robot's right) of the world vector
+    ``v`` (3) along the heading frame's lateral axis, Rz(yaw) LATERAL_AXIS =
+    (sin yaw, -cos yaw, 0): the robot's own sideways direction, as the
+    IMU's lateral acceleration is (systems/sensing.py)."""
+    return math.sin(yaw) * v[0] - math.cos(yaw) * v[1]
+
+
+heading_lateral = compiled(heading_lateral)
+
+
 def stance_roll(feet, hip_y):
     """The ground's roll (rad, about the walking direction, positive with
     the left side up: the torso roll's sense) that the stance feet give:
@@ -90,8 +101,8 @@ def trigger_update(memory, t, acc, vel, raw, has_raw, roll, has_roll, hip_y, fas
     """The trigger's rules (ReflexTrigger's docstring), one update: (new
     memory, whether reflex_state changed).
 
-    acc: filtered lateral acceleration (m/s^2); vel: CoM lateral velocity
-    (m/s); raw: unfiltered lateral acceleration (m/s^2), read when has_raw;
+    acc: filtered lateral acceleration (m/s^2); vel: the CoM's heading-frame
+    lateral velocity (m/s); raw: unfiltered lateral acceleration (m/s^2), read when has_raw;
     roll (rad), read when has_roll; hip_y: y of the 4 hip oscillators; fast:
     ``trigger: fast``; p: TriggerParams; feet (4, 3): the feet's world
     positions (m), read by the fast trigger for the ground's roll.
@@ -165,7 +176,7 @@ class ReflexTrigger(Block):
 
     * idle -> active, from ``arm_time`` on (0, or simulation.settle_time
       when the threshold is measured on the trot: reflex.paper.threshold),
-      when |lateral_acc_filtered| > acc_threshold (the paper), or, with ``trigger: fast``, |com_lateral_velocity| >
+      when |lateral_acc_filtered| > acc_threshold (the paper), or, with ``trigger: fast``, |heading_lateral_velocity| >
       fast.speed_threshold (when > 0) or |lateral_acc| (unfiltered) >
       fast.raw_acc_threshold (when > 0) for fast.raw_acc_time with one sign
       (a foot impact's spike does not fire it); these two rest for
@@ -173,7 +184,7 @@ class ReflexTrigger(Block):
       latched as the sign of the signal that fired (the paper's condition i:
       step in the direction of the push).
     * active -> idle when |lateral_acc_filtered| <= acc_threshold (and, with
-      the fast trigger, |com_lateral_velocity| <= fast.release_speed and
+      the fast trigger, |heading_lateral_velocity| <= fast.release_speed and
       |roll - ground roll| <= fast.release_roll_deg), at least
       ``min_active_time`` after firing, at a touchdown: a hip oscillator's y
       crossed from swing (<= 0) to stance (> 0) in this update. The ground
@@ -184,7 +195,10 @@ class ReflexTrigger(Block):
 
     Inputs:
         lateral_acc_filtered (1, m/s^2, positive right).
-        com_lateral_velocity (1, m/s, positive right).
+        heading_lateral_velocity (1, m/s): the CoM's velocity along the
+            robot's heading-frame lateral axis, positive right
+            (heading_lateral): a robot turned on a slope, walking forward,
+            does not read its walking as a sideways speed.
         lateral_acc (1, m/s^2): unfiltered (fast trigger only).
         roll (1, rad): torso roll (fast trigger only).
         hip_y (4): y of hip oscillators 1-4.
@@ -201,7 +215,7 @@ class ReflexTrigger(Block):
     """
 
     name = "reflex_trigger"
-    inputs = {"lateral_acc_filtered": 1, "com_lateral_velocity": 1, "lateral_acc": 1,
+    inputs = {"lateral_acc_filtered": 1, "heading_lateral_velocity": 1, "lateral_acc": 1,
               "roll": 1, "hip_y": 4, "feet_position": 12}
     layout = TRIGGER_LAYOUT
 
@@ -235,7 +249,7 @@ class ReflexTrigger(Block):
         }
 
     def step(self, memory, t: float, inputs):
-        vel = inputs.get("com_lateral_velocity")
+        vel = inputs.get("heading_lateral_velocity")
         raw = inputs.get("lateral_acc") if self.uses_raw else None
         roll = inputs.get("roll") if self.fast else None
         feet = inputs.get("feet_position") if self.fast else None

@@ -73,7 +73,8 @@ Outputs (of the diagram): the block diagram's, by the same names and units:
     (4), lm_force_limit (4, N), plan (3), body_drop (1, m); on onboard
     sensing estimator_memory; computed in Python when read (logged with
     log_signals: all): lateral_acc (1), rpy (3), roll_acc (1), com,
-    com_velocity (3), com_lateral, com_lateral_velocity (1), and with the
+    com_velocity (3), com_lateral, com_lateral_velocity,
+    heading_lateral_velocity (1), and with the
     reflex zmp_lateral, cop_lateral (1), feet_lateral (4).
 """
 
@@ -93,6 +94,7 @@ from ..core.block import ALL, UNCHANGED, Inputs
 from ..core.blocks import controller_period, lateral_filter, reflex_blocks, trot_blocks
 from ..core.layout import Layout
 from ..core.planner.paper import PaperPlanner, lm_crossed
+from ..core.trigger import heading_lateral
 from ..frames import LATERAL_AXIS
 from ..core.encoders import encoder_sample, quantise
 from .fused_tick import fused_tick
@@ -110,7 +112,8 @@ def memory_name(block: str) -> str:
 
 #: Signals computed in Python from the plant's outputs when read (logs).
 PLANT_SIGNALS = {"lateral_acc": 1, "rpy": 3, "roll_acc": 1, "com": 3,
-                 "com_velocity": 3, "com_lateral": 1, "com_lateral_velocity": 1}
+                 "com_velocity": 3, "com_lateral": 1, "com_lateral_velocity": 1,
+                 "heading_lateral_velocity": 1}
 REFLEX_PLANT_SIGNALS = {"zmp_lateral": 1, "zmp_forward": 1, "cop_lateral": 1,
                         "feet_lateral": 4}
 _NONE = np.zeros(1)
@@ -560,6 +563,9 @@ class _Signals:
 
     def _com_lateral_velocity(self):
         return np.array([LATERAL_AXIS @ self.get("com_velocity")])
+
+    def _heading_lateral_velocity(self):
+        return np.array([heading_lateral(self.get("com_velocity"), self.get("rpy")[2])])
 
     def _feet(self):
         return self.get("whole_body")[2]

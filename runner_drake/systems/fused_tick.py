@@ -39,7 +39,7 @@ from ..core.joints import joint_targets
 from ..core.planner.base import PLAN_STEPS, PLANNER_LAYOUT, lm_moving
 from ..core.planner.paper import PAPER_PARAMS, paper_idle_step
 from ..core.planner.widen import improved_planner_step
-from ..core.trigger import TRIGGER_LAYOUT, TriggerParams, trigger_update
+from ..core.trigger import TRIGGER_LAYOUT, TriggerParams, heading_lateral, trigger_update
 from .estimator import onboard_sample
 from .kinematics import whole_body
 from .sensing import _imu_jit
@@ -135,7 +135,7 @@ def _tick(old, new, t, tick, shaft, f_B, w_B, x_plant, vd_plant, index, scalars,
             x_e = x_plant[:I[_NX]]
             vd = vd_plant[:I[_NV]]
         iq, iv = I[_IQ], I[_IV]
-        lateral_acc, roll_acc, roll, _, _ = _imu_jit(
+        lateral_acc, roll_acc, roll, _, yaw = _imu_jit(
             x_e[iq:iq + 4], vd[iv:iv + 3], vd[iv + 3:iv + 6])
         # The lateral filter.
         order = I[_F_ORDER]
@@ -164,7 +164,7 @@ def _tick(old, new, t, tick, shaft, f_B, w_B, x_plant, vd_plant, index, scalars,
             t0 = I[_T_MEM]
             size = _T_SIZE
             memory, changed = trigger_update(
-                old[t0:t0 + size], t, old[I[_F_OUT]], com_lateral_velocity,
+                old[t0:t0 + size], t, old[I[_F_OUT]], heading_lateral(com_velocity, yaw),
                 lateral_acc, scalars[_RAW] > 0.5, roll, scalars[_FAST] > 0.5,
                 y_old[:4], scalars[_FAST] > 0.5, trigger_params, feet)
             new[t0:t0 + size] = memory

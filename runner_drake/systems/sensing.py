@@ -12,6 +12,7 @@ from pydrake.multibody.math import SpatialAcceleration
 from pydrake.systems.framework import LeafSystem
 
 from ..core.compiled import compiled
+from ..core.trigger import heading_lateral
 from ..frames import LATERAL_AXIS, LEGS
 from .kinematics import RobotKinematics
 
@@ -152,7 +153,8 @@ class CenterOfMass(LeafSystem):
     Input: state (nq + nv).
     Outputs: com (3, m, world), com_velocity (3, m/s, world), com_lateral and
     com_lateral_velocity (1 each, m and m/s: the paper's lateral x, positive
-    to the robot's right, world-fixed).
+    to the robot's right, world-fixed), heading_lateral_velocity (1, m/s:
+    along the torso heading's lateral axis, core.trigger.heading_lateral).
     """
 
     def __init__(self, plant, model):
@@ -168,6 +170,10 @@ class CenterOfMass(LeafSystem):
         self.DeclareVectorOutputPort(
             "com_lateral_velocity", 1, lambda c, o: o.SetAtIndex(
                 0, LATERAL_AXIS @ self._com_velocity(c)))
+        iq = plant.GetBodyByName("torso", model).floating_positions_start()
+        self.DeclareVectorOutputPort(
+            "heading_lateral_velocity", 1, lambda c, o: o.SetAtIndex(0, heading_lateral(
+                self._com_velocity(c), _rpy_jit(*self.state_port.Eval(c)[iq:iq + 4])[2])))
 
     def _com(self, context):
         return self.kinematics.whole_body(self.state_port.Eval(context))[0]
