@@ -360,6 +360,11 @@ class SimulationConfig(_Section):
 
 
 STRATEGIES = ("paper", "paper_literal", "widen", "brace")
+#: The default strategy's changes the paper's planner can run too
+#: (reflex.paper_additions; the fast trigger is reflex.trigger, the LM drive
+#: reflex.lm_drive).
+PAPER_ADDITIONS = ("crouch", "widen", "plant_yield")
+LM_DRIVES = ("lead_screw", "compliant")
 #: The strategies that run the paper's planner (core/planner/paper.py).
 PAPER_STRATEGIES = ("paper", "paper_literal")
 TRIGGERS = ("paper", "fast")
@@ -540,6 +545,20 @@ class ReflexConfig(_Section):
         "V-C); 'fast': also on the lateral CoM speed and the unfiltered "
         "acceleration (reflex.fast); 'strategy': the strategy's own, 'paper' "
         "for paper and paper_literal, 'fast' for widen and brace"))
+    lm_drive: str = _param("strategy", choices=("strategy",) + LM_DRIVES, doc=(
+        "how stiff the LM joints track: 'lead_screw' reflex.paper.lead_screw_gain "
+        "times the in-plant PD, always (a screw is not back-drivable); "
+        "'compliant' the in-plant PD, reflex.widen.lm_gain_boost times stiffer "
+        "while stepping; 'strategy' the strategy's own: lead_screw for paper and "
+        "paper_literal, compliant for widen and brace"))
+    paper_additions: list[str] = _param([], choices=PAPER_ADDITIONS, doc=(
+        "the default strategy's changes run by the paper's planner (paper and "
+        "paper_literal only; runner-drake ablation --from paper --add): 'crouch' "
+        "the body lowers by reflex.crouch while stepping; 'widen' each push-side "
+        "swing leg steps out to reflex.widen.fraction of its reach and the "
+        "far-side legs stay, in place of the LIPM step; 'plant_yield' the brace "
+        "strategy's planted push-side legs and yielding loaded LM joints "
+        "(reflex.brace)"))
     acc_threshold: float = _param(2.5, lo=0.0, lo_open=True, doc=(
         "fire when |filtered lateral acceleration| exceeds this (m/s^2); "
         "paper: 2500 mm/s^2 (the 'paper' strategy measures its own: "
@@ -564,6 +583,13 @@ class ReflexConfig(_Section):
         return self.strategy in PAPER_STRATEGIES
 
     @property
+    def lm_drive_rule(self) -> str:
+        """The LM drive that runs: ``lm_drive``, or the strategy's own."""
+        if self.lm_drive != "strategy":
+            return self.lm_drive
+        return "lead_screw" if self.paper_planner else "compliant"
+
+    @property
     def trigger_rule(self) -> str:
         """The trigger that runs: ``trigger``, or the strategy's own."""
         if self.trigger != "strategy":
@@ -585,6 +611,14 @@ class ReflexConfig(_Section):
         return self.strategy == "paper" and self.paper.threshold == "auto"
 
     def check(self) -> None:
+        if self.paper_additions and not self.paper_planner:
+            raise ConfigError(
+                f"reflex.paper_additions = {self.paper_additions!r} cannot take effect with "
+                f"reflex.strategy = {self.strategy!r}: it adds to the paper's planner "
+                "(strategy paper or paper_literal)")
+        if len(set(self.paper_additions)) != len(self.paper_additions):
+            raise ConfigError(f"reflex.paper_additions = {self.paper_additions!r} names a "
+                              "change twice")
         if self.strategy == "paper_literal":
             # A value other than the default and the literal one is a choice
             # the literal rule would silently ignore.

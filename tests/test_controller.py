@@ -80,6 +80,18 @@ def test_fused_equals_the_block_diagram_for_the_paper_strategy_recovering():
     _assert_same(block, fused)
 
 
+def test_fused_equals_the_block_diagram_for_the_paper_planner_with_the_default_s_changes():
+    """The paper's planner with the crouch, the widen foothold, planting and
+    yielding, the compliant LM drive and the fast trigger: the same run in
+    either shell."""
+    block, fused = _runs(**{**PUSH, "simulation.sim_time": 3.4, "reflex.strategy": "paper",
+                            "reflex.trigger": "fast", "reflex.lm_drive": "compliant",
+                            "reflex.paper_additions": ["crouch", "widen", "plant_yield"]})
+    assert fused.summary["reflex_fired_by"] != "filtered acceleration"
+    assert not fused.summary["fell"]
+    _assert_same(block, fused)
+
+
 def test_fused_equals_the_block_diagram_without_the_reflex():
     block, fused = _runs(**{"reflex.enabled": False, "simulation.sim_time": 1.0})
     _assert_same(block, fused)

@@ -29,6 +29,11 @@ CASES = {
     "paper strategy, its literal rules": {"reflex.strategy": "paper_literal"},
     "paper strategy, truth sensing": {"reflex.strategy": "paper", "sensing.mode": "truth",
                                       "reflex.paper.threshold": "fixed"},
+    "paper strategy with the default's changes": {
+        "reflex.strategy": "paper", "reflex.paper.threshold": "fixed",
+        "reflex.paper_additions": ["crouch", "widen", "plant_yield"],
+        "reflex.lm_drive": "compliant", "reflex.trigger": "fast"},
+    "brace with the lead screw": {"reflex.lm_drive": "lead_screw"},
 }
 
 

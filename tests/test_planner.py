@@ -463,8 +463,8 @@ def hold(p, s, active, x, y, steps):
     stepping, amounts = np.zeros(4, dtype=np.bool_), np.zeros(4)
     for i, a in steps.items():
         stepping[i], amounts[i] = True, a
-    paper_commands(s, active, np.asarray(x, float), np.asarray(y, float), stepping, amounts,
-                   p.params)
+    paper_commands(s, active, 1.0, np.asarray(x, float), np.asarray(y, float), stepping,
+                   amounts, np.zeros(4), 0.0, p.params)
 
 
 def test_the_paper_stance_hold_by_its_formula(geometry):
@@ -616,7 +616,7 @@ def test_the_paper_planner_s_compiled_step_where_it_needs_no_pendulum(geometry, 
         want, what = p.step(s.copy(), 0.0, Inputs(
             **inputs(float(active), 1.0, x, y)))
         got = s.copy()
-        code = paper_idle_step(got, active, x, y, p.params)
+        code = paper_idle_step(got, active, 1.0, x, y, np.zeros(4), 0.0, p.params)
         assert {1: MEMORY, 2: ALL}[code] == what
         np.testing.assert_array_equal(got, want)
         checked.add((active, what))
@@ -684,3 +684,110 @@ def test_the_paper_planner_s_zero_crossing_test():
         assert lm_crossed(s, zero), leg
     s[L.prev_lm_x] = 0.0
     assert not lm_crossed(s, np.zeros(8))
+
+
+# The default strategy's changes run by the paper's planner
+# (reflex.paper_additions) and the LM drive (reflex.lm_drive).
+
+from runner_drake.core.planner.base import PLANNER_LAYOUT as _PL
+from runner_drake.frames import GRAVITY
+
+
+@pytest.mark.parametrize("direction", [1.0, -1.0])
+def test_paper_with_the_widen_foothold_steps_the_push_side_out_and_the_far_side_home(
+        geometry, direction):
+    """At the LM zero crossings the push-side legs' step is widen.fraction
+    of their reach towards the push, the far-side legs' 0, whatever the
+    pendulum says (a push to the right, and its mirror)."""
+    p, run = planner(geometry, "paper_literal", paper_additions=["widen"],
+                     widen__fraction=0.6)
+    before = [-0.01] * 8
+    after = [0.01] * 8
+    y = [-1] * 8                                  # all swinging: the sweep rule moves all
+    run.step(0.0, **inputs(1.0, direction, before, y, vel=0.05 * direction))
+    run.step(0.001, **inputs(1.0, direction, after, y, vel=0.05 * direction))
+    amp = run.output("lm_slide_amplitude")
+    for i, leg in enumerate(["lf", "rf", "rh", "lh"]):
+        push_side = p.right[i] == direction
+        expected = direction * 0.6 * p.reach[i] if push_side else 0.0
+        assert amp[i] * linkage_ratio(leg) == pytest.approx(expected, abs=1e-12), leg
+
+
+def test_paper_with_the_crouch_lowers_the_body_while_stepping_and_rises_after(geometry):
+    p, run = planner(geometry, "paper", paper_additions=["crouch"], crouch__depth=0.08,
+                     crouch__speed=2.0, crouch__rise_speed=0.5)
+    x, y = [0.5] * 8, [-0.5] * 8
+    for k in range(30):                           # 30 ticks of 1 ms at 2 m/s: 0.06 m
+        run.step(k * 1e-3, **inputs(1.0, 1.0, x, y))
+    assert run.output("body_drop")[0] == pytest.approx(0.06)
+    for k in range(30, 60):
+        run.step(k * 1e-3, **inputs(1.0, 1.0, x, y))
+    assert run.output("body_drop")[0] == pytest.approx(0.08)   # held at the depth
+    for k in range(60, 80):                       # released: up at 0.5 m/s
+        run.step(k * 1e-3, **inputs(0.0, 1.0, x, y))
+    assert run.output("body_drop")[0] == pytest.approx(0.08 - 20 * 0.5e-3)
+    # Without the addition the paper's planner never crouches.
+    p0, run0 = planner(geometry, "paper")
+    for k in range(30):
+        run0.step(k * 1e-3, **inputs(1.0, 1.0, x, y))
+    assert run0.output("body_drop")[0] == 0.0
+
+
+@pytest.mark.parametrize("direction", [1.0, -1.0])
+def test_paper_with_plant_and_yield_plants_the_push_side_stance_legs_and_limits_the_loaded(
+        geometry, direction):
+    """brace.hold_stance: a push-side leg in stance is put down within
+    brace.hold_time; every loaded LM joint brakes with its share of
+    yield_gain m g r / z, r the outer loaded push-side foot's distance."""
+    p, run = planner(geometry, "paper", paper_additions=["plant_yield"], brace__hold_time=0.01,
+                     brace__yield_gain=0.5)
+    feet = (-0.15, 0.15, 0.15, -0.15)             # lateral, positive right
+    x = [0.5] * 8
+    y = [1.0, 1.0, 1.0, 1.0, 0, 0, 0, 0]          # all four in stance
+    for k in range(10):                           # 10 ticks of 1 ms: hold_time
+        run.step(k * 1e-3, **inputs(1.0, direction, x, y, com=0.0, feet=feet))
+    hold = run.output("leg_hold")
+    for i in range(4):
+        assert hold[i] == pytest.approx(1.0 if p.right[i] == direction else 0.0), i
+    r = 0.15                                      # each side's feet 0.15 m out
+    share = 0.5 * p.weight * r / p.com_height / 4
+    np.testing.assert_allclose(run.output("lm_force_limit"), share, rtol=1e-12)
+    # Without the addition the paper's planner neither plants nor limits.
+    p0, run0 = planner(geometry, "paper")
+    run0.step(0.0, **inputs(1.0, direction, x, y, feet=feet))
+    np.testing.assert_array_equal(run0.output("leg_hold"), 0.0)
+    assert np.all(run0.output("lm_force_limit") >= 1e9)
+
+
+def test_the_lm_drive_lead_screw_or_compliant_on_either_planner(geometry):
+    x, y = [0.5] * 8, [-0.5] * 8
+    # The paper's own: the lead screw, always.
+    p, run = planner(geometry, "paper", paper__lead_screw_gain=7.0)
+    np.testing.assert_array_equal(p.initial_outputs()["lm_gain"], 7.0)
+    # Compliant on the paper's planner: 1 at rest, the boost while it carries a step.
+    p, run = planner(geometry, "paper_literal", lm_drive="compliant", widen__lm_gain_boost=3.0)
+    np.testing.assert_array_equal(p.initial_outputs()["lm_gain"], 1.0)
+    run.step(0.0, **inputs(1.0, 1.0, [-0.01] * 8, y, vel=0.4))
+    run.step(0.001, **inputs(1.0, 1.0, [0.01] * 8, y, vel=0.4))
+    assert np.any(run.output("lm_slide_amplitude") != 0.0)
+    np.testing.assert_array_equal(run.output("lm_gain"), 3.0)
+    # The lead screw on the brace: its gain always, at rest and stepping.
+    b, brun = planner(geometry, "brace", lm_drive="lead_screw", paper__lead_screw_gain=9.0)
+    np.testing.assert_array_equal(b.initial_outputs()["lm_gain"], 9.0)
+    brun.step(0.0, **inputs(1.0, 1.0, x, y))
+    np.testing.assert_array_equal(brun.output("lm_gain"), 9.0)
+    # The brace's own: compliant, boosted while stepping.
+    b, brun = planner(geometry, "brace")
+    np.testing.assert_array_equal(b.initial_outputs()["lm_gain"], 1.0)
+    brun.step(0.0, **inputs(1.0, 1.0, x, y))
+    np.testing.assert_array_equal(brun.output("lm_gain"), b.config.widen.lm_gain_boost)
+
+
+def test_paper_additions_on_another_strategy_or_twice_are_errors():
+    from runner_drake.config import ConfigError
+    with pytest.raises(ConfigError, match="reflex.paper_additions.*cannot take effect"):
+        with_overrides(ReflexConfig(), strategy="brace", paper_additions=["crouch"])
+    with pytest.raises(ConfigError, match="names a change twice"):
+        with_overrides(ReflexConfig(), strategy="paper", paper_additions=["crouch", "crouch"])
+    with pytest.raises(ConfigError, match="reflex.paper_additions"):
+        with_overrides(ReflexConfig(), strategy="paper", paper_additions=["brace"])

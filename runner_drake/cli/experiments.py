@@ -42,6 +42,12 @@ def cmd_ablation(args) -> int:
     from ..errors import ConfigError
     from ..experiments.ablation import ELEMENTS, run_ablation, write_outputs
     from .tables import print_table
+    if args.start_from or args.add or args.remove:
+        return _cmd_change_ablation(args)
+    if args.protocol or args.grid != 10.0:
+        raise ConfigError("--protocol and --grid go with --from (the element ablation "
+                          "measures the paper's protocol on a 10 N grid)")
+    args.max_force = args.max_force or 600.0
     letters = args.elements
     unknown = sorted(set(letters) - set(ELEMENTS))
     if not letters or unknown or len(set(letters)) != len(letters):
@@ -66,6 +72,59 @@ def cmd_ablation(args) -> int:
         ("push_point", "push at"), ("paper_protocol_limit_n", "t = 2.5 s (N)"),
         ("paper_protocol_ratio", "x no reflex"), ("robust_limit_n", "every timing (N)"),
         ("no_reflex_robust_limit_n", "no reflex (N)"), ("harms", "harms"),
+        ("acc_threshold", "threshold (m/s^2)")])
+    print(_throughput(result))
+    for name, path in result["files"].items():
+        print(f"{name}  {path}")
+    return 0
+
+
+def _cmd_change_ablation(args) -> int:
+    """ablation --from paper --add LIST | --from brace --remove LIST."""
+    from pathlib import Path
+    from ..errors import ConfigError
+    from ..experiments.ablation import CHANGES, FROM, run_change_ablation, write_outputs
+    from .tables import print_table
+    flag = {"add": "--add", "remove": "--remove"}
+    if not args.start_from:
+        raise ConfigError("--add and --remove go with --from paper or --from brace")
+    wanted = FROM[args.start_from]
+    given = args.add if wanted == "add" else args.remove
+    other = args.remove if wanted == "add" else args.add
+    if other:
+        raise ConfigError(f"--from {args.start_from} takes {flag[wanted]}, not "
+                          f"{flag['remove' if wanted == 'add' else 'add']}")
+    if not given:
+        raise ConfigError(f"--from {args.start_from} needs {flag[wanted]} LIST (of "
+                          f"{', '.join(CHANGES)}, or all)")
+    names = list(CHANGES) if given.strip() == "all" else [
+        n.strip() for n in given.split(",") if n.strip()]
+    bad = [n for n in names if n not in CHANGES]
+    if bad:
+        raise ConfigError(f"{flag[wanted]}: {bad[0]!r} is not a change: must be one of "
+                          f"{', '.join(CHANGES)}")
+    scenario = _batch_scenario(args)
+    with Progress(args, "sim", desc="ablation") as bar:
+        result = run_change_ablation(
+            scenario, start_from=args.start_from, changes=names,
+            protocol=args.protocol or "paper", force=args.force, timings=args.timings,
+            max_force=args.max_force, grid=args.grid, jobs=args.jobs,
+            scheduler=args.scheduler, progress=bar.add)
+    result["files"] = write_outputs(result, Path(args.out))
+    if write_json(result, args):
+        return 0
+    p = result["push"]
+    print(f"protocol {result['protocol']}: {p['duration_s']:g} s at the {p['point']}; "
+          f"no reflex: {result['no_reflex_paper_protocol_limit_n']:g} N at t = 2.5 s, "
+          f"{result['no_reflex_robust_limit_n']:g} N at every timing")
+    for n, c in result["changes"].items():
+        print(f"  {n}: {c['meaning']} ({c['fields']})")
+    print_table(result["rows"], [
+        ("row", "row"), ("push_right_withstood", f"{args.force:g} N right"),
+        ("push_left_withstood", f"{args.force:g} N left"),
+        ("paper_protocol_limit_n", "t = 2.5 s (N)"), ("paper_protocol_ratio", "x no reflex"),
+        ("robust_limit_n", "every timing (N)"), ("robust_ratio", "x no reflex"),
+        ("limit_at_cap", "at the cap"), ("harms", "harms"),
         ("acc_threshold", "threshold (m/s^2)")])
     print(_throughput(result))
     for name, path in result["files"].items():

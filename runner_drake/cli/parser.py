@@ -55,8 +55,18 @@ ABLATION = [
                      help="the push each row takes from both sides (N; default 220)")),
     ("--timings", dict(type=opt._positive_int, default=6, metavar="N", help=(
         "push times over a gait cycle for the robust limit (default 6)"))),
-    ("--max-force", dict(type=opt._positive_float, default=600.0, metavar="N",
-                         help="stop each limit search here (N; default 600)")),
+    ("--max-force", dict(type=opt._positive_float, metavar="N", help=(
+        "stop each limit search here (N; default 600, 1500 with --protocol kick)"))),
+    ("--from", dict(dest="start_from", choices=("paper", "brace"), help=(
+        "the other way: start from the paper strategy and --add the default's "
+        "changes, or from brace and --remove them (default: the element ablation)"))),
+    ("--add", dict(metavar="LIST", help=(
+        "with --from paper: the changes to add, comma separated (fast_trigger, crouch, "
+        "widen, plant_yield, compliant_lm; 'all' for every one)"))),
+    ("--remove", dict(metavar="LIST", help="with --from brace: the changes to take away")),
+    ("--grid", dict(type=opt._positive_float, default=10.0, metavar="N", help=(
+        "the limit searches' grid (N; default 10, resolution half of it)"))),
+    *PROTOCOL,
 ]
 ROBUSTNESS = [
     ("--out", dict(metavar="DIR", default="robustness", help=(

@@ -299,7 +299,7 @@ class FusedController(LeafSystem):
                        tau=tau, w_st=w_st, w_sw=w_sw, lm_rest_rate=net.config.lm_rest_rate,
                        unit=jm.unit, hip_scale=jm.hip_scale, fast_trigger=0.0,
                        raw_trigger=0.0, mu_stepping=0.0, a_k0=0.0, swing_time=0.0,
-                       max_lift=0.0, gain_boost=1.0)
+                       max_lift=0.0, gain_idle=1.0, gain_stepping=1.0)
         empty = np.zeros(1)
         trigger_params, planner_params, knee_table = None, empty, np.zeros((4, 7))
         if self.reflex_on:
@@ -308,7 +308,8 @@ class FusedController(LeafSystem):
             scalars.update(fast_trigger=float(trigger.fast), raw_trigger=float(trigger.uses_raw),
                            mu_stepping=hip.mu_stepping, a_k0=knee.a_k0,
                            swing_time=knee.swing_time, max_lift=knee.max_lift,
-                           gain_boost=planner.gain_boost)
+                           gain_idle=planner.gain_idle,
+                           gain_stepping=planner.gain_stepping)
             assert knee.hip_scale == jm.hip_scale and hip.mu0 == net.config.mu0
             trigger_params, planner_params, knee_table = (trigger.params, planner.params,
                                                           knee.table)

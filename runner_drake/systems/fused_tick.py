@@ -64,10 +64,10 @@ TICK_INDEX = (
 
 #: The tick's scalars, in ``scalars`` by these names.
 TICK_SCALARS = ("imu_period", "fast_trigger", "raw_trigger", "mu0", "mu_stepping", "a_k0",
-                "swing_time", "hip_scale", "max_lift", "gain_boost", "a", "b", "tau",
-                "w_st", "w_sw", "lm_rest_rate", "unit")
-(_IMU_PERIOD, _FAST, _RAW, _MU0, _MU_STEP, _A_K0, _SWING, _HIP_SCALE, _MAX_LIFT, _BOOST,
- _A, _B, _TAU, _W_ST, _W_SW, _REST_RATE, _UNIT) = range(len(TICK_SCALARS))
+                "swing_time", "hip_scale", "max_lift", "gain_idle", "gain_stepping", "a", "b",
+                "tau", "w_st", "w_sw", "lm_rest_rate", "unit")
+(_IMU_PERIOD, _FAST, _RAW, _MU0, _MU_STEP, _A_K0, _SWING, _HIP_SCALE, _MAX_LIFT, _GAIN_IDLE,
+ _GAIN_STEP, _A, _B, _TAU, _W_ST, _W_SW, _REST_RATE, _UNIT) = range(len(TICK_SCALARS))
 
 _T_SIZE, _H_SIZE, _K_SIZE = TRIGGER_LAYOUT.size, HIP_LAYOUT.size, KNEE_LAYOUT.size
 _E_SIZE = ESTIMATOR_LAYOUT.size
@@ -78,7 +78,7 @@ _PL = PLANNER_LAYOUT
 _P_SLIDE, _P_OFFSET, _P_HOLD = _PL.slide_amplitude.start, _PL.foot_offset.start, _PL.leg_hold.start
 _P_LIMIT, _P_PLAN, _P_DROP = _PL.lm_force_limit.start, _PL.plan.start, _PL.body_drop.start
 _P_SIZE = _PL.size
-_PAPER_KEEP, _PAPER_LEAD = PAPER_PARAMS.index("keep_running"), PAPER_PARAMS.index("lead_screw_gain")
+_PAPER_KEEP = PAPER_PARAMS.index("keep_running")
 
 
 def _copy(src, a, dst, b, n):
@@ -180,7 +180,8 @@ def _tick(old, new, t, tick, shaft, f_B, w_B, x_plant, vd_plant, index, scalars,
             p0 = I[_P_MEM]
             s = new[p0:p0 + _P_SIZE]
             if I[_PAPER] > 0:
-                what = paper_idle_step(s, active, x_old, y_old, planner_params)
+                what = paper_idle_step(s, active, direction, x_old, y_old, feet_lateral,
+                                       com_lateral, planner_params)
             else:
                 what = improved_planner_step(s, active, direction, x_old, y_old,
                                              feet_lateral, com_lateral, com_lateral_velocity,
@@ -191,12 +192,14 @@ def _tick(old, new, t, tick, shaft, f_B, w_B, x_plant, vd_plant, index, scalars,
                 _copy(s, _P_HOLD, new, I[_HOLD], 4)
                 _copy(s, _P_LIMIT, new, I[_LIMIT], 4)
                 _copy(s, _P_PLAN, new, I[_PLAN], 3)
-                if I[_PAPER] > 0:        # the lead screw; the zero-crossing release
-                    gain = planner_params[_PAPER_LEAD]
-                    keep = 1.0 if (planner_params[_PAPER_KEEP] > 0.5 and lm_moving(s)) else 0.0
+                # The LM drive (StepPlanner.stepping); the zero-crossing release.
+                if I[_PAPER] > 0:
+                    stepping = lm_moving(s)
+                    keep = 1.0 if (planner_params[_PAPER_KEEP] > 0.5 and stepping) else 0.0
                 else:
-                    gain = scalars[_BOOST] if s[PLAN_STEPS] > 0 else 1.0
+                    stepping = s[PLAN_STEPS] > 0
                     keep = 0.0
+                gain = scalars[_GAIN_STEP] if stepping else scalars[_GAIN_IDLE]
                 for i in range(4):
                     new[I[_LM_GAIN] + i] = gain
                 new[I[_DROP]] = s[_P_DROP]

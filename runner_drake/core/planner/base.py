@@ -103,8 +103,9 @@ class StepPlanner(Block):
         lm_foot_offset (4, m): static lateral foot offset per leg, positive right.
         leg_hold (4): 0..1 per leg.
         lm_force_limit (4, N): LM force limit per leg; 1e9 when unlimited.
-        lm_gain (4): LM tracking gain factor per leg: ``widen.lm_gain_boost``
-            while the improved strategies step, else 1.
+        lm_gain (4): LM tracking gain factor per leg (reflex.lm_drive): with
+            the lead screw ``paper.lead_screw_gain`` always; compliant,
+            ``widen.lm_gain_boost`` while stepping (``stepping``), else 1.
         plan (3): [capture offset xd/q (m), last step A (m), steps planned].
         body_drop (1, m): how far the crouch lowers the body.
         lm_keep_running (1): 1 while the LM oscillators must run on after
@@ -120,8 +121,6 @@ class StepPlanner(Block):
     #: Idle with nothing to undo, the whole memory stays as it is (the
     #: improved strategies keep no zero-crossing memory while idle).
     idle_unchanged = False
-    #: The LM gain factor while stepping.
-    gain_boost = 1.0
     #: Whether the LM oscillators run on until every amplitude is back at 0.
     keep_running = False
 
@@ -142,20 +141,31 @@ class StepPlanner(Block):
         # +1 for legs on the robot's right (the paper's +x side).
         self.right = np.array([-SIDE[leg] for leg in LEGS])
         self.memory0 = PLANNER_LAYOUT.pack(lm_force_limit=UNLIMITED)
-        boost = self.gain_boost
+        #: The LM gain factor (reflex.lm_drive) at rest and while stepping.
+        if config.lm_drive_rule == "lead_screw":
+            self.gain_idle = self.gain_stepping = float(config.paper_rules.lead_screw_gain)
+        else:
+            self.gain_idle, self.gain_stepping = 1.0, float(config.widen.lm_gain_boost)
+        idle, stepping = self.gain_idle, self.gain_stepping
         self.outputs = {
             "lm_slide_amplitude": Output(4, lambda m: m[L.slide_amplitude], "X_L (m)"),
             "lm_foot_offset": Output(4, lambda m: m[L.foot_offset], "m, positive right"),
             "leg_hold": Output(4, lambda m: m[L.leg_hold], "0..1"),
             "lm_force_limit": Output(4, lambda m: m[L.lm_force_limit], "N"),
             "plan": Output(3, lambda m: m[L.plan], "[offset (m), step (m), steps]"),
-            "lm_gain": Output(4, lambda m: np.full(4, boost if m[PLAN_STEPS] > 0 else 1.0),
+            "lm_gain": Output(4, lambda m: np.full(4, stepping if self.stepping(m) else idle),
                               "LM gain factor"),
             "body_drop": Output(1, lambda m: m[L.body_drop], "m"),
             "lm_keep_running": Output(
                 1, (lambda m: np.array([1.0 if lm_moving(m) else 0.0])) if self.keep_running
                 else (lambda m: np.zeros(1)), "1 while the LM oscillators run on"),
         }
+
+    @staticmethod
+    def stepping(m) -> bool:
+        """Whether the memory ``m`` is stepping (for the LM gain): a plan
+        made (the improved strategies keep one while the reflex is active)."""
+        return m[PLAN_STEPS] > 0
 
     def step(self, memory, t: float, inputs):
         active, direction = inputs.get("reflex_state")[:2].tolist()

@@ -12,8 +12,10 @@ from ...frames import FORWARD_AXIS, LATERAL_AXIS
 from ..lipm import capture_point, lipm_propagate
 from ..block import Output
 from ..compiled import compiled
-from .base import (PLAN_OFFSET, PLAN_STEP, PLAN_STEPS, PLANNER_LAYOUT as L, StepPlanner,
-                   at_rest, keep_lm_x)
+from .base import (BODY_DROP, PLAN_OFFSET, PLAN_STEP, PLAN_STEPS, PLANNER_LAYOUT as L,
+                   StepPlanner, at_rest, keep_lm_x, lm_moving)
+from .crouch import crouch_drop
+from .widen import IMPROVED_PARAMS, brace_hold, improved_params
 
 
 class PaperPlanner(StepPlanner):
@@ -66,7 +68,18 @@ class PaperPlanner(StepPlanner):
     (cpg.lm_rest_rate) and take the LM joints with them.
 
     The LM drive is a lead screw (``reflex.paper.lead_screw_gain``): the
-    LM joints track that many times stiffer than the trot's in-plant PD.
+    LM joints track that many times stiffer than the trot's in-plant PD
+    (reflex.lm_drive: ``compliant`` runs the default strategy's drive
+    instead).
+
+    ``reflex.paper_additions`` adds the default strategy's changes, none of
+    them the paper's, to measure what each would do for its stepping:
+    ``crouch`` lowers the body by reflex.crouch while the planner steps
+    (crouch.py); ``widen`` replaces the LIPM step by the widen strategy's
+    foothold (a push-side leg steps out to widen.fraction of its reach, a
+    far-side leg steps to 0), taken at the same zero crossings;
+    ``plant_yield`` runs the brace strategy's leg holds and LM force limits
+    (widen.brace_hold) on every tick.
     """
 
     strategy = "paper"
@@ -78,11 +91,24 @@ class PaperPlanner(StepPlanner):
         self.keep_running = rules.release == "zero_crossing"
         self.hold = rules.stance == "hold"
         super().__init__(config, geometry, swing_time, period, mu0)
-        gain = np.full(4, float(rules.lead_screw_gain))
-        self.outputs["lm_gain"] = Output(4, lambda m: gain, "LM gain factor (lead screw)")
-        #: paper_commands' and paper_idle_step's constants (PAPER_PARAMS).
-        self.params = np.array([self.unit, float(self.hold), float(self.keep_running),
-                                float(rules.lead_screw_gain), *self.ratio])
+        adds = set(config.paper_additions)
+        self.widen_foothold = "widen" in adds
+        self.plant_yield = "plant_yield" in adds
+        crouch = config.crouch
+        #: paper_commands' and paper_idle_step's constants (PAPER_PARAMS,
+        #: then the improved planners' for the brace holds: improved_params).
+        self.params = np.concatenate([np.array([
+            self.unit, float(self.hold), float(self.keep_running), self.gain_idle,
+            self.gain_stepping, *self.ratio,
+            crouch.depth if "crouch" in adds else 0.0, crouch.speed, crouch.rise_speed,
+            period, float(self.plant_yield)]),
+            improved_params(self, config, brace=self.plant_yield)])
+
+    @staticmethod
+    def stepping(m) -> bool:
+        """Stepping, for the LM gain: the LM joints carry a step or an
+        amplitude (lm_moving)."""
+        return lm_moving(m)
 
     def swing_time_left(self, x_hip: float, y_hip: float) -> float:
         """Time to touchdown (s) from the hip oscillator's phase: in swing
@@ -152,6 +178,10 @@ class PaperPlanner(StepPlanner):
                 t_left = self.swing_time / 2.0
             step, offset = self.step_for(com, vel, zmp, t_left, direction, self.reach[i],
                                          gain)
+            if self.widen_foothold:
+                # The widen strategy's foothold (paper_additions: widen).
+                out = self.right[i] == direction
+                step = direction * self.config.widen.fraction * self.reach[i] if out else 0.0
             steps[i] = step
             s[PLAN_OFFSET], s[PLAN_STEP] = offset, step
             s[PLAN_STEPS] += 1.0 if t_left < self.swing_time else 0.0
@@ -159,25 +189,45 @@ class PaperPlanner(StepPlanner):
         new_steps = np.zeros(4)
         for i, value in steps.items():
             stepping[i], new_steps[i] = True, value
-        paper_commands(s, active, np.ascontiguousarray(x, dtype=float),
-                       np.ascontiguousarray(y, dtype=float), stepping, new_steps, self.params)
+        if self.plant_yield:
+            feet = np.ascontiguousarray(inputs.get("feet_lateral"), dtype=float)
+            com_lateral = float(inputs.get("com_lateral")[0])
+        else:
+            feet, com_lateral = np.zeros(4), 0.0
+        paper_commands(s, active, direction, np.ascontiguousarray(x, dtype=float),
+                       np.ascontiguousarray(y, dtype=float), stepping, new_steps, feet,
+                       com_lateral, self.params)
 
 
 #: PaperPlanner.params: [1 / sqrt(mu0), stance hold (1) or sweep (0), the
-#: zero-crossing release (1), the lead-screw gain, the linkage ratio of each
-#: leg (4)].
-PAPER_PARAMS = ("unit", "hold", "keep_running", "lead_screw_gain", "ratio")
-_UNIT, _HOLD_MODE, _KEEP, _LEAD, _RATIO = range(5)
+#: zero-crossing release (1), the LM gain factor at rest and while stepping
+#: (reflex.lm_drive), the linkage ratio of each leg (4), the crouch's depth
+#: (m, 0 without paper_additions: crouch), speed and rise speed (m/s), the
+#: controller period (s), the brace holds on (1: paper_additions:
+#: plant_yield)], then the improved planners' constants (improved_params).
+PAPER_PARAMS = ("unit", "hold", "keep_running", "gain_idle", "gain_stepping", "ratio",
+                "crouch_depth", "crouch_speed", "crouch_rise_speed", "period",
+                "plant_yield")
+_UNIT, _HOLD_MODE, _KEEP, _GAIN_IDLE, _GAIN_STEP, _RATIO = range(6)
+_C_DEPTH = _RATIO + 4
+_C_SPEED, _C_RISE, _C_PERIOD, _YIELD_ON = _C_DEPTH + 1, _C_DEPTH + 2, _C_DEPTH + 3, _C_DEPTH + 4
+#: Where the improved planners' constants start in PaperPlanner.params.
+PAPER_IMPROVED = _YIELD_ON + 1
+_IMP_RIGHT = len(IMPROVED_PARAMS)
+_LIMIT = L.lm_force_limit.start
 _SLIDE, _OFF, _PREV_X = L.slide_amplitude.start, L.foot_offset.start, L.prev_lm_x.start
 _STEP, _HELD, _P0, _PREV_Y = (L.lm_step.start, L.lm_held.start, L.lm_progress0.start,
                               L.prev_hip_y.start)
 
 
-def paper_commands(s, active, x, y, has_step, step, P):
+def paper_commands(s, active, direction, x, y, has_step, step, feet_lateral, com_lateral, P):
     """The legs' LM commands from this tick's steps, in place on the memory
     ``s`` (the class docstring: ``hold`` or ``sweep``): ``has_step[i]`` when
     leg i's LM oscillator crossed zero this tick, with its new step A
-    ``step[i]`` (m). Then the hip oscillators' y for the next tick."""
+    ``step[i]`` (m). Then the hip oscillators' y for the next tick, and the
+    paper_additions: the brace holds and LM force limits (``direction`` the
+    reflex's, ``feet_lateral`` (4) and ``com_lateral`` (m) read for them
+    only) and the crouch."""
     if P[_HOLD_MODE] > 0.5:
         unit = P[_UNIT]
         for i in range(4):
@@ -215,6 +265,20 @@ def paper_commands(s, active, x, y, has_step, step, P):
                 s[_SLIDE + i] = step[i] / P[_RATIO + i]
     for i in range(4):
         s[_PREV_Y + i] = y[i]
+    if P[_YIELD_ON] > 0.5:
+        Q = P[PAPER_IMPROVED:]
+        swinging = np.empty(4, dtype=np.bool_)
+        push_side = np.empty(4, dtype=np.bool_)
+        for i in range(4):
+            swinging[i] = y[i] < 0.0
+            push_side[i] = Q[_IMP_RIGHT + i] == direction
+        limit = brace_hold(s, active, direction, swinging, push_side, feet_lateral,
+                           com_lateral, Q)
+        for i in range(4):
+            s[_LIMIT + i] = limit[i]
+    if P[_C_DEPTH] > 0.0 or s[BODY_DROP] != 0.0:
+        s[BODY_DROP] = crouch_drop(s[BODY_DROP], active, P[_C_DEPTH], P[_C_SPEED], P[_C_RISE],
+                                   P[_C_PERIOD])
 
 
 paper_commands = compiled(paper_commands)
@@ -241,7 +305,7 @@ def lm_crossed(s, x) -> bool:
 lm_crossed = compiled(lm_crossed)
 
 
-def paper_idle_step(s, active, x, y, P) -> int:
+def paper_idle_step(s, active, direction, x, y, feet_lateral, com_lateral, P) -> int:
     """StepPlanner.step of PaperPlanner on the memory ``s``, in place, for a
     tick whose plan needs no pendulum (the reflex idle, or active with no LM
     zero crossing: the Python tick takes the others), coded as widen.WHAT:
@@ -252,7 +316,8 @@ def paper_idle_step(s, active, x, y, P) -> int:
         code = 1
     else:
         crossed = lm_crossings(s, x) if not active else np.zeros(4, dtype=np.bool_)
-        paper_commands(s, active, x, y, crossed, np.zeros(4), P)
+        paper_commands(s, active, direction, x, y, crossed, np.zeros(4), feet_lateral,
+                       com_lateral, P)
         code = 2
     keep_lm_x(s, x)
     return code

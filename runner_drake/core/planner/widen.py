@@ -130,6 +130,20 @@ def improved_planner_step(s, active, direction, x, y, feet_lateral, com_lateral,
 improved_planner_step = compiled(improved_planner_step)
 
 
+def improved_params(planner, config, brace: bool) -> np.ndarray:
+    """The constants of the improved planners' rules (IMPROVED_PARAMS, then
+    the legs' ``right`` and ``reach``) for ``planner`` (a StepPlanner) and
+    the reflex section ``config``; ``brace``: the brace holds and limits on."""
+    b = config.brace
+    return np.concatenate([np.array([
+        planner.period, planner.q, planner.weight, planner.com_height,
+        config.widen.spread_speed, config.widen.return_speed, config.widen.fraction,
+        1.0 if brace else 0.0, b.yield_gain, float(b.hold_stance), float(b.hold_all),
+        float(b.stiff_when_wide), b.hold_reach, b.hold_time, config.crouch.depth,
+        config.crouch.speed, config.crouch.rise_speed], dtype=float),
+        planner.right.astype(float), planner.reach.astype(float)])
+
+
 class WidenPlanner(StepPlanner):
     """No LM oscillation: each push-side foot (the side the push drives the
     body towards) moves outward at ``widen.spread_speed`` to
@@ -139,7 +153,7 @@ class WidenPlanner(StepPlanner):
     they are (moving them inward would narrow the support). When the reflex
     ends the feet return at ``widen.return_speed``, each only while it
     swings. The body crouches while stepping (crouch.py); the LM joints
-    track ``widen.lm_gain_boost`` times stiffer.
+    track ``widen.lm_gain_boost`` times stiffer (reflex.lm_drive: compliant).
     """
 
     strategy = "widen"
@@ -147,18 +161,8 @@ class WidenPlanner(StepPlanner):
 
     def __init__(self, config, geometry, swing_time: float, period: float,
                  mu0: float = 1.0):
-        self.gain_boost = config.widen.lm_gain_boost
         super().__init__(config, geometry, swing_time, period, mu0)
-
-        brace = config.brace
-        self.params = np.concatenate([np.array([
-            period, self.q, self.weight, self.com_height, config.widen.spread_speed,
-            config.widen.return_speed, config.widen.fraction,
-            1.0 if self.strategy == "brace" else 0.0, brace.yield_gain,
-            float(brace.hold_stance), float(brace.hold_all), float(brace.stiff_when_wide),
-            brace.hold_reach, brace.hold_time, config.crouch.depth, config.crouch.speed,
-            config.crouch.rise_speed], dtype=float), self.right.astype(float),
-            self.reach.astype(float)])
+        self.params = improved_params(self, config, brace=self.strategy == "brace")
 
     def step(self, memory, t: float, inputs):
         active, direction = inputs.get("reflex_state")[:2].tolist()
