@@ -291,12 +291,11 @@ def ground_relative_attitude(built, logs, times) -> tuple:
     at the plant-state samples nearest ``times``: on a slope a torso
     standing on the ground at any heading reads 0, 0."""
     from .core.kinematics import quaternion_matrix
+    from .systems.model import ground_frame
     t, x = logs["plant_state"]
     iq = built.plant.GetBodyByName("torso", built.model).floating_positions_start()
     k = np.searchsorted(t, times).clip(0, len(t) - 1)
-    a = math.radians(built.scenario.ground.slope_deg)
-    R_WG = np.array([[1.0, 0.0, 0.0], [0.0, math.cos(a), -math.sin(a)],
-                     [0.0, math.sin(a), math.cos(a)]])
+    R_WG = ground_frame(built.scenario).rotation().matrix()
     roll, pitch = np.empty(len(k)), np.empty(len(k))
     for n, j in enumerate(k):
         R = R_WG.T @ quaternion_matrix(np.ascontiguousarray(x[iq:iq + 4, j]))

@@ -164,3 +164,31 @@ def test_the_verdict_at_exactly_the_window_and_its_notes():
     assert ok is None and note == "needs 1.2 s after the reflex ends; the run ended 1.10 s after"
     ok, note = recovery_verdict(end_time=4.1, **{**kw, "reflex_released": False})
     assert note == "needs 1.2 s after the push ends; the run ended 1.10 s after"
+
+
+@pytest.mark.parametrize("slope, yaw", [(6.0, 0.0), (6.0, 36.0), (-4.0, -50.0)])
+def test_the_attitude_about_a_slope_is_zero_on_it_at_any_heading(slope, yaw):
+    """A torso lying on ground tilted by ``slope`` about world x, turned by
+    ``yaw`` about the ground's normal, reads roll = pitch = 0 in the
+    ground's frame; tipped 5 deg about its own forward axis, roll 5 deg."""
+    from types import SimpleNamespace
+    from pydrake.math import RollPitchYaw, RotationMatrix
+    from pydrake.systems.framework import DiagramBuilder
+    from runner_drake.config import Scenario, with_overrides
+    from runner_drake.metrics import ground_relative_attitude
+    from runner_drake.systems.model import ground_frame, make_runner
+    scenario = with_overrides(Scenario(), **{"ground.slope_deg": slope})
+    plant, _, model, _, _ = make_runner(DiagramBuilder(), scenario)
+    iq = plant.GetBodyByName("torso", model).floating_positions_start()
+    R_WG = ground_frame(scenario).rotation()
+    samples = []
+    for tip in (0.0, 5.0):
+        R = R_WG.multiply(RotationMatrix(RollPitchYaw(np.radians([tip, 0.0, yaw]))))
+        x = np.zeros(plant.num_positions() + plant.num_velocities())
+        x[iq:iq + 4] = R.ToQuaternion().wxyz()
+        samples.append(x)
+    logs = {"plant_state": (np.array([0.0, 1.0]), np.array(samples).T)}
+    built = SimpleNamespace(plant=plant, model=model, scenario=scenario)
+    roll, pitch = ground_relative_attitude(built, logs, np.array([0.0, 1.0]))
+    np.testing.assert_allclose(np.degrees(roll), [0.0, 5.0], atol=1e-9)
+    np.testing.assert_allclose(np.degrees(pitch), [0.0, 0.0], atol=1e-9)
