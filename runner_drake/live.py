@@ -310,14 +310,16 @@ class LiveSession:
             "push.enabled": False})
 
     def _diagram(self):
+        from .simulate import acc_threshold
         from .systems.diagram import build_diagram
         key = (self.reflex_enabled, self.strategy if self.reflex_enabled else None)
         if key not in self._built:
             if self._built:
                 what = f"the {self.strategy} reflex" if self.reflex_enabled else "no reflex"
                 self.out(f"live: building the diagram with {what} (once)")
-            self._built[key] = build_diagram(self._scenario_now(), meshcat=self.meshcat,
-                                             meshcat_period=self._chunk())
+            scenario = self._scenario_now()
+            self._built[key] = build_diagram(scenario, acc_threshold=acc_threshold(scenario),
+                                             meshcat=self.meshcat, meshcat_period=self._chunk())
         return self._built[key]
 
     def start(self) -> None:

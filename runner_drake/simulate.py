@@ -17,6 +17,7 @@ from .metrics import recovery_verdict_at, summarize
 from .systems.diagram import RunnerDiagram, build_diagram
 from .systems.model import start_pose
 from .systems.push import push_direction_world
+from .threshold import trot_threshold
 
 
 @dataclass
@@ -24,6 +25,16 @@ class RunResult:
     summary: dict
     logs: dict
     built: RunnerDiagram
+
+
+def acc_threshold(scenario: Scenario) -> float | None:
+    """The trigger threshold ``scenario``'s diagram receives (m/s^2): measured
+    on its trot for the paper strategy's ``reflex.paper.threshold: auto``
+    (runner_drake.threshold, once per distinct trot in a process), None
+    where nothing reads it."""
+    if scenario.reflex.enabled and scenario.reflex.auto_threshold:
+        return trot_threshold(scenario, simulate).threshold
+    return None
 
 
 def make_simulator(built: RunnerDiagram):
@@ -110,7 +121,8 @@ def _prefix(scenario: Scenario, fused_class):
     if key in _PREFIXES:
         _PREFIXES.move_to_end(key)
         return _PREFIXES[key]
-    built = build_diagram(scenario, fused_class=fused_class)
+    built = build_diagram(scenario, acc_threshold=acc_threshold(scenario),
+                          fused_class=fused_class)
     if not can_reuse_prefix(built):
         return built, None
     simulator = make_simulator(built)
@@ -149,8 +161,8 @@ def simulate(scenario: Scenario, *, meshcat=None, progress=None,
         if snapshot is not None:
             built = dataclasses.replace(built, scenario=scenario)
     else:
-        built = build_diagram(scenario, meshcat=meshcat, progress=progress,
-                              fused_class=fused_class)
+        built = build_diagram(scenario, acc_threshold=acc_threshold(scenario),
+                              meshcat=meshcat, progress=progress, fused_class=fused_class)
     if snapshot is None:
         simulator = make_simulator(built)
         simulator.Initialize()

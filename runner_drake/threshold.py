@@ -7,12 +7,17 @@ simulates the scenario's trot without a push and with a trigger that cannot
 fire, takes the largest |filtered lateral acceleration| after
 ``simulation.settle_time`` over ``reflex.paper.threshold_window`` and scales
 it by ``reflex.paper.threshold_scale`` (2500 / 2000 by default).
+
+The threshold is measured before a diagram is built: the diagram receives a
+number (``build_diagram(..., acc_threshold=)``), and the run that measures
+it is handed in (``simulate``), so that this module imports neither.
 """
 
 from __future__ import annotations
 
 import json
 from dataclasses import dataclass
+from typing import Callable
 
 from .config import Scenario, to_raw, with_overrides
 from .errors import ConfigError
@@ -38,16 +43,17 @@ def trot_scenario(scenario: Scenario) -> Scenario:
         "simulation.log_signals": "cheap"})
 
 
-def trot_threshold(scenario: Scenario) -> TrotThreshold:
-    """The 'auto' threshold of ``scenario`` (the module docstring); one
-    simulation per distinct trot in a process. Raises ConfigError when the
-    trot itself falls (there is no normal walking to measure)."""
+def trot_threshold(scenario: Scenario, simulate: Callable) -> TrotThreshold:
+    """The 'auto' threshold of ``scenario`` (the module docstring), measured by
+    ``simulate(trot)`` (runner_drake.simulate.simulate: a scenario to a run
+    with a ``summary``); one simulation per distinct trot in a process.
+    Raises ConfigError when the trot itself falls (there is no normal walking
+    to measure)."""
     trot = trot_scenario(scenario)
     raw = to_raw(trot)
     raw.pop("sweep")                     # a grid's settings never change one run
     key = json.dumps(raw, sort_keys=True, default=str)
     if key not in _CACHE:
-        from .simulate import simulate
         summary = simulate(trot).summary
         if summary["fell"] or summary["diverged"]:
             raise ConfigError(

@@ -15,8 +15,9 @@ from .config import ConfigError, Scenario
 def diagram_dot(scenario: Scenario, max_depth: int = 3) -> str:
     """The Graphviz source of the whole diagram (plant, controller modules,
     push, logs), ``max_depth`` levels of sub-diagrams expanded."""
+    from .simulate import acc_threshold
     from .systems.diagram import build_diagram
-    built = build_diagram(scenario)
+    built = build_diagram(scenario, acc_threshold=acc_threshold(scenario))
     return built.diagram.GetGraphvizString(max_depth=max_depth)
 
 

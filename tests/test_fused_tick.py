@@ -73,7 +73,8 @@ def test_the_paper_planner_takes_the_python_tick_only_to_plan_a_step():
     the planner plans a step (the reflex active and an LM oscillator
     crossing zero): a handful of the 800 in a 1.6 s pushed run, the
     compiled tick the rest."""
-    built = build_diagram(with_overrides(Scenario(), **{"reflex.strategy": "paper"}))
+    built = build_diagram(with_overrides(Scenario(), **{"reflex.strategy": "paper"}),
+                          acc_threshold=2.5)
     assert built.systems["fused_controller"]._paper_ticks is not None
     assert build_diagram(Scenario()).systems["fused_controller"]._paper_ticks is None
     scenario = with_overrides(Scenario(), **{

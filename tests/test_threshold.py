@@ -5,7 +5,8 @@ import pytest
 
 from runner_drake.config import Scenario, with_overrides
 from runner_drake.errors import ConfigError
-from runner_drake.simulate import simulate
+from runner_drake.simulate import acc_threshold, simulate
+from runner_drake.systems.diagram import build_diagram
 from runner_drake.threshold import trot_scenario, trot_threshold
 
 SHORT = {"reflex.strategy": "paper", "simulation.settle_time": 1.0,
@@ -14,7 +15,7 @@ SHORT = {"reflex.strategy": "paper", "simulation.settle_time": 1.0,
 
 def test_the_auto_threshold_scales_the_settled_trots_peak():
     base = with_overrides(Scenario(), **SHORT)
-    measured = trot_threshold(base)
+    measured = trot_threshold(base, simulate)
     # An independent run of the same trot: the largest |filtered lateral
     # acceleration| after settle_time, times the paper's 2500 / 2000.
     run = simulate(with_overrides(base, **{
@@ -24,16 +25,31 @@ def test_the_auto_threshold_scales_the_settled_trots_peak():
     peak = np.max(np.abs(acc[0, t >= 1.0]))
     assert measured.trot_peak == pytest.approx(peak, rel=1e-12)
     assert measured.threshold == pytest.approx(1.25 * peak, rel=1e-12)
-    assert trot_threshold(base) is measured                  # measured once
+    assert trot_threshold(base, simulate) is measured        # measured once
+    assert acc_threshold(base) == measured.threshold
     assert trot_scenario(base).push.enabled is False
 
 
 def test_a_run_reports_the_threshold_it_used():
     base = with_overrides(Scenario(), **{**SHORT, "simulation.sim_time": 1.6})
     s = simulate(base).summary
-    assert s["acc_threshold"] == pytest.approx(trot_threshold(base).threshold)
+    assert s["acc_threshold"] == pytest.approx(trot_threshold(base, simulate).threshold)
     fixed = simulate(with_overrides(base, **{"reflex.paper.threshold": "fixed"})).summary
     assert fixed["acc_threshold"] == 2.5
+
+
+def test_the_diagram_receives_the_threshold_as_a_number():
+    """build_diagram measures nothing: the auto threshold comes in as
+    acc_threshold, and the trigger reads that number; without it the build
+    refuses; a rule that reads no measured threshold needs none."""
+    base = with_overrides(Scenario(), **SHORT)
+    with pytest.raises(ValueError, match="acc_threshold"):
+        build_diagram(base)
+    built = build_diagram(base, acc_threshold=3.7)
+    assert built.blocks["reflex_trigger"].acc_threshold == 3.7
+    assert acc_threshold(Scenario()) is None                 # brace: its own rule
+    assert acc_threshold(with_overrides(base, **{"reflex.enabled": False})) is None
+    assert acc_threshold(with_overrides(base, **{"reflex.paper.threshold": "fixed"})) is None
 
 
 def test_a_push_before_the_trot_settles_is_refused_with_the_auto_threshold():

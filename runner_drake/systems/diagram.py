@@ -323,10 +323,14 @@ def _connect_onboard(builder, scenario, plant, model, torso, known, controller, 
     return sources
 
 
-def build_diagram(scenario: Scenario, *, meshcat=None, progress=None,
-                  fused_class=None, meshcat_period: float | None = None) -> RunnerDiagram:
+def build_diagram(scenario: Scenario, *, acc_threshold: float | None = None,
+                  meshcat=None, progress=None, fused_class=None,
+                  meshcat_period: float | None = None) -> RunnerDiagram:
     """Builds Runner + controller + push + fall monitor + logs for ``scenario``
-    (``progress(t)`` is called at every fall check). ``fused_class``, a
+    (``progress(t)`` is called at every fall check). ``acc_threshold``
+    (m/s^2): the trigger threshold measured on the trot, which the paper
+    strategy's ``reflex.paper.threshold: auto`` needs and nothing else reads
+    (runner_drake.simulate.acc_threshold measures it). ``fused_class``, a
     subclass of FusedController, replaces it (benchmarks). With ``meshcat``
     a MeshcatVisualizer draws the robot every ``meshcat_period`` seconds
     (default Drake's, 1/64 s)."""
@@ -339,10 +343,14 @@ def build_diagram(scenario: Scenario, *, meshcat=None, progress=None,
     log_dt = scenario.simulation.log_period or scenario.plant_config.time_step
     reflex_on = scenario.reflex.enabled
     systems = {}
-    acc_threshold = None
     if reflex_on and scenario.reflex.auto_threshold:
-        from ..threshold import trot_threshold
-        acc_threshold = trot_threshold(scenario).threshold
+        if acc_threshold is None:
+            raise ValueError(
+                "reflex.paper.threshold = 'auto': build_diagram needs the threshold "
+                "measured on the trot (acc_threshold=runner_drake.simulate."
+                "acc_threshold(scenario))")
+    else:
+        acc_threshold = None
 
     if scenario.simulation.implementation == "fused":
         controller_diagram, leaf, exported = fused_controller(
