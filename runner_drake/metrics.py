@@ -92,11 +92,12 @@ def _band(values_deg):
 
 
 def summarize(built, logs, *, wall_time, end_time, fall, diverged, stopped_on=None,
-              start_time: float = 0.0) -> dict:
+              start_time: float = 0.0, compile_time: float = 0.0) -> dict:
     """The run's JSON summary (docs/USAGE.md lists every key). ``stopped_on``:
     the outcome that ended the run early (simulation.stop_on_outcome);
     ``start_time``: where the timed simulation started (a reused prefix's
-    end, else 0)."""
+    end, else 0); ``compile_time``: the part of ``wall_time`` spent
+    compiling kernels (s), which the real-time factor leaves out."""
     scenario = built.scenario
     sim = scenario.simulation
     t, x = logs["plant_state"]
@@ -142,9 +143,10 @@ def summarize(built, logs, *, wall_time, end_time, fall, diverged, stopped_on=No
         requested_sim_time=sim.sim_time,
         stopped_on_outcome=stopped_on,
         wall_time=float(wall_time),
+        compile_time=float(compile_time),
         simulated_from=float(start_time),
-        real_time_factor=(float((sim_time - start_time) / wall_time) if wall_time > 0
-                          else None),
+        real_time_factor=(float((sim_time - start_time) / (wall_time - compile_time))
+                          if wall_time - compile_time > 0 else None),
         gait_frequency_hz=gait_frequency,
         configured_gait_frequency_hz=1.0 / scenario.cpg.gait_period,
         forward_speed=forward_speed,

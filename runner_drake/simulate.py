@@ -13,6 +13,7 @@ import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, InitializeParams, Simulator
 
 from .config import Scenario, to_raw, with_overrides
+from .core.compiled import compile_seconds
 from .metrics import recovery_verdict_at, summarize
 from .systems.diagram import RunnerDiagram, build_diagram
 from .systems.model import start_pose
@@ -183,11 +184,13 @@ def simulate(scenario: Scenario, *, meshcat=None, progress=None,
     diverged = None
     stopped = None
     wall0 = time.perf_counter()
+    compile0 = compile_seconds()
     try:
         stopped = _advance(simulator, built)
     except RuntimeError as e:   # solver failure, non-finite state, ...
         diverged = str(e).splitlines()[0]
     wall = time.perf_counter() - wall0
+    compile_time = compile_seconds() - compile0
     fall = monitor.fall(context)
     logs = built.logs(context)
     state = plant.GetPositionsAndVelocities(plant_context)
@@ -195,5 +198,6 @@ def simulate(scenario: Scenario, *, meshcat=None, progress=None,
         diverged = "non-finite plant state"
     summary = summarize(built, logs, wall_time=wall, end_time=context.get_time(),
                         fall=fall, diverged=diverged, stopped_on=stopped,
+                        compile_time=compile_time,
                         start_time=snapshot.get_time() if snapshot is not None else 0.0)
     return RunResult(summary=summary, logs=logs, built=built)

@@ -1,30 +1,210 @@
-"""Where compiled kernels are cached: by a hash of the package's sources."""
+"""Where compiled kernels are cached: each under the key of its own
+dependency closure (core/compiled.py)."""
+
+import json
+import subprocess
+import sys
+import textwrap
+import types
+
+import numba
+import pytest
 
 from runner_drake.core import compiled as c
 
-
-def test_the_cache_follows_every_source_file(tmp_path):
-    """An edit anywhere in the package (here a callee in another module)
-    moves the cache directory, so no kernel keeps a callee's old code."""
-    (tmp_path / "core").mkdir()
-    (tmp_path / "core" / "rule.py").write_text("def f(x):\n    return x\n")
-    (tmp_path / "caller.py").write_text("from core.rule import f\n")
-    before = c.source_hash(tmp_path)
-    assert c.source_hash(tmp_path) == before
-    (tmp_path / "core" / "rule.py").write_text("def f(x):\n    return 2 * x\n")
-    assert c.source_hash(tmp_path) != before
-    # A renamed file with the same content is another source too.
-    (tmp_path / "core" / "rule.py").rename(tmp_path / "core" / "other.py")
-    assert len({before, c.source_hash(tmp_path)}) == 2
+REPO = c.PACKAGE.parent
 
 
-def test_the_package_caches_under_its_own_hash():
-    assert c.CACHE_DIR.name == c.source_hash()
-    assert c.CACHE_DIR.is_dir()
+@pytest.fixture
+def cache(tmp_path, monkeypatch):
+    """The kernels compiled in this test go to a fresh cache of their own."""
+    monkeypatch.setattr(c, "CACHE_DIR", tmp_path)
+    return tmp_path
 
 
-def test_compiling_leaves_numba_s_own_setting_alone():
-    import numba
+def _module(name, source):
+    """A module made from ``source`` (its functions' globals are its own)."""
+    module = types.ModuleType(name)
+    exec(compile(textwrap.dedent(source), f"<{name}>", "exec"), vars(module))
+    return module
+
+
+def test_a_key_follows_the_rule_its_callees_and_its_constants(cache):
+    base = """
+        from runner_drake.core.compiled import compiled
+        SCALE = 2.0
+        UNUSED = 1
+        def inner(x):
+            return SCALE * x
+        inner = compiled(inner)
+        def outer(x):
+            return inner(x) + 1.0
+        outer = compiled(outer)
+        def alone(x):
+            return x - 1.0
+        alone = compiled(alone)
+    """
+    a = _module("rules_a", base)
+    keys = {name: c.key_of(getattr(a, name)) for name in ("inner", "outer", "alone")}
+    assert len(set(keys.values())) == 3
+    # The same sources: the same keys, in another module object.
+    same = _module("rules_a", base)
+    assert {n: c.key_of(getattr(same, n)) for n in keys} == keys
+    # A global no kernel reads, and the rule moved down its file: no change.
+    moved = _module("rules_a", "\n\n\n" + base.replace("UNUSED = 1", "UNUSED = 5"))
+    assert {n: c.key_of(getattr(moved, n)) for n in keys} == keys
+    # A constant the callee reads: the callee and its caller, not the other.
+    scaled = _module("rules_a", base.replace("SCALE = 2.0", "SCALE = 3.0"))
+    changed = {n for n in keys if c.key_of(getattr(scaled, n)) != keys[n]}
+    assert changed == {"inner", "outer"}
+    # The callee's code: again the callee and its caller alone.
+    edited = _module("rules_a", base.replace("return SCALE * x", "return SCALE * x * x"))
+    assert {n for n in keys if c.key_of(getattr(edited, n)) != keys[n]} == {"inner", "outer"}
+    # The caller's own code: the caller alone.
+    caller = _module("rules_a", base.replace("inner(x) + 1.0", "inner(x) + 2.0"))
+    assert {n for n in keys if c.key_of(getattr(caller, n)) != keys[n]} == {"outer"}
+    assert scaled.outer(1.0) == 4.0 and edited.outer(2.0) == 9.0
+
+
+def test_a_global_without_a_stable_value_has_no_key():
+    m = _module("rules_b", """
+        from runner_drake.core.compiled import compiled
+        MISSING_LATER = None
+        def f(x):
+            return x + UNDEFINED
+        f = compiled(f)
+        def g(x):
+            return x
+        FUNCS = (g,)
+        def h(x):
+            return len(FUNCS)
+        h = compiled(h)
+    """)
+    with pytest.raises(NameError, match="'UNDEFINED' is not defined"):
+        c.key_of(m.f)
+    with pytest.raises(TypeError, match="'FUNCS'"):
+        c.key_of(m.h)
+
+
+def test_every_kernel_of_the_package_has_a_key_that_reads_no_file():
+    """The package's kernels (those the fused tick and the blocks call) all
+    have keys, the same in another process under another hash seed: the key
+    is the rule's code and values, not a file's bytes or a memory address."""
+    script = textwrap.dedent("""
+        import json, sys
+        import runner_drake.systems.fused, runner_drake.metrics
+        from numba.core.registry import CPUDispatcher
+        from runner_drake.core.compiled import _KeyedCache, key_of
+        keys = {}
+        for name, module in list(sys.modules.items()):
+            if name.startswith("runner_drake"):
+                for value in vars(module).values():
+                    if isinstance(value, CPUDispatcher) and isinstance(value._cache, _KeyedCache):
+                        py = value.py_func
+                        keys[py.__module__ + "." + py.__qualname__] = key_of(value)
+        print(json.dumps(keys))
+    """)
+    runs = [json.loads(subprocess.run(
+        [sys.executable, "-c", script], cwd=REPO, capture_output=True, text=True, check=True,
+        env={"PYTHONHASHSEED": seed, "PATH": "/usr/bin:/bin", "PYTHONPATH": str(REPO),
+             "HOME": str(REPO)}).stdout) for seed in ("1", "2")]
+    assert runs[0] == runs[1]
+    assert len(runs[0]) > 50
+    assert "runner_drake.systems.fused_tick.fused_tick" in runs[0]
+
+
+CACHE_SCRIPT = """
+import json, sys
+sys.path.insert(0, sys.argv[1])
+import rules, other
+print(json.dumps({"value": rules.outer(2.0) + rules.alone(1.0),
+                  "misses": {n: sum(getattr(rules, n).stats.cache_misses.values())
+                             for n in ("inner", "outer", "alone")}}))
+"""
+
+
+def test_an_edit_recompiles_only_the_kernels_that_read_it(tmp_path):
+    """Cold: every kernel compiles; warm: none; an edit of a module no kernel
+    reads: none; an edit of one rule: that rule and its caller, not the
+    rule beside them in the same file (numba's own cache would recompile
+    the whole file's kernels)."""
+    src = tmp_path / "src"
+    src.mkdir()
+    rules = textwrap.dedent("""
+        from runner_drake.core.compiled import compiled
+        def inner(x):
+            return 2.0 * x
+        inner = compiled(inner)
+        def outer(x):
+            return inner(x) + 1.0
+        outer = compiled(outer)
+        def alone(x):
+            return x - 1.0
+        alone = compiled(alone)
+    """)
+    (src / "rules.py").write_text(rules)
+    (src / "other.py").write_text('"""A module no kernel reads."""\n')
+    env = {"PATH": "/usr/bin:/bin", "PYTHONPATH": str(REPO), "HOME": str(tmp_path),
+           "RUNNER_DRAKE_NUMBA_CACHE": str(tmp_path / "cache")}
+
+    def run():
+        out = subprocess.run([sys.executable, "-c", CACHE_SCRIPT, str(src)], env=env,
+                             capture_output=True, text=True, check=True).stdout
+        return json.loads(out)
+
+    cold = run()
+    assert cold == {"value": 5.0, "misses": {"inner": 1, "outer": 1, "alone": 1}}
+    assert run()["misses"] == {"inner": 0, "outer": 0, "alone": 0}
+    (src / "other.py").write_text('"""A module no kernel reads, edited."""\nX = 1\n')
+    (src / "rules.py").write_text("# a comment that moves every rule down\n\n" + rules)
+    assert run()["misses"] == {"inner": 0, "outer": 0, "alone": 0}
+    (src / "rules.py").write_text(rules.replace("2.0 * x", "3.0 * x"))
+    edited = run()
+    assert edited == {"value": 7.0, "misses": {"inner": 1, "outer": 1, "alone": 0}}
+
+
+def test_compilation_is_timed_and_announced_once(cache):
+    calls = []
+    c.on_first_compile(lambda: calls.append("first"))
+    before = c.compile_seconds()
+
+    def fresh(a, b):
+        return a * b + 0.5
+
+    kernel = c.compiled(fresh)
+    assert kernel(2.0, 3.0) == 6.5
+    assert kernel(2, 3) == 6.5              # a second signature, a second compile
+    assert calls == ["first"]
+    assert c.compile_seconds() > before
+    assert sorted(p.suffix for p in cache.iterdir()) == [".nbc", ".nbc", ".nbi"]
+
+
+def test_the_cli_says_once_that_it_compiles(cache, capsys, monkeypatch):
+    from runner_drake import cli
+    monkeypatch.setattr(c._CLOCK, "callbacks", [])
+    assert cli.main(["config"]) == 0
+    capsys.readouterr()
+
+    def scaled(a):
+        return 3.0 * a + 0.25
+
+    kernel = c.compiled(scaled)
+    assert kernel(1.0) == 3.25 and kernel(2) == 6.25
+    assert capsys.readouterr().err.count(cli.COMPILING) == 1
+
+
+def test_a_run_s_compilation_is_left_out_of_its_real_time_factor(monkeypatch):
+    import runner_drake.simulate as sim
+    from runner_drake.config import Scenario, with_overrides
+    seconds = iter([10.0, 10.05])        # 0.05 s compiled during the run
+    monkeypatch.setattr(sim, "compile_seconds", lambda: next(seconds))
+    summary = sim.simulate(with_overrides(Scenario(), **{"simulation.sim_time": 0.3})).summary
+    assert summary["compile_time"] == pytest.approx(0.05)
+    assert summary["real_time_factor"] == pytest.approx(
+        summary["sim_time"] / (summary["wall_time"] - 0.05))
+
+
+def test_compiling_leaves_numba_s_own_setting_alone(cache):
     before = numba.config.CACHE_DIR
 
     def add(a, b):

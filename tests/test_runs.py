@@ -136,7 +136,7 @@ def test_a_pooled_batch_gives_the_serial_summaries():
         pooled = run_many(scenarios, pool=pool)
     finally:
         pool.shutdown()
-    timing = {"wall_time", "real_time_factor"}
+    timing = {"wall_time", "compile_time", "real_time_factor"}
     for a, b in zip(serial, pooled):
         assert {k: v for k, v in a.items() if k not in timing} == \
             {k: v for k, v in b.items() if k not in timing}

@@ -22,7 +22,7 @@ def _assert_same_run(a, b):
         np.testing.assert_array_equal(t, b.logs[name][0], err_msg=name)
         np.testing.assert_array_equal(data, b.logs[name][1], err_msg=name)
     for key, value in a.summary.items():
-        if key not in ("wall_time", "real_time_factor", "simulated_from"):
+        if key not in ("wall_time", "compile_time", "real_time_factor", "simulated_from"):
             assert repr(b.summary[key]) == repr(value), key
 
 

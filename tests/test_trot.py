@@ -77,7 +77,7 @@ def test_same_config_gives_identical_summaries():
     s = with_overrides(Scenario(), **{"simulation.sim_time": 2.5,
                                       "simulation.settle_time": 1.0})
     a, b = simulate(s).summary, simulate(s).summary
-    for key in ("wall_time", "real_time_factor"):
+    for key in ("wall_time", "compile_time", "real_time_factor"):
         a.pop(key), b.pop(key)
     assert a == b
 

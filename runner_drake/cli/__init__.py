@@ -10,7 +10,15 @@ import os
 import sys
 
 from ..config import ConfigError
+from ..core.compiled import on_first_compile
 from .parser import build_parser
+
+COMPILING = ("runner-drake: compiling the controller's kernels, once per install "
+             "(and after an edit of a rule); they are cached for the next runs")
+
+
+def _say_compiling() -> None:
+    print(COMPILING, file=sys.stderr, flush=True)
 
 __all__ = ["build_parser", "main"]
 
@@ -18,6 +26,7 @@ __all__ = ["build_parser", "main"]
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    on_first_compile(_say_compiling)
     try:
         return args.func(args)
     except ConfigError as e:

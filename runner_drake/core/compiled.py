@@ -14,37 +14,44 @@ functions only, and runs the tests with ``NUMBA_DISABLE_JIT=1``, under which
 ``compiled`` returns the Python function itself. A rule calls another
 through the compiled name, as numba requires.
 
-Compiled kernels are cached on disk, in a directory named by a hash of the
-package's sources (:data:`CACHE_DIR`, under ``$XDG_CACHE_HOME`` or
-``~/.cache``; ``RUNNER_DRAKE_NUMBA_CACHE`` overrides the parent). Numba's own
-cache checks only the file of the function it compiled, so a kernel that
-calls a rule of another module would keep running the rule's old code after
-an edit; with the hash, any edit of the package compiles afresh. Cache
-directories of other sources unused for 30 days are removed.
+Compiled kernels are cached on disk (:data:`CACHE_DIR`, under
+``$XDG_CACHE_HOME`` or ``~/.cache``; ``RUNNER_DRAKE_NUMBA_CACHE`` overrides
+the parent), each under its own key (:func:`kernel_key`): a hash of the
+rule's own code and of everything it reads when numba compiles it, the
+values of the globals it loads (layout indices and other constants) and the
+keys of the kernels it calls, so of its whole dependency closure, and of
+nothing else. An edit of a module no kernel reads (the CLI, the live
+viewer, a docstring elsewhere) leaves every kernel's key and its cache as
+they were; an edit of one rule changes its key and the keys of the kernels
+that call it, which alone compile afresh. (Numba's own cache would check
+the whole file of the function it compiled, so an edit of any rule in a
+module would recompile all of its kernels, and it would not see an edit of
+a callee in another module.) Cache entries unused for 30 days are removed.
+
+Compilation is timed (:func:`compile_seconds`: numba's outermost compile
+events, so a kernel compiled inside its caller's compilation counts once),
+and :func:`on_first_compile` registers what to do when a process starts
+compiling (the CLI says so once).
 """
 
 from __future__ import annotations
 
+import dis
 import hashlib
 import os
 import shutil
+import sys
 import time
+import types
 from pathlib import Path
 
 import numba
+import numpy as np
+from numba.core import caching, event
+from numba.core.registry import CPUDispatcher
 
-#: The package's root: every .py under it goes into the hash.
+#: The package's root: the kernels cached under :func:`kernel_key` live here.
 PACKAGE = Path(__file__).resolve().parent.parent
-
-
-def source_hash(root: Path = PACKAGE) -> str:
-    """A hash of every .py file under ``root``, by relative path and content."""
-    digest = hashlib.sha256()
-    for path in sorted(root.rglob("*.py")):
-        digest.update(str(path.relative_to(root)).encode())
-        digest.update(b"\0")
-        digest.update(path.read_bytes())
-    return digest.hexdigest()[:16]
 
 
 def _cache_parent() -> Path:
@@ -55,17 +62,177 @@ def _cache_parent() -> Path:
     return Path(base) / "runner-drake" / "numba"
 
 
-#: Where this version of the sources keeps its compiled kernels.
-CACHE_DIR = _cache_parent() / source_hash()
+#: Where the compiled kernels are kept, one index file and one data file per
+#: kernel key and signature.
+CACHE_DIR = _cache_parent() / "kernels"
+
+#: The attribute of a compiled kernel that holds its key.
+KEY = "_runner_drake_key"
 
 
-def _prune(keep: Path, max_age_days: float = 30.0) -> None:
-    """Removes the other sources' cache directories unused for ``max_age_days``."""
+def _global_names(code: types.CodeType):
+    """The global names ``code`` (and the code objects nested in it) loads."""
+    for ins in dis.get_instructions(code):
+        if ins.opname in ("LOAD_GLOBAL", "LOAD_NAME"):
+            yield ins.argval
+    for const in code.co_consts:
+        if isinstance(const, types.CodeType):
+            yield from _global_names(const)
+
+
+def _value_token(name: str, value) -> bytes:
+    """What a rule's global ``name`` contributes to its key: for a kernel its
+    key, for a constant its value (numba freezes globals at compile time),
+    for a module or a type its name and, for a named tuple, its fields."""
+    if isinstance(value, CPUDispatcher):
+        if isinstance(value._cache, _KeyedCache):
+            return f"kernel {key_of(value)}".encode()
+        py = value.py_func             # a kernel not made by compiled()
+        return f"kernel {py.__module__}.{py.__qualname__}:{_code_token(py.__code__)}".encode()
+    if isinstance(value, types.ModuleType):
+        return f"module {value.__name__}".encode()
+    if isinstance(value, np.ndarray):
+        return b"array " + str((value.dtype.str, value.shape)).encode() + value.tobytes()
+    if isinstance(value, (bool, int, float, complex, str, bytes, type(None), tuple,
+                          frozenset, np.generic)):
+        token = f"const {type(value).__name__} {value!r}"
+        if " at 0x" in token:
+            raise TypeError(f"compiled(): global {name!r} holds objects without a "
+                            "stable value (a tuple of functions?); it has no cache key")
+        return token.encode()
+    if isinstance(value, type):
+        fields = getattr(value, "_fields", None)
+        return f"type {value.__module__}.{value.__qualname__} {fields!r}".encode()
+    if callable(value):            # numpy / math functions, numba intrinsics
+        module = getattr(value, "__module__", None)
+        return f"callable {module}.{getattr(value, '__qualname__', name)}".encode()
+    raise TypeError(f"compiled(): global {name!r} ({type(value).__name__}) has no "
+                    "cache key; a kernel may read constants, modules, types and "
+                    "other kernels")
+
+
+def _code_token(code: types.CodeType) -> str:
+    """A hash of a code object's instructions and constants (not its line
+    numbers: moving a rule within its file leaves its key)."""
+    digest = hashlib.sha256(code.co_code)
+    for const in code.co_consts:
+        digest.update(b"\0")
+        digest.update(_code_token(const).encode() if isinstance(const, types.CodeType)
+                      else repr(const).encode())
+    digest.update(repr((code.co_names, code.co_varnames, code.co_argcount,
+                        code.co_kwonlyargcount, code.co_flags)).encode())
+    return digest.hexdigest()
+
+
+def kernel_key(rule) -> str:
+    """The key of ``rule``'s compiled kernel (the module docstring): its
+    code, its default arguments, the tokens of the globals it loads, and
+    numba's and Python's versions. A global it loads that is not defined
+    when it compiles is an error."""
+    digest = hashlib.sha256()
+    digest.update(f"{numba.__version__} {sys.version_info[:2]} "
+                  f"{rule.__module__}.{rule.__qualname__}".encode())
+    digest.update(_code_token(rule.__code__).encode())
+    digest.update(repr(rule.__defaults__).encode())
+    builtins = rule.__globals__.get("__builtins__", {})
+    if isinstance(builtins, types.ModuleType):
+        builtins = vars(builtins)
+    for name in sorted(set(_global_names(rule.__code__))):
+        if name in rule.__globals__:
+            value = rule.__globals__[name]
+        elif name in builtins:
+            value = builtins[name]
+        else:
+            raise NameError(f"compiled({rule.__qualname__}): the global {name!r} is not "
+                            "defined")
+        digest.update(name.encode() + b"=" + _value_token(name, value) + b"\0")
+    return digest.hexdigest()[:20]
+
+
+class KernelKeyLocator(caching._CacheLocator):
+    """Numba's cache locator for the package's kernels: every one in
+    :data:`CACHE_DIR`, told apart and checked for freshness by its key."""
+
+    def __init__(self, py_func, py_file):
+        self._key = getattr(py_func, KEY)
+        self._py_file = py_file
+
+    def get_cache_path(self):
+        return str(CACHE_DIR)
+
+    def get_source_stamp(self):
+        return self._key
+
+    def get_disambiguator(self):
+        return self._key
+
+    @classmethod
+    def from_function(cls, py_func, py_file):
+        if getattr(py_func, KEY, None) is None:
+            return None
+        self = cls(py_func, py_file)
+        try:
+            self.ensure_cache_path()
+        except OSError:
+            return None
+        return self
+
+
+if KernelKeyLocator not in caching.CacheImpl._locator_classes:
+    caching.CacheImpl._locator_classes.insert(0, KernelKeyLocator)
+
+
+class _CompileClock(event.Listener):
+    """Sums the wall time of numba's outermost compilations in this process
+    and calls the registered callbacks at the first."""
+
+    def __init__(self):
+        self.depth = 0
+        self.start = 0.0
+        self.seconds = 0.0
+        self.callbacks = []
+
+    def on_start(self, ev):
+        if self.depth == 0:
+            callbacks, self.callbacks = self.callbacks, []
+            for callback in callbacks:
+                callback()
+            self.start = time.perf_counter()
+        self.depth += 1
+
+    def on_end(self, ev):
+        self.depth -= 1
+        if self.depth == 0:
+            self.seconds += time.perf_counter() - self.start
+
+
+_CLOCK = _CompileClock()
+event.register("numba:compile", _CLOCK)
+
+
+def compile_seconds() -> float:
+    """Wall seconds this process has spent compiling kernels (s)."""
+    return _CLOCK.seconds
+
+
+def on_first_compile(callback) -> None:
+    """Calls ``callback()`` once, when this process next starts compiling a
+    kernel (never, if it compiles none)."""
+    _CLOCK.callbacks.append(callback)
+
+
+def _prune(directory: Path, max_age_days: float = 30.0) -> None:
+    """Removes the cache files not used (read or written) for ``max_age_days``
+    (the kernels of keys no source has any more), and beside the directory
+    any other left as long."""
+    cutoff = time.time() - max_age_days * 86400
     try:
-        now = time.time()
-        for other in keep.parent.iterdir():
-            if other != keep and other.is_dir() and \
-                    now - other.stat().st_mtime > max_age_days * 86400:
+        for path in directory.iterdir():
+            st = path.stat()
+            if max(st.st_atime, st.st_mtime) < cutoff:
+                path.unlink(missing_ok=True)
+        for other in directory.parent.iterdir():
+            if other != directory and other.is_dir() and other.stat().st_mtime < cutoff:
                 shutil.rmtree(other, ignore_errors=True)
     except OSError:
         pass
@@ -73,17 +240,44 @@ def _prune(keep: Path, max_age_days: float = 30.0) -> None:
 
 try:
     CACHE_DIR.mkdir(parents=True, exist_ok=True)
-    os.utime(CACHE_DIR)
     _prune(CACHE_DIR)
 except OSError:
     pass
 
 
+class _KeyedCache:
+    """A kernel's numba cache, made at the kernel's first compilation, when
+    every global its rule loads is defined (a rule may call a kernel its
+    module defines further down)."""
+
+    def __init__(self, kernel):
+        self._kernel = kernel
+        self._cache = None
+
+    def __getattr__(self, name):
+        if name.startswith("_"):
+            raise AttributeError(name)
+        if self._cache is None:
+            key_of(self._kernel)
+            self._cache = caching.FunctionCache(self._kernel.py_func)
+        return getattr(self._cache, name)
+
+
+def key_of(kernel) -> str:
+    """The key of a kernel made by :func:`compiled` (:func:`kernel_key` of its
+    rule), computed once."""
+    key = getattr(kernel, KEY, None)
+    if key is None:
+        key = kernel_key(kernel.py_func)
+        setattr(kernel.py_func, KEY, key)
+        setattr(kernel, KEY, key)
+    return key
+
+
 def compiled(rule):
-    """``rule`` compiled by numba in nopython mode, cached in :data:`CACHE_DIR`."""
-    previous = numba.config.CACHE_DIR
-    numba.config.CACHE_DIR = str(CACHE_DIR)
-    try:
-        return numba.njit(cache=True)(rule)
-    finally:
-        numba.config.CACHE_DIR = previous
+    """``rule`` compiled by numba in nopython mode, cached in :data:`CACHE_DIR`
+    under its :func:`kernel_key` (computed at its first compilation)."""
+    kernel = numba.njit(rule)
+    if not numba.config.DISABLE_JIT:
+        kernel._cache = _KeyedCache(kernel)
+    return kernel
