@@ -28,7 +28,9 @@ from __future__ import annotations
 import dataclasses
 import logging
 import math
+import signal
 import sys
+import threading
 import time
 from dataclasses import dataclass, field
 
@@ -634,17 +636,33 @@ class LiveSession:
                 return True
         return False
 
+    def _interrupt(self, signum, frame) -> None:
+        """SIGINT: end the loop at the end of the chunk in flight (the next
+        Ctrl-C raises KeyboardInterrupt at once)."""
+        self.interrupted = True
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+
     def run(self) -> int:
         """The loop until Stop, Ctrl-C or ``sim_time``; prints the real-time
-        report and returns the exit code (0)."""
+        report and returns the exit code (0).
+
+        Ctrl-C does not raise into the loop: the handler sets ``interrupted``
+        and the loop ends at the end of the chunk it is simulating, so the
+        interrupt cannot land inside a callback the simulator runs, or inside
+        the handling of another exception, wherever the main thread is when
+        the signal arrives."""
         self.controls = Controls(self.meshcat, self.scenario.push.magnitude,
                                  self.scenario.push.duration, self.strategies)
+        self.interrupted = False
+        previous = None
+        if threading.current_thread() is threading.main_thread():
+            previous = signal.signal(signal.SIGINT, self._interrupt)
         try:
             self.start()
             self.out(f"live: open {self.meshcat.web_url()}/?tracked_camera=on "
                      "(the camera follows the robot; drag to turn it)")
             self.out(f"live: {self.status_text()}")
-            while not self.done():
+            while not self.interrupted and not self.done():
                 self._handle(self.controls.poll())
                 if self.stopped:
                     break
@@ -654,9 +672,13 @@ class LiveSession:
                     continue
                 self._advance()
         except KeyboardInterrupt:
-            self.out("live: interrupted (Ctrl-C)")
+            self.interrupted = True
         finally:
+            if previous is not None:
+                signal.signal(signal.SIGINT, previous)
             self.controls.delete()
+        if self.interrupted:
+            self.out("live: interrupted (Ctrl-C)")
         for line in self.meter.report(self.rate):
             self.out(line)
         return 0

@@ -269,6 +269,34 @@ def test_ctrl_c_ends_live_cleanly_with_the_report():
     assert re.search(r"live: real-time factor \S+ \(trotting, \S+ s simulated\)", out)
 
 
+def test_ctrl_c_ends_the_loop_at_the_chunk_in_flight(meshcat):
+    """SIGINT sets a flag and the loop ends after the chunk it is simulating:
+    no KeyboardInterrupt inside the simulator's callbacks, the report
+    printed, the previous handler back."""
+    import os
+    import time
+    lines = []
+    chunks = []
+
+    def clock():
+        chunks.append(session.context.get_time())
+        if len(chunks) == 9:                        # in the 5th chunk's pacing
+            os.kill(os.getpid(), signal.SIGINT)
+        return time.perf_counter()
+
+    s = with_overrides(Scenario(), **{"push.enabled": False})
+    session = LiveSession(s, meshcat, sim_time=10.0, out=lines.append, rate=1e6,
+                          clock=clock)
+    before = signal.getsignal(signal.SIGINT)
+    assert session.run() == 0
+    assert signal.getsignal(signal.SIGINT) is before
+    assert "live: interrupted (Ctrl-C)" in lines
+    assert any(line.startswith("live: real-time factor") for line in lines)
+    # The chunk in flight ended; no other began.
+    assert chunks[8] <= session.context.get_time() <= chunks[8] + session._chunk() + 1e-9
+    assert chunks[8] < 1.0
+
+
 def test_without_the_reflex_the_push_overturns_the_robot_and_a_timed_run_ends(meshcat):
     lines = []
     s = with_overrides(Scenario(), **{"push.enabled": True, "push.start": 1.0,
