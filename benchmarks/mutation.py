@@ -101,11 +101,11 @@ COPIED = ["runner_drake", "tests", "models", "pyproject.toml"]
 # tests of the rule it breaks). ``--named`` applies each alone to a copy
 # and runs those tests.
 NAMED = [
-    ('Butterworth order 2 -> 1 (default)', 'runner_drake/config.py',
+    ('Butterworth order 2 -> 1 (default)', 'runner_drake/config/sections.py',
      'lateral_filter_order: int = _param(2,',
      'lateral_filter_order: int = _param(1,',
      'tests/test_filter.py'),
-    ('filter cut-off doubled (default)', 'runner_drake/config.py',
+    ('filter cut-off doubled (default)', 'runner_drake/config/sections.py',
      'lateral_filter_cutoff_hz: float = _param(1.67,',
      'lateral_filter_cutoff_hz: float = _param(3.34,',
      'tests/test_filter.py'),
@@ -203,7 +203,7 @@ def make_copy(work: Path, tests=TESTS, files=tuple(RULES)) -> None:
         "only_mutate = " + json.dumps(sorted(files)),
         'also_copy = ["models"]',
         "pytest_add_cli_args = " + json.dumps(
-            ["-p", "no:cacheprovider", *(f"--deselect={t}" for t in SLOW if t.split("::")[0] in tests)]),
+            ["-p", "no:cacheprovider", "-n", "0", *(f"--deselect={t}" for t in SLOW if t.split("::")[0] in tests)]),
         "pytest_add_cli_args_test_selection = " + json.dumps(list(tests)),
         "",
     ])
@@ -330,8 +330,8 @@ def run_named(names=None) -> list[dict]:
             f.write_text(text.replace(old, new))
             env = dict(os.environ, NUMBA_DISABLE_JIT="1", PYTHONPATH=str(work),
                        PYTHONDONTWRITEBYTECODE="1")
-            done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-p",
-                                   "no:cacheprovider", test], cwd=work, env=env,
+            done = subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-n", "0",
+                                   "-p", "no:cacheprovider", test], cwd=work, env=env,
                                   capture_output=True, text=True)
             failed = [ln.split()[1] for ln in done.stdout.splitlines()
                       if ln.startswith("FAILED")]

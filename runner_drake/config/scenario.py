@@ -1,0 +1,175 @@
+"""The Scenario (every section, and Drake's own plant and simulator configs
+with the ranges this package allows in them) and its validation pass."""
+
+import dataclasses
+import math
+import typing
+from dataclasses import dataclass, field
+from xml.etree import ElementTree
+
+from pydrake.multibody.plant import MultibodyPlantConfig
+from pydrake.systems.analysis import SimulatorConfig
+
+from ..errors import ConfigError
+from .fields import _Section, _check_value, _convert, _is_drake_config, to_raw
+from .reflex import ReflexConfig
+from .sections import CpgConfig, GaitConfig, GroundConfig, PushConfig, RobotConfig, SensingConfig, SimulationConfig, SweepConfig
+
+def _default_plant_config() -> MultibodyPlantConfig:
+    return MultibodyPlantConfig(time_step=2e-3, discrete_contact_approximation="sap",
+                                contact_model="hydroelastic_with_fallback")
+
+
+def _default_simulator_config() -> SimulatorConfig:
+    return SimulatorConfig(integration_scheme="runge_kutta2", max_step_size=2e-3,
+                           use_error_control=False, target_realtime_rate=0.0,
+                           publish_every_time_step=False)
+
+
+#: The ranges this package allows in Drake's own configs (the other fields
+#: keep Drake's meaning and checks).
+DRAKE_FIELDS = {
+    "plant_config": {
+        "time_step": dict(lo=1e-4, hi=1e-2, doc=(
+            "discrete plant step (s); the convergence study (docs/RESULTS.md) "
+            "finds 2 ms with SAP the fastest setting that agrees with 0.25 ms on "
+            "every probe")),
+        "discrete_contact_approximation": dict(choices=("sap", "similar", "lagged")),
+        "contact_model": dict(choices=("hydroelastic_with_fallback", "hydroelastic",
+                                       "point")),
+    },
+    "simulator_config": {
+        "integration_scheme": dict(choices=("runge_kutta2",), doc=(
+            "the block diagram integrates the Hopf network's continuous state "
+            "with Drake's RK2, the fused controller with the same Heun steps")),
+        "max_step_size": dict(lo=0.0, hi=1e-2, lo_open=True, doc=(
+            "RK2 step of the Hopf network (s); steps never span a plant step")),
+        "use_error_control": dict(choices=(False,), doc=(
+            "fixed steps, so that both controller shells take the same ones")),
+        "target_realtime_rate": dict(lo=0.0),
+    },
+}
+
+
+@dataclass
+class Scenario(_Section):
+    """Everything one simulation needs."""
+    cpg: CpgConfig = field(default_factory=CpgConfig)
+    gait: GaitConfig = field(default_factory=GaitConfig)
+    robot: RobotConfig = field(default_factory=RobotConfig)
+    ground: GroundConfig = field(default_factory=GroundConfig)
+    plant_config: MultibodyPlantConfig = field(default_factory=_default_plant_config)
+    simulator_config: SimulatorConfig = field(default_factory=_default_simulator_config)
+    sensing: SensingConfig = field(default_factory=SensingConfig)
+    reflex: ReflexConfig = field(default_factory=ReflexConfig)
+    push: PushConfig = field(default_factory=PushConfig)
+    simulation: SimulationConfig = field(default_factory=SimulationConfig)
+    sweep: SweepConfig = field(default_factory=SweepConfig)
+
+    def check(self) -> None:
+        _check_model_file(self)
+        if self.push.enabled and self.push.start >= self.simulation.sim_time:
+            raise ConfigError(
+                f"push.start = {self.push.start:g} s is not within the simulated time "
+                f"(simulation.sim_time = {self.simulation.sim_time:g} s): the push "
+                "would never happen")
+        if (self.reflex.enabled and self.reflex.auto_threshold and self.push.enabled
+                and self.push.start < self.simulation.settle_time):
+            raise ConfigError(
+                f"push.start = {self.push.start:g} s is before simulation.settle_time = "
+                f"{self.simulation.settle_time:g} s: with reflex.paper.threshold = 'auto' "
+                "the trigger is armed only once the trot has settled (set "
+                "reflex.paper.threshold = 'fixed' to push earlier)")
+        step = self.plant_config.time_step
+        period = self.simulation.controller_period or step
+        if common_step(step, period) < 1e-4 - 1e-12:
+            raise ConfigError(
+                f"simulation.controller_period = {period:g} s and "
+                f"plant_config.time_step = {step:g} s have no common step of at "
+                "least 0.1 ms: make the controller period a multiple of the plant step")
+        if self.sensing.mode == "onboard" and \
+                common_step(step, self.sensing.imu_period) < 1e-4 - 1e-12:
+            raise ConfigError(
+                f"sensing.imu_rate = {self.sensing.imu_rate:g} Hz and "
+                f"plant_config.time_step = {step:g} s have no common step of at "
+                "least 0.1 ms")
+
+    # Drake's config structs neither compare nor pickle: a scenario does both
+    # through its plain values (to_raw), which rebuild it exactly.
+    def __eq__(self, other) -> bool:
+        return isinstance(other, Scenario) and to_raw(self) == to_raw(other)
+
+    def __reduce__(self):
+        return (_scenario_from_raw, (to_raw(self),))
+
+
+def _scenario_from_raw(raw: dict) -> "Scenario":
+    return _convert(Scenario, raw, "")
+
+
+def common_step(a: float, b: float) -> float:
+    """The largest step (s) that divides both a and b (to 1 us)."""
+    from fractions import Fraction
+    fa, fb = (Fraction(x).limit_denominator(10 ** 6) for x in (a, b))
+    return float(Fraction(math.gcd(fa.numerator * fb.denominator,
+                                   fb.numerator * fa.denominator),
+                          fa.denominator * fb.denominator))
+
+
+def _check_model_file(scenario: Scenario) -> None:
+    """robot.urdf exists, parses as XML, every joint names links it defines,
+    and push.body is one of them (Drake's own parse errors come later, as
+    ConfigErrors naming robot.urdf, from systems.model)."""
+    path = scenario.robot.urdf_path
+    if not path.is_file():
+        raise ConfigError(f"robot.urdf = {str(path)!r} does not exist")
+    try:
+        root = ElementTree.parse(str(path)).getroot()
+    except ElementTree.ParseError as e:
+        raise ConfigError(f"robot.urdf = {str(path)!r} does not parse: {e}") from None
+    links = {link.get("name") for link in root.findall("link")}
+    for joint in root.findall("joint"):
+        for end in ("parent", "child"):
+            node = joint.find(end)
+            name = node.get("link") if node is not None else None
+            if name not in links:
+                raise ConfigError(
+                    f"robot.urdf = {str(path)!r}: joint {joint.get('name')!r} names "
+                    f"an unknown {end} link {name!r}")
+    if scenario.push.body not in links:
+        raise ConfigError(
+            f"push.body = {scenario.push.body!r} is not a link of {path.name}: "
+            f"must be one of {', '.join(sorted(links))}")
+
+
+def _section_paths(schema=None, path: str = "", out=None) -> dict:
+    """section class -> its dotted prefix in a Scenario ("cpg.", "reflex.fast.")."""
+    out = {} if out is None else out
+    schema = schema or Scenario
+    hints = typing.get_type_hints(schema)
+    for f in dataclasses.fields(schema):
+        if dataclasses.is_dataclass(hints[f.name]):
+            out[hints[f.name]] = f"{path}{f.name}."
+            _section_paths(hints[f.name], f"{path}{f.name}.", out)
+    return out
+
+
+def validate(config, path: str | None = None):
+    """The validation pass: every field's range or choices, then each
+    section's cross-field ``check``, depth first; returns ``config``.
+    Raises ConfigError naming the first field that is wrong (by its dotted
+    name in a Scenario, also when ``config`` is one section of it)."""
+    if path is None:
+        path = _section_paths().get(type(config), "")
+    for f in dataclasses.fields(config):
+        value = getattr(config, f.name)
+        name = f"{path}{f.name}"
+        if dataclasses.is_dataclass(value):
+            validate(value, f"{name}.")
+        elif _is_drake_config(type(value)):
+            for key, meta in DRAKE_FIELDS.get(f.name, {}).items():
+                _check_value(f"{name}.{key}", getattr(value, key), meta)
+        else:
+            _check_value(name, value, f.metadata)
+    config.check()
+    return config
