@@ -1,271 +1,27 @@
-"""``runner-drake live``: the trotting robot in the browser, paced to real
-time, pushed from Meshcat's control panel.
-
-The simulation advances in short chunks (:data:`CHUNK` of simulated time,
-one Meshcat frame each) with ``Simulator.AdvanceTo``; between chunks the
-loop reads the controls, arms or ends a push, moves the camera, the CoM
-ball, the push arrow and the status label, and sleeps until the wall clock
-catches up with the simulated time. A push is armed at run time by setting
-the LateralPush system's state (``LateralPush.apply``) at a chunk boundary
-and cleared at the boundary that ends it, so the plant's steps from the
-push's start to its end feel it and no Python runs per plant step.
-
-Each push gets the project's verdict (metrics.recovery_verdict_at on the logs
-from the push on): recovered once the push and the reflex are over and the
-last ``simulation.recovery_window`` seconds are in the trot's attitude band
-with a calm filtered acceleration; fell when the fall monitor says so.
-Turning the reflex on or off and choosing a strategy build the matching
-diagram (kept for later switches) and restart the robot from its start
-pose, as Reset does.
-
-Everything that happens is printed as one line (``live: ...``) on stdout:
-the URL, the pushes, the reflex firing and releasing, the verdicts, resets,
-and on exit the real-time factors (:class:`RealTimeMeter`).
-"""
+"""The live loop (:class:`LiveSession`): chunks of simulation paced to the
+wall clock, the controls read between them, pushes armed and judged."""
 
 from __future__ import annotations
 
-import dataclasses
-import logging
-import math
 import signal
 import sys
 import threading
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 
-from .config import ConfigError, Scenario, with_overrides
+from ..config import Scenario, with_overrides
+from .controls import (Controls, PUSH_LEFT, PUSH_RIGHT, REFLEX, RESET, STOP,
+                       STRATEGY_PREFIX, open_meshcat)
+from .verdicts import (JUDGE_PERIOD, VERDICT_WAIT, _loggers, _side, felt_steps,
+                       push_verdict, reflex_state)
+from .meter import MAX_LAG, PushRecord, RealTimeMeter
 
 #: Simulated time per chunk (s): one Meshcat frame (about 30 per second;
 #: the robot is drawn every chunk).
 CHUNK = 0.032
-#: A push not judged this long after it ends (s) is reported as not recovered.
-VERDICT_WAIT = 6.0
-#: How far behind the wall clock the loop may fall (s) before it stops
-#: trying to catch up (a rebuild, a stall): the lag is then forgotten.
-MAX_LAG = 0.25
-#: How often a push's verdict is tried once it can be given (s, simulated).
-JUDGE_PERIOD = 0.1
-#: The sliders' ranges: force (N) and duration (s).
-FORCE_RANGE = (0.0, 600.0, 10.0)
-DURATION_RANGE = (0.05, 1.0, 0.05)
-
-PUSH_LEFT, PUSH_RIGHT = "Push left", "Push right"
-REFLEX = "Reflex on/off"
-RESET, STOP = "Reset", "Stop"
-FORCE, DURATION = "Push force (N)", "Push duration (s)"
-STRATEGY_PREFIX = "Strategy: "
 #: What the status label can say about the robot.
 STATES = ("trotting", "pushed", "reflex active", "recovered", "not recovered", "fell")
-
-
-def check_port(port: int | None) -> None:
-    """A port Meshcat can listen on: None (Meshcat picks one from 7000) or
-    1024..65535."""
-    if port is not None and not 1024 <= port <= 65535:
-        raise ConfigError(f"--port {port}: choose a port in 1024..65535")
-
-
-def open_meshcat(port: int | None):
-    """A Meshcat server on localhost (``port`` or the first free one from
-    7000); a port in use is a ConfigError naming it."""
-    from pydrake.geometry import Meshcat, MeshcatParams
-    check_port(port)
-    params = MeshcatParams()
-    if port is not None:
-        params.port = port
-    drake_log = logging.getLogger("drake")
-    level = drake_log.level
-    drake_log.setLevel(logging.WARNING)      # live prints its own URL line
-    try:
-        return Meshcat(params)
-    except RuntimeError as e:
-        raise ConfigError(f"--port {port}: Meshcat could not listen there (in use?): "
-                          f"{str(e).splitlines()[0]}")
-    finally:
-        drake_log.setLevel(level)
-
-
-class Controls:
-    """The live buttons and sliders in Meshcat's control panel; ``poll``
-    returns the buttons clicked since the last poll."""
-
-    def __init__(self, meshcat, force: float, duration: float, strategies):
-        self.meshcat = meshcat
-        self.strategies = list(strategies)
-        self.buttons = [(PUSH_LEFT, "ArrowLeft"), (PUSH_RIGHT, "ArrowRight"),
-                        (REFLEX, ""), *[(STRATEGY_PREFIX + s, "") for s in self.strategies],
-                        (RESET, ""), (STOP, "")]
-        for name, key in self.buttons:
-            meshcat.AddButton(name, key)
-        meshcat.AddSlider(FORCE, *FORCE_RANGE[:2], FORCE_RANGE[2],
-                          float(np.clip(force, *FORCE_RANGE[:2])))
-        meshcat.AddSlider(DURATION, *DURATION_RANGE[:2], DURATION_RANGE[2],
-                          float(np.clip(duration, *DURATION_RANGE[:2])))
-        self._seen = {name: 0 for name, _ in self.buttons}
-
-    def poll(self) -> list[str]:
-        clicked = []
-        for name, _ in self.buttons:
-            n = self.meshcat.GetButtonClicks(name)
-            if n > self._seen[name]:
-                clicked.append(name)
-            self._seen[name] = n
-        return clicked
-
-    def force(self) -> float:
-        return float(self.meshcat.GetSliderValue(FORCE))
-
-    def duration(self) -> float:
-        return float(self.meshcat.GetSliderValue(DURATION))
-
-    def delete(self) -> None:
-        self.meshcat.DeleteAddedControls()
-
-
-@dataclass
-class Window:
-    """Simulated time, wall time and the simulation's own work time (s) of
-    a stretch of the run."""
-    sim: float = 0.0
-    wall: float = 0.0
-    work: float = 0.0
-    lag: float = 0.0        # s, the most the simulation was behind the wall clock
-
-    def add(self, sim: float, wall: float, work: float, lag: float = 0.0) -> None:
-        self.sim += sim
-        self.wall += wall
-        self.work += work
-        self.lag = max(self.lag, lag)
-
-    def paced(self) -> float | None:
-        """The achieved real-time factor: simulated over wall time."""
-        return self.sim / self.wall if self.wall > 0 else None
-
-    def headroom(self) -> float | None:
-        """Simulated time over the time the simulation itself took (the
-        factor it could run at unpaced)."""
-        return self.sim / self.work if self.work > 0 else None
-
-
-@dataclass
-class PushRecord:
-    """One push armed at run time and what became of it."""
-    side: str
-    magnitude: float        # N
-    duration: float         # s
-    start: float            # s, simulated
-    direction_deg: float
-    impulse: float | None = None          # N s, over the plant steps that felt it
-    verdict: str | None = None            # recovered | fell | not recovered | ...
-    window: Window = field(default_factory=Window)
-
-    @property
-    def end(self) -> float:
-        return self.start + self.duration
-
-    def describe(self) -> str:
-        return (f"{self.magnitude:g} N {self.side} for {self.duration:g} s at "
-                f"t = {self.start:.3f} s")
-
-
-class RealTimeMeter:
-    """The real-time factors of a live run: over trotting (no push being
-    judged) and through each push (from its start to its verdict)."""
-
-    def __init__(self):
-        self.trot = Window()
-        self.pushes: list[PushRecord] = []
-
-    def add(self, sim, wall, work, push: PushRecord | None, lag: float = 0.0) -> None:
-        (push.window if push is not None else self.trot).add(sim, wall, work, lag)
-
-    def report(self, rate: float = 1.0) -> list[str]:
-        """The lines printed on exit."""
-        parts = [(f"trotting, {self.trot.sim:.1f} s simulated", self.trot)]
-        parts += [(f"through the {p.describe()}", p.window) for p in self.pushes
-                  if p.window.sim > 0]
-        shown = [(what, w) for what, w in parts if w.sim > 0]
-        if not shown:
-            return ["live: real-time factor: nothing was simulated"]
-        paced = ", ".join(f"{w.paced():.2f} ({what})" for what, w in shown)
-        work = ", ".join(f"{w.headroom():.2f}x ({what.split(',')[0]})" for what, w in shown)
-        lag = ", ".join(f"{w.lag:.3f} s ({what.split(',')[0]})" for what, w in shown)
-        lines = [f"live: real-time factor {paced}",
-                 f"live: the simulation's own work ran at {work} real time (headroom)",
-                 f"live: most behind the wall clock: {lag}"]
-        slow = [what for what, w in shown if w.paced() < 0.99 * rate or w.lag > MAX_LAG]
-        if slow:
-            lines.append("live: could not keep real time: " + "; ".join(slow))
-        return lines
-
-
-def _slice_logs(logs: dict, t0: float) -> dict:
-    """The logs from time ``t0`` on."""
-    out = {}
-    for name, (t, data) in logs.items():
-        keep = t >= t0 - 1e-9
-        out[name] = (t[keep], data[..., keep])
-    return out
-
-
-def _side(direction_deg: float) -> str:
-    """How the lines name a push direction: right (0 deg), left (180 deg)
-    or the angle (0 = right, 90 = forward)."""
-    d = direction_deg % 360.0
-    if math.isclose(d, 0.0, abs_tol=1e-9) or math.isclose(d, 360.0, abs_tol=1e-9):
-        return "right"
-    if math.isclose(d, 180.0, abs_tol=1e-9):
-        return "left"
-    return f"{direction_deg:g} deg"
-
-
-def felt_steps(start: float, end: float, h: float) -> int:
-    """How many of the discrete plant's steps feel a force set at context
-    time ``start`` and cleared at ``end``, both between two AdvanceTo
-    calls: the steps at the times k h (as Drake computes the plant's sample
-    times) with start <= k h < end. A step at ``start`` is computed after
-    the force was set, a step at ``end`` after it was cleared (the step is
-    the first update of the AdvanceTo that follows), and a step time a
-    rounding past ``end`` (350 x 0.002 = 0.7000000000000001) is after it."""
-    k = np.arange(math.floor(start / h) - 1, math.ceil(end / h) + 2)
-    times = k * h
-    return int(np.count_nonzero((times >= start) & (times < end)))
-
-
-def push_verdict(built, logs, push: PushRecord, now: float):
-    """(recovered, note) for ``push`` by the project's rule
-    (metrics.recovery_verdict_at) on ``logs`` from the push on, judged at
-    ``now`` (s); the robot has not fallen (the fall monitor says so)."""
-    from .metrics import recovery_verdict_at
-    scenario = built.scenario
-    pushed = dataclasses.replace(scenario, push=dataclasses.replace(
-        scenario.push, enabled=True, start=push.start, magnitude=push.magnitude,
-        duration=push.duration, direction_deg=push.direction_deg))
-    judged = dataclasses.replace(built, scenario=pushed)
-    return recovery_verdict_at(judged, _slice_logs(logs, push.start), now)
-
-
-def reflex_state(built, context):
-    """The trigger's reflex_state now: [active, direction, on time (s), off
-    time (s)] (see core/trigger.py); None when the diagram has no reflex."""
-    ctrl = built.systems["controller"]
-    cctx = ctrl.GetMyContextFromRoot(context)
-    if built.state_log is not None and "reflex_state" in built.state_log[1]:
-        state = ctrl.GetOutputPort("controller_state").Eval(cctx)
-        return np.asarray(state[built.state_log[1]["reflex_state"]], float)
-    if ctrl.HasOutputPort("reflex_state"):
-        return np.asarray(ctrl.GetOutputPort("reflex_state").Eval(cctx), float)
-    return None
-
-
-def _loggers(built):
-    loggers = list(built.loggers.values())
-    if built.state_log is not None:
-        loggers.append(built.state_log[0])
-    return loggers
 
 
 class LiveSession:
@@ -278,7 +34,7 @@ class LiveSession:
 
     def __init__(self, scenario: Scenario, meshcat, *, sim_time: float | None = None,
                  out=None, rate: float = 1.0, clock=time.perf_counter, sleep=time.sleep):
-        from .config import STRATEGIES
+        from ..config import STRATEGIES
         self.meshcat = meshcat
         self.scenario = scenario
         self.sim_time = sim_time
@@ -299,7 +55,7 @@ class LiveSession:
         # The scenario's own push (push.enabled), armed once at push.start.
         self._scheduled = scenario.push.enabled
         self._log_start = 0.0
-        from .scene import StatusLabel
+        from ..scene import StatusLabel
         self.label = StatusLabel(meshcat, "/live/status")
         self.push_label = StatusLabel(meshcat, "/live/last_push", above=0.30)
 
@@ -312,8 +68,8 @@ class LiveSession:
             "push.enabled": False})
 
     def _diagram(self):
-        from .simulate import acc_threshold
-        from .systems.diagram import build_diagram
+        from ..simulate import acc_threshold
+        from ..systems.diagram import build_diagram
         key = (self.reflex_enabled, self.strategy if self.reflex_enabled else None)
         if key not in self._built:
             if self._built:
@@ -327,9 +83,9 @@ class LiveSession:
     def start(self) -> None:
         """(Re)starts the robot standing at its start pose in the diagram
         of the current reflex setting."""
-        from .scene import CAMERA_OFFSET, FollowCamera
-        from .simulate import make_simulator
-        from .visual import add_marker_objects
+        from ..scene import CAMERA_OFFSET, FollowCamera
+        from ..simulate import make_simulator
+        from ..visual import add_marker_objects
         self.built = self._diagram()
         self.simulator = make_simulator(self.built)
         self.simulator.Initialize()
@@ -401,8 +157,8 @@ class LiveSession:
                                                                [self.built.model])
         self.meshcat.SetTransform("/live/com", RigidTransform(com))
         if self.push is not None and self.context.get_time() < self.push.end - 1e-9:
-            from .systems.push import push_direction_world
-            from .visual import push_arrow_pose
+            from ..systems.push import push_direction_world
+            from ..visual import push_arrow_pose
             self.meshcat.SetTransform("/live/push", push_arrow_pose(
                 p, push_direction_world(self.push.direction_deg)))
 
@@ -415,7 +171,7 @@ class LiveSession:
         """Starts a push now: ``magnitude`` (N) for ``duration`` (s, rounded
         to whole plant steps) towards ``side`` (right: direction 0 deg, left:
         180 deg; or ``direction_deg``, named ``side`` in the lines)."""
-        from .systems.push import push_direction_world
+        from ..systems.push import push_direction_world
         t = self.context.get_time()
         step = self.scenario.plant_config.time_step
         duration = max(step, round(duration / step) * step)
