@@ -365,13 +365,19 @@ def plot_ablation(result: dict, path: Path) -> None:
     ax.set_xticks(x, names, rotation=30, ha="right")
     ax.set_ylabel(f"largest push withstood (N, {result['push']['duration_s']:g} s)")
     cap = result.get("search", {}).get("cap_n")
-    if cap:
+    tallest = max([r[k] for r in rows for k in ("paper_protocol_limit_n", "robust_limit_n",
+                                                "no_reflex_robust_limit_n")] + [1.0])
+    if cap and tallest >= 0.6 * cap:
         ax.axhline(cap, color="tab:red", ls="--", lw=1, label=f"the search's cap ({cap:g} N)")
+    elif cap:
+        # A cap far above every bar would flatten them: say it instead.
+        ax.set_ylim(0.0, 1.35 * tallest)
+        ax.plot([], [], " ", label=f"search cap {cap:g} N, not reached")
     f = result["push"]["force_n"]
     if "start_from" in result:
         what = ("the paper's controller with each of the default's changes"
                 if result["direction"] == "add" else "the default without each of its changes")
-        title = (f"{what[0].upper()}{what[1:]}, {result['protocol']} protocol "
+        title = (f"{what[0].upper()}{what[1:]}, {result['protocol']} protocol\n"
                  f"(R/L: {f:g} N from the right/left withstood; r/l: fell)")
     else:
         title = (f"The paper's controller, element by element (R/L: {f:g} N from the "
