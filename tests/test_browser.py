@@ -262,8 +262,12 @@ def test_live_push_right_in_the_browser(browser):
         assert float(verdict.group(2)) > start + duration
         errors = _severe_errors(driver)
         assert not errors, [e["message"] for e in errors]
-        # The canvas draws the live robot too, the camera behind it and on it.
-        assert _robot_pixels(_screenshot(driver)) > 1000
+        # The canvas draws the live robot too, the camera behind it and on it
+        # (the page renders as it can: on a loaded machine a frame may still
+        # show the camera catching up, so the drawn robot is waited for).
+        seen = []
+        _wait(lambda: seen.append(_robot_pixels(_screenshot(driver))) or seen[-1] > 1000,
+              30, "the live robot drawn (orange pixels > 1000)")
         torso, target = driver.execute_script(
             "const p = viewer.scene_tree.find(['drake', 'visualizer', 'runner', 'torso'])"
             ".object.position.clone();"

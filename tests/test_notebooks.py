@@ -70,6 +70,9 @@ def test_every_notebook_is_tested():
     assert on_disk == [p.values[0] for p in NOTEBOOKS]
 
 
+# One worker runs every notebook, one after the other: two kernels started
+# at once by two workers can race for the same free ports.
+@pytest.mark.xdist_group("notebook_kernels")
 @pytest.mark.parametrize("name, figures", NOTEBOOKS)
 def test_notebook_runs(name, figures, tmp_path, monkeypatch):
     run_notebook(name, figures=figures, tmp_path=tmp_path, monkeypatch=monkeypatch)
