@@ -22,6 +22,23 @@ def cache(tmp_path, monkeypatch):
     return tmp_path
 
 
+#: Three kernels: a callee reading a constant, its caller, one beside them.
+RULES = textwrap.dedent("""
+    from runner_drake.core.compiled import compiled
+    SCALE = 2.0
+    UNUSED = 1
+    def inner(x):
+        return SCALE * x
+    inner = compiled(inner)
+    def outer(x):
+        return inner(x) + 1.0
+    outer = compiled(outer)
+    def alone(x):
+        return x - 1.0
+    alone = compiled(alone)
+""")
+
+
 def _module(name, source):
     """A module made from ``source`` (its functions' globals are its own)."""
     module = types.ModuleType(name)
@@ -30,20 +47,7 @@ def _module(name, source):
 
 
 def test_a_key_follows_the_rule_its_callees_and_its_constants(cache):
-    base = """
-        from runner_drake.core.compiled import compiled
-        SCALE = 2.0
-        UNUSED = 1
-        def inner(x):
-            return SCALE * x
-        inner = compiled(inner)
-        def outer(x):
-            return inner(x) + 1.0
-        outer = compiled(outer)
-        def alone(x):
-            return x - 1.0
-        alone = compiled(alone)
-    """
+    base = RULES
     a = _module("rules_a", base)
     keys = {name: c.key_of(getattr(a, name)) for name in ("inner", "outer", "alone")}
     assert len(set(keys.values())) == 3
@@ -130,18 +134,7 @@ def test_an_edit_recompiles_only_the_kernels_that_read_it(tmp_path):
     the whole file's kernels)."""
     src = tmp_path / "src"
     src.mkdir()
-    rules = textwrap.dedent("""
-        from runner_drake.core.compiled import compiled
-        def inner(x):
-            return 2.0 * x
-        inner = compiled(inner)
-        def outer(x):
-            return inner(x) + 1.0
-        outer = compiled(outer)
-        def alone(x):
-            return x - 1.0
-        alone = compiled(alone)
-    """)
+    rules = RULES
     (src / "rules.py").write_text(rules)
     (src / "other.py").write_text('"""A module no kernel reads."""\n')
     env = {"PATH": "/usr/bin:/bin", "PYTHONPATH": str(REPO), "HOME": str(tmp_path),
@@ -158,7 +151,7 @@ def test_an_edit_recompiles_only_the_kernels_that_read_it(tmp_path):
     (src / "other.py").write_text('"""A module no kernel reads, edited."""\nX = 1\n')
     (src / "rules.py").write_text("# a comment that moves every rule down\n\n" + rules)
     assert run()["misses"] == {"inner": 0, "outer": 0, "alone": 0}
-    (src / "rules.py").write_text(rules.replace("2.0 * x", "3.0 * x"))
+    (src / "rules.py").write_text(rules.replace("return SCALE * x", "return 1.5 * SCALE * x"))
     edited = run()
     assert edited == {"value": 7.0, "misses": {"inner": 1, "outer": 1, "alone": 0}}
 
