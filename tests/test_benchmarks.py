@@ -18,8 +18,24 @@ def run(script, *args, timeout=600):
 
 def test_every_script_is_covered_here():
     assert {p.name for p in BENCHMARKS.glob("*.py")} == {
-        "bench.py", "convergence.py", "estimator_accuracy.py", "live_rtf.py", "mutation.py",
-        "profile_push.py", "sweep_scaling.py"}
+        "bench.py", "convergence.py", "estimator_accuracy.py", "first_use.py", "live_rtf.py",
+        "mutation.py", "profile_push.py", "sweep_scaling.py"}
+
+
+def test_first_use_script_on_the_warm_cache(tmp_path):
+    """On the suite's own (warm) cache the 'cold' run compiles nothing: the
+    script's plumbing, not the 100 s of a really cold cache."""
+    from runner_drake.core.compiled import CACHE_DIR
+    out = tmp_path / "first_use.json"
+    done = run("first_use.py", "--repeats", "1", "--sim-time", "0.05", "--no-profile",
+               "--cache", str(CACHE_DIR.parent), "--json", str(out))
+    assert done.returncode == 0, done.stderr
+    result = json.loads(out.read_text())
+    (r,) = result["rounds"]
+    for run_ in (r["cold"], r["warm"]):
+        assert run_["wall"] > 0 and run_["said_compiling"] == (run_["compile_time"] > 0)
+    assert r["warm"]["compile_time"] == 0.0
+    assert result["cold_over_warm"]["median"] == pytest.approx(r["cold"]["wall"] / r["warm"]["wall"])
 
 
 def test_estimator_accuracy_script(tmp_path):
