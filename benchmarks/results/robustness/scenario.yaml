@@ -75,6 +75,8 @@ reflex:
   enabled: true
   strategy: brace
   trigger: strategy
+  lm_drive: strategy
+  paper_additions: []
   acc_threshold: 2.5
   min_active_time: 0.0
   slide_travel: 0.03
@@ -93,6 +95,7 @@ reflex:
     raw_acc_time: 0.005
     release_speed: 0.25
     release_roll_deg: 4.0
+    ground_tilt_time: 1.0
     refractory_time: 1.2
   widen:
     spread_speed: 4.0
@@ -121,6 +124,7 @@ push:
   direction_deg: 0.0
   body: torso
   point: cog
+  height: 0.0
   offset: [0.0, 0.0, 0.0]
 simulation:
   sim_time: 10.0
@@ -136,6 +140,8 @@ simulation:
   recovery_window: 1.2
   recovery_roll_deg: 3.0
   recovery_pitch_deg: 3.0
+  stop_on_outcome: false
+  outcome_check_period: 0.1
 sweep:
   forces: [50.0, 79.0, 108.0, 137.0, 166.0, 195.0, 224.0, 253.0, 282.0, 311.0, 340.0]
   directions_deg: [0.0]
