@@ -3,7 +3,8 @@
     python benchmarks/first_use.py [--command trot|push] [--sim-time S]
         [--repeats N] [--cache DIR] [--json PATH]
 
-Each round runs ``runner-drake COMMAND --sim-time S --json`` twice, each in a
+Each round runs ``runner-drake COMMAND [--sim-time S] --json`` (without
+``--sim-time``, the command's own length) twice, each in a
 fresh process: first on an empty kernel cache (a new directory; ``--cache
 DIR`` uses DIR instead), then on the cache the first run filled. It reports
 both wall times from the command's start to its exit (medians and the
@@ -56,18 +57,19 @@ print(json.dumps(dict(records=records, cpu=time.process_time() - cpu0,
 
 def _run_command(command, sim_time, cache):
     env = dict(os.environ, RUNNER_DRAKE_NUMBA_CACHE=str(cache))
+    length = [] if sim_time is None else ["--sim-time", str(sim_time)]
     t0 = time.perf_counter()
-    done = subprocess.run([sys.executable, "-m", "runner_drake.cli", command, "--sim-time",
-                           str(sim_time), "--json", "--quiet"], cwd=REPO, env=env,
+    done = subprocess.run([sys.executable, "-m", "runner_drake.cli", command, *length,
+                           "--json", "--quiet"], cwd=REPO, env=env,
                           capture_output=True, text=True, check=True)
     wall = time.perf_counter() - t0
     summary = json.loads(done.stdout)
-    return dict(wall=wall, compile_time=summary["compile_time"],
+    return dict(wall=wall, compile_time=summary["compile_time"], sim_time=summary["sim_time"],
                 said_compiling="compiling the controller's kernels" in done.stderr)
 
 
 def _profile(command, sim_time, cache):
-    over = {"simulation.sim_time": sim_time}
+    over = {} if sim_time is None else {"simulation.sim_time": sim_time}
     if command == "push":
         over["push.enabled"] = True
     env = dict(os.environ, RUNNER_DRAKE_NUMBA_CACHE=str(cache))
@@ -93,7 +95,8 @@ def _spread(values):
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--command", choices=("trot", "push"), default="trot")
-    parser.add_argument("--sim-time", type=float, default=1.0)
+    parser.add_argument("--sim-time", type=float,
+                        help="simulated time (s; default: the command's own)")
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--cache", help="the 'cold' cache directory (default: a new one "
                                         "per round)")
@@ -114,7 +117,8 @@ def main(argv=None) -> int:
         profile = None if args.no_profile else _profile(
             args.command, args.sim_time, Path(args.cache) if args.cache else Path(tmp) / "profile")
     result = dict(
-        command=f"runner-drake {args.command} --sim-time {args.sim_time:g}",
+        command=f"runner-drake {args.command}"
+        + ("" if args.sim_time is None else f" --sim-time {args.sim_time:g}"),
         repeats=args.repeats, rounds=rounds,
         cold_wall_s=_spread([r["cold"]["wall"] for r in rounds]),
         warm_wall_s=_spread([r["warm"]["wall"] for r in rounds]),

@@ -1,6 +1,7 @@
 """The Hopf network block (Eq. 2) and the coupling matrix (Eqs. 3-8)
 against numbers."""
 
+import functools
 import math
 
 import numpy as np
@@ -82,12 +83,19 @@ def test_trot_phase_locking_from_perturbed_start():
     assert 1.0 < r.max() < 1.0 + 3.0 / cfg.b
 
 
+@functools.lru_cache(maxsize=None)
+def _lm_run(coupling_lambda, t_on):
+    """The 8-oscillator network with its LM oscillators enabled at t_on
+    (one run per lambda, shared by the tolerances: the tests that use it
+    are one xdist group, so on one worker)."""
+    return run_network(CpgConfig(coupling_lambda=coupling_lambda), 8.0, enable_at=t_on)
+
+
 def lm_sync_time(coupling_lambda, tolerance_deg=30.0):
     """Time after enabling until every LM oscillator stays within
     ``tolerance_deg`` of its hip's phase, with at least half its amplitude."""
-    cfg = CpgConfig(coupling_lambda=coupling_lambda)
     t_on = 2.5
-    t, x, y = run_network(cfg, 8.0, enable_at=t_on)
+    t, x, y = _lm_run(coupling_lambda, t_on)
     after = t >= t_on
     worst = 0.0
     for leg in range(4):
@@ -102,6 +110,7 @@ def lm_sync_time(coupling_lambda, tolerance_deg=30.0):
     return worst
 
 
+@pytest.mark.xdist_group("lm_locking")
 def test_lm_oscillators_lock_to_their_hip_within_a_quarter_cycle():
     """The paper's Fig. 7, measured. "In phase" within 30 deg: lambda = 4 and
     5 lock in about 0.065 s (< T/4 = 0.15 s), lambda = 1 needs about 0.58 s,
@@ -113,6 +122,7 @@ def test_lm_oscillators_lock_to_their_hip_within_a_quarter_cycle():
     assert t1 > 5 * max(t4, t5), (t1, t4, t5)
 
 
+@pytest.mark.xdist_group("lm_locking")
 def test_lm_locking_with_a_tight_tolerance_reproduces_fig7():
     """Within 20 deg the equations give the paper's picture: lambda = 5 in a
     quarter cycle (0.14 s), lambda = 1 only after several cycles (2.4 s, 4
