@@ -224,7 +224,8 @@ def on_first_compile(callback) -> None:
 def _prune(directory: Path, max_age_days: float = 30.0) -> None:
     """Removes the cache files not used (read or written) for ``max_age_days``
     (the kernels of keys no source has any more), and beside the directory
-    any other left as long."""
+    the cache directories named by a hash of the package's sources left as
+    long."""
     cutoff = time.time() - max_age_days * 86400
     try:
         for path in directory.iterdir():
@@ -232,7 +233,11 @@ def _prune(directory: Path, max_age_days: float = 30.0) -> None:
             if max(st.st_atime, st.st_mtime) < cutoff:
                 path.unlink(missing_ok=True)
         for other in directory.parent.iterdir():
-            if other != directory and other.is_dir() and other.stat().st_mtime < cutoff:
+            # Only cache directories named by a 16-digit hex hash of the
+            # package's sources: nothing else in the parent is touched.
+            if (other != directory and other.is_dir() and len(other.name) == 16
+                    and all(ch in "0123456789abcdef" for ch in other.name)
+                    and other.stat().st_mtime < cutoff):
                 shutil.rmtree(other, ignore_errors=True)
     except OSError:
         pass
