@@ -90,7 +90,7 @@ def test_a_global_without_a_stable_value_has_no_key():
         c.key_of(m.h)
 
 
-def test_every_kernel_of_the_package_has_a_key_that_reads_no_file():
+def test_every_kernel_of_the_package_has_a_key_that_reads_no_file(tmp_path):
     """The package's kernels (those the fused tick and the blocks call) all
     have keys, the same in another process under another hash seed: the key
     is the rule's code and values, not a file's bytes or a memory address."""
@@ -111,7 +111,8 @@ def test_every_kernel_of_the_package_has_a_key_that_reads_no_file():
     runs = [json.loads(subprocess.run(
         [sys.executable, "-c", script], cwd=REPO, capture_output=True, text=True, check=True,
         env={"PYTHONHASHSEED": seed, "PATH": "/usr/bin:/bin", "PYTHONPATH": str(REPO),
-             "HOME": str(REPO)}).stdout) for seed in ("1", "2")]
+             "HOME": str(tmp_path), "RUNNER_DRAKE_NUMBA_CACHE": str(tmp_path / "cache")}
+    ).stdout) for seed in ("1", "2")]
     assert runs[0] == runs[1]
     assert len(runs[0]) > 50
     assert "runner_drake.systems.fused_tick.fused_tick" in runs[0]
