@@ -90,6 +90,42 @@ def row_scenario(base: Scenario, faithful: set, letters: str) -> Scenario:
     return with_overrides(base, **over)
 
 
+def _limits(scenario, *, start, robust_times, max_force, grid, jobs, pool, progress):
+    """(limit at ``start``, robust limit, simulations) of ``scenario`` on a
+    ``grid`` N grid: the two searches share their runs at ``start``."""
+    runs = {}
+    kw = dict(max_force=max_force, grid=grid, resolution=grid / 2, jobs=jobs, pool=pool,
+              progress=progress, results=runs)
+    at_start = robust_limit(scenario, timings=[start], **kw)["max_force"]
+    robust = robust_limit(scenario, timings=robust_times, **kw)["max_force"]
+    return at_start, robust, len(runs)
+
+
+def _measure(scenario, *, force, **kw) -> dict:
+    """A row's measurements: the ``force`` push at ``start`` from both sides
+    and the two limits (_limits)."""
+    pushes = [push_scenario(scenario, magnitude=force, start=kw["start"], direction_deg=d)
+              for d in (0.0, 180.0)]
+    right, left = run_many(pushes, jobs=kw["jobs"], pool=kw["pool"], progress=kw["progress"])
+    paper_limit, robust, n = _limits(scenario, **kw)
+    return dict(right=right, left=left, paper=paper_limit, robust=robust, sims=n + 2)
+
+
+def _row_columns(m: dict, ref_paper: float, ref_robust: float) -> dict:
+    """The columns every ablation row has: the two pushes, the threshold,
+    the two limits against the bare trot's (ref_*) and whether it harms."""
+    return dict(
+        push_right_withstood=withstood(m["right"]),
+        push_right_recovered=m["right"].get("recovered"),
+        push_left_withstood=withstood(m["left"]),
+        push_left_recovered=m["left"].get("recovered"),
+        acc_threshold=m["right"].get("acc_threshold"),
+        paper_protocol_limit_n=m["paper"], robust_limit_n=m["robust"],
+        no_reflex_paper_protocol_limit_n=ref_paper, no_reflex_robust_limit_n=ref_robust,
+        harms=m["robust"] < ref_robust,
+        paper_protocol_ratio=m["paper"] / ref_paper if ref_paper else None)
+
+
 def run_ablation(base: Scenario, *, letters: str = "abcdef", force: float = 220.0,
                  start: float = 2.5, timings: int = 6, max_force: float = 600.0,
                  jobs: int = 1, scheduler: str | None = None, progress=None) -> dict:
@@ -98,15 +134,8 @@ def run_ablation(base: Scenario, *, letters: str = "abcdef", force: float = 220.
     robust_times = push_timings(base, timings, first=start)
     pool = make_pool(jobs, scheduler)
 
-    def limits(scenario):
-        """(limit at ``start``, robust limit, simulations): the two searches
-        share their runs at ``start``."""
-        runs = {}
-        paper = robust_limit(scenario, timings=[start], max_force=max_force, jobs=jobs,
-                             pool=pool, progress=progress, results=runs)
-        robust = robust_limit(scenario, timings=robust_times, max_force=max_force,
-                              jobs=jobs, pool=pool, progress=progress, results=runs)
-        return paper["max_force"], robust["max_force"], len(runs)
+    kw = dict(start=start, robust_times=robust_times, max_force=max_force, grid=10.0,
+              jobs=jobs, pool=pool, progress=progress)
 
     bare = {}          # push.point -> the trot's own (paper-protocol, robust) limits
     sims = 0
@@ -114,8 +143,8 @@ def run_ablation(base: Scenario, *, letters: str = "abcdef", force: float = 220.
     def bare_limits(point):
         nonlocal sims
         if point not in bare:
-            *bare[point], n = limits(with_overrides(
-                base, **{"reflex.enabled": False, "push.point": point}))
+            *bare[point], n = _limits(with_overrides(
+                base, **{"reflex.enabled": False, "push.point": point}), **kw)
             sims += n
         return bare[point]
 
@@ -124,23 +153,13 @@ def run_ablation(base: Scenario, *, letters: str = "abcdef", force: float = 220.
         rows = []
         for name, faithful in ablation_rows(letters):
             scenario = row_scenario(base, faithful, letters)
-            pushes = [push_scenario(scenario, magnitude=force, start=start,
-                                    direction_deg=d) for d in (0.0, 180.0)]
-            right, left = run_many(pushes, jobs=jobs, pool=pool, progress=progress)
-            paper_limit, robust, n = limits(scenario)
-            sims += n + 2
+            m = _measure(scenario, force=force, **kw)
+            sims += m["sims"]
             # Against the trot alone under the same push (point).
             ref_paper, ref_robust = bare_limits(scenario.push.point)
-            rows.append(dict(
-                row=name, faithful="".join(sorted(faithful)) or "-",
-                push_point=scenario.push.point,
-                push_right_withstood=withstood(right), push_right_recovered=right.get("recovered"),
-                push_left_withstood=withstood(left), push_left_recovered=left.get("recovered"),
-                acc_threshold=right.get("acc_threshold"),
-                paper_protocol_limit_n=paper_limit, robust_limit_n=robust,
-                no_reflex_paper_protocol_limit_n=ref_paper, no_reflex_robust_limit_n=ref_robust,
-                harms=robust < ref_robust,
-                paper_protocol_ratio=paper_limit / ref_paper if ref_paper else None))
+            rows.append(dict(row=name, faithful="".join(sorted(faithful)) or "-",
+                             push_point=scenario.push.point,
+                             **_row_columns(m, ref_paper, ref_robust)))
     finally:
         if pool is not None:
             pool.shutdown()
@@ -217,20 +236,6 @@ def change_rows(start: str, names) -> list[tuple[str, list]]:
     return rows
 
 
-def _measure(scenario, *, force, start, robust_times, max_force, grid, jobs, pool, progress):
-    """A row's measurements: the ``force`` push at ``start`` from both sides
-    and the two limits (the searches share their runs at ``start``)."""
-    pushes = [push_scenario(scenario, magnitude=force, start=start, direction_deg=d)
-              for d in (0.0, 180.0)]
-    right, left = run_many(pushes, jobs=jobs, pool=pool, progress=progress)
-    runs = {}
-    kw = dict(max_force=max_force, grid=grid, resolution=grid / 2, jobs=jobs, pool=pool,
-              progress=progress, results=runs)
-    at_start = robust_limit(scenario, timings=[start], **kw)
-    robust = robust_limit(scenario, timings=robust_times, **kw)
-    return dict(right=right, left=left, paper=at_start, robust=robust, sims=len(runs) + 2)
-
-
 def run_change_ablation(base: Scenario, *, start_from: str, changes, protocol: str = "paper",
                         force: float = 220.0, start: float = 2.5, timings: int = 6,
                         max_force: float | None = None, grid: float = 10.0, jobs: int = 1,
@@ -256,26 +261,18 @@ def run_change_ablation(base: Scenario, *, start_from: str, changes, protocol: s
     try:
         bare = _measure(with_overrides(base, **{"reflex.enabled": False}), **kw)
         sims = bare["sims"]
-        ref_paper, ref_robust = bare["paper"]["max_force"], bare["robust"]["max_force"]
+        ref_paper, ref_robust = bare["paper"], bare["robust"]
         rows = []
         for name, names in change_rows(start_from, list(changes)):
             scenario = change_scenario(base, start_from, names)
             m = _measure(scenario, **kw)
             sims += m["sims"]
-            paper_limit, robust = m["paper"]["max_force"], m["robust"]["max_force"]
+            robust = m["robust"]
             rows.append(dict(
                 row=name, changes=",".join(names) or "-", strategy=scenario.reflex.strategy,
-                push_right_withstood=withstood(m["right"]),
-                push_right_recovered=m["right"].get("recovered"),
-                push_left_withstood=withstood(m["left"]),
-                push_left_recovered=m["left"].get("recovered"),
-                acc_threshold=m["right"].get("acc_threshold"),
-                paper_protocol_limit_n=paper_limit, robust_limit_n=robust,
+                **_row_columns(m, ref_paper, ref_robust),
                 robust_impulse_ns=robust * base.push.duration,
                 limit_at_cap=bool(robust >= cap),
-                no_reflex_paper_protocol_limit_n=ref_paper, no_reflex_robust_limit_n=ref_robust,
-                harms=robust < ref_robust,
-                paper_protocol_ratio=paper_limit / ref_paper if ref_paper else None,
                 robust_ratio=robust / ref_robust if ref_robust else None))
     finally:
         if pool is not None:
