@@ -134,6 +134,7 @@ def summarize(built, logs, *, wall_time, end_time, fall, diverged, stopped_on=No
     yaw = np.unwrap(rpy[2])
     sim_time = float(end_time)
     summary = dict(
+        engine=sim.engine,
         fell=fall["time"] is not None,
         fall_time=fall["time"],
         fall_reason=fall["reason"],

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, InitializeParams, Simulator
 
-from .config import Scenario, to_raw, with_overrides
+from .config import ConfigError, Scenario, to_raw, with_overrides
 from .core.compiled import compile_seconds
 from .metrics import recovery_verdict_at, summarize
 from .systems.diagram import RunnerDiagram, build_diagram
@@ -156,6 +156,13 @@ def simulate(scenario: Scenario, *, meshcat=None, progress=None,
     can be reused (can_reuse_prefix); the summary's ``wall_time`` is the
     run's own after the prefix.
     """
+    if scenario.simulation.engine == "mujoco":
+        if meshcat is not None or fused_class is not None:
+            raise ConfigError("simulation.engine = 'mujoco' draws nothing in Meshcat and "
+                              "runs the FusedController itself: use the Drake engine")
+        from .engines.mujoco_sim import simulate_mujoco
+        return simulate_mujoco(scenario, acc_threshold=acc_threshold(scenario),
+                               progress=progress, reuse_prefix=reuse_prefix)
     snapshot = None
     if reuse_prefix and meshcat is None and progress is None:
         built, snapshot = _prefix(scenario, fused_class)

@@ -26,7 +26,8 @@ from ..errors import ConfigError
 from .fields import (flat_raw, to_raw, parse_scalar)
 from .sections import (PACKAGE_ROOT, DEFAULT_URDF, PAPER_K_T, CpgConfig, GaitConfig,
                        RobotConfig, GroundConfig, SENSING_MODES, SensingConfig,
-                       SimulationConfig, PUSH_POINTS, PushConfig, SweepConfig)
+                       SimulationConfig, PUSH_POINTS, PushConfig, SweepConfig,
+                       ENGINES, MujocoConfig)
 from .reflex import (STRATEGIES, PAPER_ADDITIONS, LM_DRIVES, PAPER_STRATEGIES, TRIGGERS,
                      PaperConfig, PAPER_LITERAL, FastTriggerConfig, WidenConfig,
                      BraceConfig, CrouchConfig, AmplitudeConfig, ReflexConfig)
@@ -37,7 +38,7 @@ from .loading import (set_overrides, load_scenario, scenario_from_dict, dump_sce
 __all__ = ['ConfigError', 'flat_raw', 'to_raw', 'parse_scalar', 'PACKAGE_ROOT',
            'DEFAULT_URDF', 'PAPER_K_T', 'CpgConfig', 'GaitConfig', 'RobotConfig',
            'GroundConfig', 'SENSING_MODES', 'SensingConfig', 'SimulationConfig',
-           'PUSH_POINTS', 'PushConfig', 'SweepConfig', 'STRATEGIES', 'PAPER_ADDITIONS',
+           'PUSH_POINTS', 'PushConfig', 'SweepConfig', 'ENGINES', 'MujocoConfig', 'STRATEGIES', 'PAPER_ADDITIONS',
            'LM_DRIVES', 'PAPER_STRATEGIES', 'TRIGGERS', 'PaperConfig', 'PAPER_LITERAL',
            'FastTriggerConfig', 'WidenConfig', 'BraceConfig', 'CrouchConfig',
            'AmplitudeConfig', 'ReflexConfig', 'DRAKE_FIELDS', 'Scenario',

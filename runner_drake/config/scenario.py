@@ -13,7 +13,8 @@ from pydrake.systems.analysis import SimulatorConfig
 from ..errors import ConfigError
 from .fields import _Section, _check_value, _convert, _is_drake_config, to_raw
 from .reflex import ReflexConfig
-from .sections import CpgConfig, GaitConfig, GroundConfig, PushConfig, RobotConfig, SensingConfig, SimulationConfig, SweepConfig
+from .sections import (CpgConfig, GaitConfig, GroundConfig, MujocoConfig, PushConfig,
+                       RobotConfig, SensingConfig, SimulationConfig, SweepConfig)
 
 def _default_plant_config() -> MultibodyPlantConfig:
     return MultibodyPlantConfig(time_step=2e-3, discrete_contact_approximation="sap",
@@ -64,10 +65,18 @@ class Scenario(_Section):
     reflex: ReflexConfig = field(default_factory=ReflexConfig)
     push: PushConfig = field(default_factory=PushConfig)
     simulation: SimulationConfig = field(default_factory=SimulationConfig)
+    mujoco: MujocoConfig = field(default_factory=MujocoConfig)
     sweep: SweepConfig = field(default_factory=SweepConfig)
 
     def check(self) -> None:
         _check_model_file(self)
+        if self.simulation.engine == "mujoco":
+            from ..engines.mujoco_sim import check_mujoco_scenario
+            check_mujoco_scenario(self)
+        elif to_raw(self.mujoco) != to_raw(MujocoConfig()):
+            raise ConfigError(
+                "the mujoco section has no effect on simulation.engine = 'drake': "
+                "set simulation.engine = 'mujoco'")
         if self.push.enabled and self.push.start >= self.simulation.sim_time:
             raise ConfigError(
                 f"push.start = {self.push.start:g} s is not within the simulated time "

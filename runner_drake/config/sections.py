@@ -225,6 +225,37 @@ class SensingConfig(_Section):
                 "period of whole microseconds")
 
 
+ENGINES = ("drake", "mujoco")
+MUJOCO_CONES = ("elliptic", "pyramidal")
+MUJOCO_INTEGRATORS = ("implicitfast", "implicit", "euler", "rk4")
+
+
+@dataclass
+class MujocoConfig(_Section):
+    """MuJoCo's contact and integrator (``simulation.engine: mujoco`` only;
+    the time step is plant_config.time_step). The defaults are the
+    convergence check's (docs/RESULTS.md, "Two engines"): with them the
+    trot, its frequency and the push outcomes agree with a 4x shorter step."""
+    cone: str = _param("elliptic", choices=MUJOCO_CONES, doc=(
+        "friction cone: 'elliptic' (Coulomb's), or 'pyramidal' (MuJoCo's "
+        "default, whose feet slip in this trot: the torso rolls 4-6 deg)"))
+    impratio: float = _param(10.0, lo=1.0, hi=100.0, doc=(
+        "frictional to normal impedance ratio: higher resists slip in stance"))
+    contact_timeconst: float = _param(0.02, lo=0.0, hi=1.0, lo_open=True, doc=(
+        "the contact's time constant (s; MuJoCo's solref[0], at least twice the "
+        "time step): the softness of the feet's contact"))
+    contact_dampratio: float = _param(1.0, lo=0.0, hi=10.0, lo_open=True, doc=(
+        "the contact's damping ratio (MuJoCo's solref[1]; 1 is critical)"))
+    integrator: str = _param("implicitfast", choices=MUJOCO_INTEGRATORS, doc=(
+        "MuJoCo's integrator: 'implicitfast' treats the PD's damping implicitly, "
+        "as Drake's SAP treats the whole PD"))
+    noslip_iterations: int = _param(0, lo=0, hi=100, doc=(
+        "MuJoCo's no-slip solver iterations (0: off)"))
+
+    def check(self) -> None:
+        pass
+
+
 @dataclass
 class SimulationConfig(_Section):
     """Simulation length, integrator and what counts as a fall."""
@@ -239,6 +270,11 @@ class SimulationConfig(_Section):
         "modules (one LeafSystem per block), or 'fused', the same blocks in one "
         "discrete system (systems/fused.py). The same run, signal by signal "
         "(tests/test_controller.py)"))
+    engine: str = _param("drake", choices=ENGINES, doc=(
+        "the physics engine: 'drake', the reference (MultibodyPlant, hydroelastic "
+        "feet), or 'mujoco' (point-contact feet, the mujoco section's contact; "
+        "pip install -e \".[mujoco]\"), the same fused controller on both "
+        "(engines/mujoco_sim.py)"))
     log_signals: str = _param("cheap", choices=("cheap", "all"), doc=(
         "which signals are logged: 'cheap' the ones served from C++ (plant "
         "state, targets, filter, CPG, reflex and planner state; roll, pitch and "

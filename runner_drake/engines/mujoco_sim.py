@@ -1,0 +1,536 @@
+"""One scenario on MuJoCo: the same fused controller, MuJoCo's plant.
+
+The controller is systems.fused.FusedController, unchanged: the same core
+blocks, the same compiled tick, built from the same controller model of
+the robot (the URDF's, parsed by Drake, as on the Drake engine). Only its
+inputs come from MuJoCo, at the same times as the Drake diagram gives them:
+
+* onboard sensing: MuJoCo's ``accelerometer`` and ``gyro`` at the torso
+  origin (specific force and body rate in the torso frame, as Drake's
+  Accelerometer and Gyroscope), through the IMU chain of
+  :mod:`.imu_chain` (noise, bias, sample-and-hold, latency); the encoders'
+  shafts are MuJoCo's joint positions, quantised and differenced by the tick;
+* truth sensing: MuJoCo's state and generalized acceleration, converted to
+  Drake's layout (:func:`drake_state`); the paper planner's Eq. 15 ZMP
+  reads the bodies' spatial accelerations that Drake's kinematics give for
+  that state and acceleration.
+
+The loop, for each plant step k (t = k h): the logs and the fall check
+read the state at t (as Drake's publish events and the FallMonitor's check
+do); the plant step from t reads the targets the controller held before
+its tick at t (Drake updates both from the same context); the controller
+ticks; MuJoCo steps to t + h with the PD targets and the push. The push
+acts on the steps from ``start + h`` to ``start + duration`` (the steps
+Drake's LateralPush covers), at the same point of the torso.
+
+The run's result is the Drake engine's: a RunResult whose logs carry the
+same names (``plant_state`` in Drake's state layout), whose summary is
+metrics.summarize's, and whose ``built`` is a RunnerDiagram with no
+diagram (``built.systems["mujoco"]`` holds the MuJoCo model and data).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import time
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..systems.fused_tick import fused_tick
+from .mujoco_model import build_mujoco_robot, import_mujoco
+
+_NONE = np.zeros(1)
+
+
+def quat_to_matrix(q) -> np.ndarray:
+    """Rotation matrix of the unit quaternion (w, x, y, z)."""
+    w, x, y, z = q
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+
+
+def drake_state(robot, qpos, qvel, out=None) -> np.ndarray:
+    """MuJoCo's (qpos, qvel) as Drake's state [q; v]: the free body's
+    [quaternion (w, x, y, z); position] and [angular velocity in world;
+    velocity of the torso origin in world] (MuJoCo keeps [position;
+    quaternion] and the angular velocity in the body frame), then each
+    joint at its Drake row."""
+    nq = robot.nq
+    x = np.empty(nq + robot.nv) if out is None else out
+    fq, fv, iq, iv = robot.free_q, robot.free_v, robot.drake_iq, robot.drake_iv
+    quat = qpos[fq + 3:fq + 7]
+    x[iq:iq + 4] = quat
+    x[iq + 4:iq + 7] = qpos[fq:fq + 3]
+    x[robot.drake_q] = qpos[robot.q_rows]
+    x[nq + iv:nq + iv + 3] = quat_to_matrix(quat) @ qvel[fv + 3:fv + 6]
+    x[nq + iv + 3:nq + iv + 6] = qvel[fv:fv + 3]
+    x[nq + robot.drake_v] = qvel[robot.v_rows]
+    return x
+
+
+def drake_acceleration(robot, qpos, qacc) -> np.ndarray:
+    """MuJoCo's qacc as Drake's generalized acceleration: the free body's
+    [angular acceleration in world; acceleration of the torso origin in
+    world] (d/dt (R w_B) = R dw_B/dt), then each joint at its Drake row."""
+    vd = np.empty(robot.nv)
+    fq, fv, iv = robot.free_q, robot.free_v, robot.drake_iv
+    vd[iv:iv + 3] = quat_to_matrix(qpos[fq + 3:fq + 7]) @ qacc[fv + 3:fv + 6]
+    vd[iv + 3:iv + 6] = qacc[fv:fv + 3]
+    vd[robot.drake_v] = qacc[robot.v_rows]
+    return vd
+
+
+def set_mujoco_state(robot, data, x) -> None:
+    """Sets MuJoCo's (qpos, qvel) from Drake's state ``x``."""
+    nq = robot.nq
+    fq, fv, iq, iv = robot.free_q, robot.free_v, robot.drake_iq, robot.drake_iv
+    data.qpos[fq:fq + 3] = x[iq + 4:iq + 7]
+    data.qpos[fq + 3:fq + 7] = x[iq:iq + 4]
+    data.qpos[robot.q_rows] = x[robot.drake_q]
+    R = quat_to_matrix(x[iq:iq + 4])
+    data.qvel[fv:fv + 3] = x[nq + iv + 3:nq + iv + 6]
+    data.qvel[fv + 3:fv + 6] = R.T @ x[nq + iv:nq + iv + 3]
+    data.qvel[robot.v_rows] = x[nq + robot.drake_v]
+
+
+def check_mujoco_scenario(scenario) -> None:
+    """What the MuJoCo shell cannot honour, as a ConfigError naming the
+    field: the block-diagram controller, Drake's contact options, the
+    foot mesh's resolution, a controller tick shorter than the plant step."""
+    from ..config.scenario import _default_plant_config
+    import_mujoco()
+    sim = scenario.simulation
+    if sim.implementation != "fused":
+        raise ConfigError(
+            "simulation.implementation = 'diagram' runs on Drake only: "
+            "simulation.engine = 'mujoco' runs the fused controller")
+    default = _default_plant_config()
+    for key in ("discrete_contact_approximation", "contact_model"):
+        if getattr(scenario.plant_config, key) != getattr(default, key):
+            raise ConfigError(
+                f"plant_config.{key} is Drake's contact option and has no effect on "
+                "simulation.engine = 'mujoco' (its contact is the mujoco section's)")
+    if scenario.robot.foot_mesh_resolution > 0:
+        raise ConfigError(
+            "robot.foot_mesh_resolution sets Drake's hydroelastic foot mesh and has "
+            "no effect on simulation.engine = 'mujoco' (point contact)")
+    h = scenario.plant_config.time_step
+    from ..config import common_step
+    from ..core.blocks import controller_period
+    tick = common_step(h, controller_period(scenario))
+    if scenario.sensing.mode == "onboard":
+        tick = common_step(tick, scenario.sensing.imu_period)
+    if tick < h - 1e-12:
+        raise ConfigError(
+            f"simulation.controller_period and sensing.imu_rate need a controller tick "
+            f"of {tick * 1e3:g} ms, shorter than plant_config.time_step = {h * 1e3:g} ms: "
+            "on simulation.engine = 'mujoco' the controller ticks at the plant step")
+
+
+class MujocoRun:
+    """A scenario's closed loop on MuJoCo, steppable and copyable (a run
+    continued from a copy taken before the push is the same run: the
+    prefix reuse of runner_drake.simulate)."""
+
+    def __init__(self, scenario, *, acc_threshold=None, progress=None):
+        from pydrake.multibody.plant import ContactResults
+        from pydrake.systems.framework import DiagramBuilder
+        from ..systems.diagram import INTERNAL, RunnerDiagram
+        from ..systems.fused import FusedController, memory_name
+        from ..systems.model import controller_model, make_runner, start_pose
+        from ..systems.push import LateralPush
+        mujoco = import_mujoco()
+        check_mujoco_scenario(scenario)
+        self.mujoco = mujoco
+        self.scenario = scenario
+        self.progress = progress
+        # The Drake world plant: its state layout is the logs', its
+        # actuators the MuJoCo model's; it is never simulated.
+        builder = DiagramBuilder()
+        plant, scene_graph, model, geometry, index = make_runner(builder, scenario)
+        known = controller_model(scenario, plant, model, geometry, index)
+        self._builder = builder
+        leaf = FusedController(scenario, known.plant, known.model, known.geometry,
+                               known.index, acc_threshold=acc_threshold)
+        self.leaf = leaf
+        self.built = RunnerDiagram(
+            diagram=None, plant=plant, scene_graph=scene_graph, model=model,
+            geometry=geometry, index=index, scenario=scenario,
+            systems={"fused_controller": leaf, "mujoco": self},
+            blocks={"hopf_network": leaf.network, "joint_mapping": leaf.mapping,
+                    **leaf.blocks},
+            controller_model=known)
+        self.robot = build_mujoco_robot(scenario, plant, model)
+        m = self.robot.model
+        self.data = mujoco.MjData(m)
+        self.h = scenario.plant_config.time_step
+
+        # The start: Drake's default joint positions, the torso standing.
+        context = plant.CreateDefaultContext()
+        plant.SetFreeBodyPose(context, plant.GetBodyByName("torso", model),
+                              start_pose(scenario, geometry))
+        set_mujoco_state(self.robot, self.data, plant.GetPositionsAndVelocities(context))
+        mujoco.mj_forward(m, self.data)
+
+        # The IMU at the torso origin.
+        self.onboard = scenario.sensing.mode == "onboard"
+        self._accel = self._gyro = None
+        if self.onboard:
+            from .imu_chain import ImuChain
+            self.imu = ImuChain(scenario.sensing)
+            self._accel = slice(*_sensor_span(m, mujoco, "imu_accelerometer"))
+            self._gyro = slice(*_sensor_span(m, mujoco, "imu_gyro"))
+
+        # The controller's context: its inputs are fixed from MuJoCo each tick.
+        self.ctx = leaf.CreateDefaultContext()
+        leaf.contact_port.FixValue(self.ctx, ContactResults())
+        from ..core.planner.paper import PaperPlanner
+        self._paper_zmp = (not self.onboard and isinstance(
+            leaf.blocks.get("lateral_step_planner"), PaperPlanner))
+        if not self.onboard:
+            from pydrake.multibody.math import SpatialAcceleration
+            leaf.body_acc_port.FixValue(self.ctx, [SpatialAcceleration()])
+            self._pctx = plant.CreateDefaultContext()
+        # The encoders' shafts: MuJoCo's qpos address of each joint in
+        # systems.sensors.joint_rows order.
+        from ..systems.sensors import joint_rows
+        mujoco_q = dict(zip(self.robot.drake_q, self.robot.q_rows))
+        self._shaft_qpos = np.array([mujoco_q[row] for row in joint_rows(plant, model)[0]])
+        self._discrete = leaf.AllocateDiscreteVariables()
+        self._fix_inputs(0.0, self._inputs(0.0))
+        self._discrete.set_value(0, self.ctx.get_discrete_state(0).get_value())
+        leaf._initialise(self.ctx, self._discrete)
+        #: The controller's state (FusedController.layout), after its tick
+        #: of the last step.
+        self.x = self._discrete.get_vector(0).get_value().copy()
+        self._desired = leaf.layout.desired_state
+        self._na = leaf.mapping.na
+        self._ratio = self.robot.kd_over_kp[self.robot.actuator_of]
+        self._badqacc = int(mujoco.mjtWarning.mjWARN_BADQACC)
+        self._nonfinite = None
+
+        # The push, as Drake's LateralPush places and times it.
+        push = LateralPush(plant, scenario.push, scene_graph)
+        self.push = push
+        self.push_body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, scenario.push.body)
+        self.push_force = push.force_W.copy()
+        k0, k1 = (int(round(t / self.h)) for t in push.switch_times)
+        self.push_steps = (k0, k1) if scenario.push.enabled else (0, -1)
+
+        # Logs, as the Drake diagram names them.
+        sim = scenario.simulation
+        self.log_dt = sim.log_period or self.h
+        self.check_dt = sim.fall_check_period
+        self.check_steps = max(1, int(round(sim.fall_check_period / self.h)))
+        self._next_log = self._next_check = 0
+        self.end_time = 0.0
+        internal = INTERNAL | {memory_name(name) for name in leaf.blocks}
+        self.state_slices = {name: leaf.layout[name] for name in leaf.layout.names
+                             if name not in internal}
+        self.everything = sim.log_signals == "all"
+        from ..systems.fused import PLANT_SIGNALS, REFLEX_PLANT_SIGNALS
+        self.python_signals = ({**PLANT_SIGNALS, **(REFLEX_PLANT_SIGNALS if leaf.reflex_on
+                                                     else {})} if self.everything else {})
+        self._times, self._states, self._controller, self._forces = [], [], [], []
+        self._signals = {name: [] for name in self.python_signals}
+        self.k = 0
+        self.fall = {"time": None, "reason": None}
+        from ..metrics import fall_reasons
+        self._reasons = fall_reasons(sim.fall_angle_deg)
+        self._half_size = np.ascontiguousarray(geometry.torso_size / 2.0, dtype=float)
+
+    # ------------------------------------------------------------------
+    def state(self) -> np.ndarray:
+        """The plant's state now, in Drake's layout."""
+        return drake_state(self.robot, self.data.qpos, self.data.qvel)
+
+    def _inputs(self, t: float) -> tuple:
+        """The controller's inputs at ``t`` from MuJoCo's data (the state at
+        t, the sensors of the step that led to it): (shafts, specific force,
+        body rate) on onboard sensing, (state, acceleration) on truth."""
+        if self.onboard:
+            f_B, w_B = self.imu.read(t)
+            return self._shafts(), f_B, w_B
+        data = self.data
+        return self.state(), drake_acceleration(self.robot, data.qpos, data.qacc)
+
+    def _fix_inputs(self, t: float, inputs) -> None:
+        """The inputs on the controller's Context, for its Python tick and
+        the signals computed in Python (the compiled tick takes arrays)."""
+        leaf, ctx = self.leaf, self.ctx
+        ctx.SetTime(t)
+        if self.onboard:
+            for port, value in zip((leaf.shaft_port, leaf.force_port, leaf.rate_port), inputs):
+                port.FixValue(ctx, value)
+            return
+        x, vd = inputs
+        leaf.state_port.FixValue(ctx, x)
+        leaf.acc_port.FixValue(ctx, vd)
+        if self._paper_zmp:
+            # Eq. 15 reads every body's spatial acceleration: Drake's
+            # kinematics of MuJoCo's state and acceleration.
+            plant = self.built.plant
+            plant.SetPositionsAndVelocities(self._pctx, x)
+            leaf.body_acc_port.FixValue(
+                ctx, list(plant.CalcSpatialAccelerationsFromVdot(self._pctx, vd)))
+
+    def _shafts(self) -> np.ndarray:
+        """Every joint's exact position in the encoders' order (Drake's
+        systems.sensors.joint_rows: the Drake plant's joint order)."""
+        return self.data.qpos[self._shaft_qpos]
+
+    def _log(self, t: float, x: np.ndarray, controller: np.ndarray, force) -> None:
+        self._times.append(t)
+        self._states.append(x)
+        self._controller.append(controller.copy())
+        self._forces.append(np.array(force, dtype=float))
+        if self.python_signals:
+            from ..systems.fused import _Signals
+            self._fix_inputs(t, self._inputs(t))
+            signals = _Signals(self.leaf, self.ctx, controller)
+            for name in self.python_signals:
+                if name == "cop_lateral":
+                    value = np.array([self.centre_of_pressure()])
+                else:
+                    value = np.asarray(signals.get(name), dtype=float).reshape(-1)
+                self._signals[name].append(value.copy())
+
+    def centre_of_pressure(self) -> float:
+        """The measured lateral CoP (paper x, m): the contacts' normal forces
+        at their points (NaN with no contact)."""
+        from ..frames import LATERAL_AXIS
+        mujoco, m, d = self.mujoco, self.robot.model, self.data
+        force = np.zeros(6)
+        moment = total = 0.0
+        for i in range(d.ncon):
+            mujoco.mj_contactForce(m, d, i, force)
+            fz = abs(force[0])      # the contact frame's normal
+            moment += fz * (LATERAL_AXIS @ d.contact[i].pos)
+            total += fz
+        return moment / total if total > 1e-9 else math.nan
+
+    def _check_fall(self, t: float, x: np.ndarray) -> bool:
+        from ..metrics import fall_code
+        iq = self.robot.drake_iq
+        sim = self.scenario.simulation
+        code = fall_code(np.ascontiguousarray(x[iq:iq + 4]),
+                         np.ascontiguousarray(x[iq + 4:iq + 7]), self._half_size,
+                         float(sim.fall_angle_deg), float(sim.fall_torso_clearance))
+        if code and self.fall["time"] is None:
+            self.fall = {"time": float(t), "reason": self._reasons[code - 1]}
+        if self.progress is not None:
+            self.progress(t)
+        return bool(code)
+
+    def _apply_push(self, k: int) -> np.ndarray:
+        """The force (N, world) on the step from k h, applied at the push's
+        point of its body (MuJoCo's xfrc_applied acts at the body's CoM:
+        the moment about it is added)."""
+        d = self.data
+        k0, k1 = self.push_steps
+        body = self.push_body
+        if k0 < k <= k1:
+            f_W = self.push_force
+            R = d.xmat[body].reshape(3, 3)
+            p_W = d.xpos[body] + R @ self.push.point(f_W)
+            d.xfrc_applied[body, :3] = f_W
+            d.xfrc_applied[body, 3:] = np.cross(p_W - d.xipos[body], f_W)
+            return f_W
+        d.xfrc_applied[body] = 0.0
+        return np.zeros(3)
+
+    def set_push_force(self, force_W) -> None:
+        """The timed push's force (N, world), for a copy taken before the push."""
+        self.push_force = np.asarray(force_W, dtype=float).copy()
+
+    def step(self) -> None:
+        """One plant step from t = k h: the PD targets the controller held
+        before its tick, the controller's tick at t (the compiled tick on
+        arrays, as FusedController._update calls it, or its Python tick on
+        the Context), then MuJoCo to t + h."""
+        mujoco, m, d, leaf = self.mujoco, self.robot.model, self.data, self.leaf
+        k = self.k
+        t = k * self.h
+        old = self.x
+        targets = old[self._desired]
+        d.ctrl[self.robot.actuator_of] = targets[:self._na] + self._ratio * targets[self._na:]
+        self._apply_push(k)
+        inputs = self._inputs(t)
+        new = old.copy()
+        if leaf._tick_args is not None and (leaf._paper_ticks is None
+                                            or not leaf._needs_pendulum(old)):
+            if self.onboard:
+                fused_tick(old, new, t, k, *inputs, _NONE, _NONE, *leaf._tick_args)
+            else:
+                fused_tick(old, new, t, k, _NONE, _NONE, _NONE, *inputs, *leaf._tick_args)
+        else:
+            self._fix_inputs(t, inputs)
+            self.ctx.SetDiscreteState(0, old)
+            self._discrete.set_value(0, old)
+            leaf._update(self.ctx, self._discrete)
+            new = self._discrete.get_vector(0).get_value().copy()
+        if self.onboard and k % leaf.sense_ratio == 0:
+            self.imu.sample(t, d.sensordata[self._accel], d.sensordata[self._gyro])
+        mujoco.mj_step(m, d)
+        self.x = new
+        self.k = k + 1
+
+    def diverged(self) -> str | None:
+        """Why the run has diverged, or None: MuJoCo's warning of a
+        non-finite acceleration (after which it resets the state), checked
+        at every step, or a non-finite state, checked at the observations."""
+        if self.data.warning[self._badqacc].number > 0:
+            return "MuJoCo: non-finite acceleration (mjWARN_BADQACC)"
+        return self._nonfinite
+
+    def observe(self) -> bool:
+        """Logs and checks due in ((k - 1) h, k h], at the current step k:
+        True when a fall ends the run (with stop_on_fall). An event between
+        two steps sees the state after the earlier step, as Drake's publish
+        and check events see a discrete plant's state between its updates."""
+        t_now = self.k * self.h + 1e-9 * self.h
+        x = None
+        if self.k % self.check_steps == 0 and not (np.isfinite(self.data.qpos).all()
+                                                   and np.isfinite(self.data.qvel).all()):
+            self._nonfinite = "non-finite plant state"
+            self.end_time = self.k * self.h
+            return True
+        while self._next_log * self.log_dt <= t_now:
+            t = self._next_log * self.log_dt
+            x = self.state() if x is None else x
+            k0, k1 = self.push_steps
+            force = self.push_force if k0 < self.k <= k1 else np.zeros(3)
+            self._log(t, x, self.x, force)
+            self._next_log += 1
+        while self._next_check * self.check_dt <= t_now:
+            t = self._next_check * self.check_dt
+            self._next_check += 1
+            x = self.state() if x is None else x
+            if self._check_fall(t, x) and self.scenario.simulation.stop_on_fall:
+                self.end_time = t
+                return True
+        self.end_time = self.k * self.h
+        return False
+
+    def logs(self) -> dict:
+        """name -> (times, data[n, samples]) of the run so far, under the
+        Drake diagram's names (RunnerDiagram.logs)."""
+        t = np.array(self._times)
+        controller = np.array(self._controller).T if self._controller else np.zeros((0, 0))
+        out = {"plant_state": (t, np.array(self._states).T),
+               "push_force": (t.copy(), np.array(self._forces).T)}
+        for name, rows in self.state_slices.items():
+            out[name] = (t.copy(), controller[rows].copy())
+        for name, values in self._signals.items():
+            out[name] = (t.copy(), np.array(values).T)
+        if self.onboard and "rpy" in out:
+            out["rpy_estimated"] = out.pop("rpy")
+        if "rpy" not in out:
+            out["rpy"] = self.built.rpy_from_state_log(*out["plant_state"])
+        return out
+
+    def copy(self) -> "MujocoRun":
+        """An independent copy of the run as it is now."""
+        other = copy.copy(self)
+        other.data = copy.copy(self.data)
+        other.ctx = self.ctx.Clone()
+        other._discrete = self._discrete.Clone()
+        other.x = self.x.copy()
+        other.imu = copy.deepcopy(self.imu) if self.onboard else None
+        for name in ("_times", "_states", "_controller", "_forces"):
+            setattr(other, name, list(getattr(self, name)))
+        other._signals = {k: list(v) for k, v in self._signals.items()}
+        other.fall = dict(self.fall)
+        other.push_force = self.push_force.copy()
+        other.built = copy.copy(self.built)
+        other.built.systems = dict(self.built.systems, mujoco=other)
+        return other
+
+
+def _sensor_span(m, mujoco, name) -> tuple:
+    sid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, name)
+    start = m.sensor_adr[sid]
+    return start, start + m.sensor_dim[sid]
+
+
+def run_to_end(run: MujocoRun, *, check_times=()) -> tuple:
+    """Steps ``run`` to its scenario's sim_time, or to its outcome at one of
+    ``check_times`` (stop_on_outcome): (stopped_on, diverged)."""
+    from ..metrics import recovery_verdict_at
+    scenario = run.scenario
+    K = int(round(scenario.simulation.sim_time / run.h))
+    checks = {int(round(t / run.h)) for t in check_times}
+    while True:
+        if run.observe():
+            return None, run.diverged()
+        if run.k in checks:
+            if run.fall["time"] is not None:
+                return "fell", None
+            if recovery_verdict_at(run.built, run.logs(), run.end_time)[0] is True:
+                return "recovered", None
+        if run.k >= K:
+            return None, None
+        run.step()
+        reason = run.diverged()
+        if reason:
+            return None, reason
+
+
+#: Runs simulated up to their push (simulate's ``reuse_prefix``): prefix
+#: key -> MujocoRun, most recent last.
+_PREFIXES: dict = {}
+
+
+def _prefix_run(scenario, acc_threshold):
+    """A copy of ``scenario``'s run taken at its push's first step, made
+    once per prefix key (runner_drake.simulate.prefix_key)."""
+    from ..simulate import PREFIX_CACHE_SIZE, prefix_key
+    key = prefix_key(scenario)
+    if key not in _PREFIXES:
+        run = MujocoRun(scenario, acc_threshold=acc_threshold)
+        k0 = run.push_steps[0]
+        while run.k < k0:
+            if run.observe() or run.step() or run.diverged():
+                return None
+        _PREFIXES[key] = run
+        while len(_PREFIXES) > PREFIX_CACHE_SIZE:
+            _PREFIXES.pop(next(iter(_PREFIXES)))
+    else:
+        _PREFIXES[key] = _PREFIXES.pop(key)
+    return _PREFIXES[key].copy()
+
+
+def simulate_mujoco(scenario, *, acc_threshold=None, progress=None,
+                    reuse_prefix: bool = False):
+    """runner_drake.simulate.simulate on MuJoCo: the RunResult of
+    ``scenario``. ``reuse_prefix``: continue a copy of the run taken at the
+    push's first step (the same run: tests/test_mujoco.py)."""
+    from ..core.compiled import compile_seconds
+    from ..metrics import summarize
+    from ..simulate import RunResult, outcome_check_times
+    from ..systems.push import push_direction_world
+    run = None
+    start = 0.0
+    if reuse_prefix and progress is None and scenario.push.enabled:
+        run = _prefix_run(scenario, acc_threshold)
+        if run is not None:
+            run.scenario = scenario
+            run.built.scenario = scenario
+            run.set_push_force(scenario.push.magnitude
+                               * push_direction_world(scenario.push.direction_deg))
+            start = run.k * run.h
+    if run is None:
+        run = MujocoRun(scenario, acc_threshold=acc_threshold, progress=progress)
+    wall0 = time.perf_counter()
+    compile0 = compile_seconds()
+    stopped, diverged = run_to_end(run, check_times=outcome_check_times(scenario))
+    wall = time.perf_counter() - wall0
+    logs = run.logs()
+    summary = summarize(run.built, logs, wall_time=wall, end_time=run.end_time,
+                        fall=run.fall, diverged=diverged, stopped_on=stopped,
+                        compile_time=compile_seconds() - compile0, start_time=start)
+    return RunResult(summary=summary, logs=logs, built=run.built)
