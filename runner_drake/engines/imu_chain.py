@@ -10,9 +10,11 @@ Drake's systems (tests/test_mujoco.py runs both on the same signal):
 * a ZeroOrderHold updates at t_j from the state before the update, so at
   t_j a reader sees the sample taken at t_(j-1) (zero before the first);
 * a DiscreteTimeDelay of L steps of length s (systems.sensors.latency_line)
-  shifts in the hold's output at each of its updates, so a reader at time t
-  sees the hold's output at t - L s: the last sample taken strictly before
-  t - L s (zero before the first).
+  shifts in the hold's output at each of its updates; a reader at time t
+  sees the hold's output of L + 1 updates before (measured on Drake 1.51:
+  tests/test_mujoco.py), the last sample taken strictly before t - (L + 1)
+  s (zero before the first). With the default 500 Hz and 5 ms (L = 2, s = 2
+  ms) the estimator at t reads the sample of t - 8 ms.
 
 The noise is drawn from numpy's generators seeded by ``sensing.seed``:
 the same model as Drake's RandomSource, not the same draws.
@@ -40,7 +42,7 @@ class SampledChannel:
         self.rng = rng
         if latency > 0:
             step, lag = latency_line(period, latency)
-            self.delay = step * lag
+            self.delay = step * (lag + 1)
         else:
             self.delay = 0.0
         # Samples kept (a ring): enough to cover the delay and the hold.

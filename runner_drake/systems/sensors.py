@@ -129,6 +129,23 @@ def latency_line(period: float, latency: float) -> tuple:
     return step, int(round(latency / step))
 
 
+def add_sample_and_delay(builder: DiagramBuilder, port, name: str, period: float,
+                         latency: float):
+    """A sensor's sampling in ``builder``: ``port`` (3) held every
+    ``period`` (``ZeroOrderHold``) and delayed by ``latency``
+    (``DiscreteTimeDelay``: latency_line). Returns the delayed output port.
+    engines/imu_chain.py is the same chain without Drake."""
+    hold = builder.AddNamedSystem(f"{name}_sample", ZeroOrderHold(period, 3))
+    builder.Connect(port, hold.get_input_port())
+    port = hold.get_output_port()
+    if latency > 0:
+        step, lag = latency_line(period, latency)
+        delay = builder.AddNamedSystem(f"{name}_latency", DiscreteTimeDelay(step, lag, 3))
+        builder.Connect(port, delay.get_input_port())
+        port = delay.get_output_port()
+    return port
+
+
 def add_imu(builder: DiagramBuilder, plant, torso, sensing: SensingConfig, *,
             name: str = "imu"):
     """The torso IMU chain of the module docstring in ``builder``: returns
@@ -175,16 +192,8 @@ def add_imu(builder: DiagramBuilder, plant, torso, sensing: SensingConfig, *,
                 builder.Connect(offset.get_output_port(), bias_sum.get_input_port(1))
                 adder = bias_sum
             port = adder.get_output_port()
-        hold = builder.AddNamedSystem(f"{name}_{label}_sample", ZeroOrderHold(period, 3))
-        builder.Connect(port, hold.get_input_port())
-        port = hold.get_output_port()
-        if sensing.latency > 0:
-            step, lag = latency_line(period, sensing.latency)
-            delay = builder.AddNamedSystem(f"{name}_{label}_latency", DiscreteTimeDelay(
-                step, lag, 3))
-            builder.Connect(port, delay.get_input_port())
-            port = delay.get_output_port()
-        ports.append(port)
+        ports.append(add_sample_and_delay(builder, port, f"{name}_{label}", period,
+                                          sensing.latency))
     return ports[0], ports[1], sources
 
 
