@@ -1,11 +1,13 @@
 """Convergence study: python benchmarks/convergence.py [--json PATH] [--limits]
 [--meshes 0,0.02] [--time-steps 0.0005,0.001,0.002,0.005]
-[--approximations sap,similar,lagged] [--jobs N]
+[--approximations sap,similar,lagged] [--jobs N] [--set simulation.engine=mujoco]
 
 Runs the probe experiments of runner_drake.experiments.convergence at every
 setting and prints the Markdown table docs/RESULTS.md quotes. ``--limits`` also
 measures the robust limit at the finest setting and at every setting with
-the default approximation (about a hundred simulations each).
+the default approximation (about a hundred simulations each). With
+``--set simulation.engine=mujoco`` the settings are the time steps alone
+(MuJoCo's contact is the scenario's mujoco section).
 """
 
 import argparse
@@ -34,7 +36,8 @@ def main(argv=None):
                     help="override a scenario field, e.g. --set sensing.mode=truth")
     args = ap.parse_args(argv)
     base = with_overrides(Scenario(), **set_overrides(args.set))
-    chosen = settings(args.time_steps, args.approximations.split(","), args.meshes)
+    chosen = settings(args.time_steps, args.approximations.split(","), args.meshes,
+                      engine=base.simulation.engine)
     limit_settings = ([st for st in chosen
                        if st.contact_approximation == base.plant_config.discrete_contact_approximation
                        and st.foot_mesh_resolution == 0.0] if args.limits else [])

@@ -382,11 +382,32 @@ def test_the_shells_compiled_tick_equals_the_controllers_own_update(overrides):
         run.ctx.SetDiscreteState(0, old)
         discrete = leaf.AllocateDiscreteVariables()
         discrete.set_value(0, old)
-        imu = None if not run.onboard else [c._count for c in (run.imu.accel, run.imu.gyro)]
+        imu = None if not run.onboard else int(run.imu.accel.counter[0])
         leaf._update(run.ctx, discrete)
         run.step()
-        assert imu is None or imu[0] + 1 >= run.imu.accel._count
+        assert imu is None or imu + 1 >= run.imu.accel.counter[0]
         np.testing.assert_array_equal(run.x, discrete.get_vector(0).get_value())
+
+
+@pytest.mark.parametrize("overrides", [
+    {}, {"reflex.strategy": "paper", "sensing.mode": "truth", "reflex.paper.threshold": "fixed"},
+    {"reflex.enabled": False, "push.magnitude": 400.0}])
+def test_the_compiled_loop_is_the_python_loop_bit_for_bit(overrides):
+    """run_until's compiled loop (mujoco_tick.run_steps) and the Python
+    loop (observe, step) give the same logs, fall and end."""
+    from runner_drake.engines.mujoco_sim import run_to_end
+    s = _scenario(**{"push.enabled": True, "push.start": 1.0, "push.magnitude": 300.0,
+                     "simulation.sim_time": 2.5, **overrides})
+    runs = []
+    for compiled_loop in (True, False):
+        run = MujocoRun(s)
+        run.compiled_loop = compiled_loop
+        runs.append((run_to_end(run), run.logs(), run.fall, run.end_time))
+    (end_a, logs_a, fall_a, t_a), (end_b, logs_b, fall_b, t_b) = runs
+    assert (end_a, fall_a, t_a) == (end_b, fall_b, t_b)
+    for name, (t, data) in logs_b.items():
+        np.testing.assert_array_equal(logs_a[name][0], t, err_msg=name)
+        np.testing.assert_array_equal(logs_a[name][1], data, err_msg=name)
 
 
 def test_logs_carry_the_drake_engines_names():

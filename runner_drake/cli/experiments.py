@@ -79,6 +79,34 @@ def cmd_ablation(args) -> int:
     return 0
 
 
+def cmd_crosscheck(args) -> int:
+    from pathlib import Path
+    from ..experiments.crosscheck import run_crosscheck, write_outputs
+    from ..config import with_overrides as _with
+    from .tables import print_table
+    scenario = _batch_scenario(args)
+    if scenario.simulation.engine != "drake":
+        scenario = _with(scenario, **{"simulation.engine": "drake"})
+    with Progress(args, "sim", desc="crosscheck") as bar:
+        result = run_crosscheck(scenario, protocol=args.protocol or "paper", force=args.force,
+                                timings=args.timings, grid=args.grid,
+                                max_force=args.max_force, trot_time=args.trot_time,
+                                rows=not args.no_rows, jobs=args.jobs,
+                                scheduler=args.scheduler, progress=bar.add)
+    if args.out:
+        result["files"] = write_outputs(result, Path(args.out))
+    if write_json(result, args):
+        return 0
+    print_table(result["pairs"], [("quantity", "quantity"), ("drake", "drake"),
+                                  ("mujoco", "mujoco"), ("verdict", "")])
+    print(f"{result['agree']} agree, {result['differ']} differ")
+    print(result["verdict"])
+    print(_throughput(result))
+    for name, path in result.get("files", {}).items():
+        print(f"{name}  {path}")
+    return 0
+
+
 def _cmd_change_ablation(args) -> int:
     """ablation --from paper --add LIST | --from brace --remove LIST."""
     from pathlib import Path

@@ -7,8 +7,8 @@ import argparse
 
 from . import options as opt
 from .diagram import cmd_config, cmd_diagram
-from .experiments import (MAP_FORCES, MAP_PHASES, cmd_ablation, cmd_bench, cmd_figures,
-                          cmd_limit, cmd_map, cmd_robustness, cmd_sweep)
+from .experiments import (MAP_FORCES, MAP_PHASES, cmd_ablation, cmd_bench, cmd_crosscheck,
+                          cmd_figures, cmd_limit, cmd_map, cmd_robustness, cmd_sweep)
 from .live import cmd_live
 from .simulate import cmd_compare, cmd_push, cmd_trot
 
@@ -66,6 +66,23 @@ ABLATION = [
     ("--remove", dict(metavar="LIST", help="with --from brace: the changes to take away")),
     ("--grid", dict(type=opt._positive_float, default=10.0, metavar="N", help=(
         "the limit searches' grid (N; default 10, resolution half of it)"))),
+    *PROTOCOL,
+]
+CROSSCHECK = [
+    ("--out", dict(metavar="DIR", help=(
+        "also write crosscheck.json, crosscheck.csv and crosscheck.png there"))),
+    ("--force", dict(type=opt._non_negative_float, default=220.0, metavar="N",
+                     help="the push each controller takes from both sides (N; default 220)")),
+    ("--timings", dict(type=opt._positive_int, default=6, metavar="N", help=(
+        "push times over a gait cycle for the robust limits (default 6)"))),
+    ("--grid", dict(type=opt._positive_float, default=10.0, metavar="N", help=(
+        "the limit searches' grid (N; default 10, resolution half of it)"))),
+    ("--max-force", dict(type=opt._positive_float, metavar="N", help=(
+        "stop each limit search here (N; default 600, 1500 with --protocol kick)"))),
+    ("--trot-time", dict(type=opt._positive_float, default=10.0, metavar="S", help=(
+        "the trot compared (s; default 10)"))),
+    ("--no-rows", dict(action="store_true", help=(
+        "skip the element ablation's literal and best rows"))),
     *PROTOCOL,
 ]
 ROBUSTNESS = [
@@ -131,6 +148,9 @@ def build_parser() -> argparse.ArgumentParser:
     command("ablation", cmd_ablation,
             "the paper's controller element by element: 220 N outcomes and limits",
             opt.COMMON, ABLATION, opt.JOBS, opt.SCHEDULER)
+    command("crosscheck", cmd_crosscheck,
+            "the same experiments on Drake and on MuJoCo, side by side, and the verdict",
+            opt.COMMON, CROSSCHECK, opt.JOBS, opt.SCHEDULER)
     command("robustness", cmd_robustness,
             "controllers against a world and sensors unlike the defaults, one at a time",
             opt.COMMON, ROBUSTNESS, opt.JOBS, opt.SCHEDULER)

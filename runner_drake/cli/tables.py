@@ -17,7 +17,9 @@ PUSH_HEADLINE = ["push_force", "push_direction_deg", "push_start", "push_duratio
 LIMIT_HEADLINE = ["protocol", "push_point", "duration", "max_force", "max_impulse", "at_cap",
                   "grid_limit", "simulations", "per_timing_limits",
                   "reflex_enabled", "strategy", "wall_time", "runs_per_minute"]
-BENCH_HEADLINE = ["trot_rtf", "push_rtf", "plant_only_rtf", "overhead_ratio",
+BENCH_HEADLINE = ["trot_rtf", "push_rtf", "plant_only_rtf", "mujoco_push_rtf",
+                  "mujoco_plant_only_rtf", "mujoco_over_drake_push",
+                  "mujoco_over_drake_plant_only", "overhead_ratio",
                   "idle_controller_overhead_ratio", "compiled_floor_ratio",
                   "callback_floor_ratio", "time_step", "contact_approximation", "repeats"]
 SWEEP_HEADLINE = ["results", "total", "done", "new_runs", "skipped", "outcomes",
@@ -36,7 +38,9 @@ UNITS = {
     "reflex_on_time": "s", "reflex_fired_by": "", "reflex_off_time": "s",
     "lateral_steps": "", "max_force": "N", "grid_limit": "N", "simulations": "",
     "per_timing_limits": "N", "reflex_enabled": "", "strategy": "", "trot_rtf": "x",
-    "push_rtf": "x", "plant_only_rtf": "x", "overhead_ratio": "", "acc_threshold": "m/s^2",
+    "push_rtf": "x", "plant_only_rtf": "x", "overhead_ratio": "", "mujoco_push_rtf": "x",
+    "mujoco_plant_only_rtf": "x", "mujoco_over_drake_push": "x",
+    "mujoco_over_drake_plant_only": "x", "acc_threshold": "m/s^2",
     "idle_controller_overhead_ratio": "", "compiled_floor_ratio": "", "callback_floor_ratio": "", "time_step": "s", "contact_approximation": "",
     "repeats": "", "runs_per_minute": "/min", "results": "", "total": "", "done": "", "new_runs": "", "skipped": "",
     "outcomes": "", "figure": "", "robust_limits": "", "tipping_force_narrow": "N",

@@ -298,8 +298,9 @@ def _index(m, mujoco, plant, model) -> MujocoRobot:
     return MujocoRobot(
         model=m, torso=mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "torso"),
         free_q=int(m.jnt_qposadr[free]), free_v=int(m.jnt_dofadr[free]),
-        q_rows=np.array(q_rows), v_rows=np.array(v_rows), drake_q=np.array(drake_q),
-        drake_v=np.array(drake_v), actuator_of=np.array(actuator_of),
+        q_rows=np.array(q_rows, dtype=np.int64), v_rows=np.array(v_rows, dtype=np.int64),
+        drake_q=np.array(drake_q, dtype=np.int64), drake_v=np.array(drake_v, dtype=np.int64),
+        actuator_of=np.array(actuator_of, dtype=np.int64),
         kd_over_kp=ratio, drake_iq=torso.floating_positions_start(),
         drake_iv=torso.floating_velocities_start_in_v(), nq=plant.num_positions(),
         nv=plant.num_velocities())

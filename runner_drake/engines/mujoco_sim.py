@@ -38,10 +38,47 @@ import time
 import numpy as np
 
 from ..errors import ConfigError
-from ..systems.fused_tick import fused_tick
 from .mujoco_model import build_mujoco_robot, import_mujoco
+from .mujoco_tick import actuate, drake_state_into, mujoco_tick, push_wrench
 
 _NONE = np.zeros(1)
+
+
+class _NoChannel:
+    """An empty IMU channel: what the compiled step takes on truth sensing."""
+    times = np.zeros(1)
+    values = np.zeros((1, 3))
+    counter = np.zeros(2, dtype=np.int64)
+    noise = np.zeros((0, 3))
+    bias = delay = 0.0
+    period = 1.0
+
+
+_NO_CHANNEL = _NoChannel()
+
+
+_MJ_STEP = []
+
+
+def _mj_step_c():
+    if not _MJ_STEP:
+        _MJ_STEP.append(_mj_step_entry())
+    return _MJ_STEP[0]
+
+
+def _mj_step_entry():
+    """MuJoCo's C mj_step(const mjModel*, mjData*), for the compiled loop:
+    the library the Python bindings load (ctypes finds the same one)."""
+    import ctypes
+    import glob
+    import os
+    mujoco = import_mujoco()
+    (path,) = sorted(glob.glob(os.path.join(os.path.dirname(mujoco.__file__),
+                                            "libmujoco.so*")))[-1:]
+    fn = ctypes.CDLL(path).mj_step
+    fn.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
+    fn.restype = None
+    return fn
 
 
 def quat_to_matrix(q) -> np.ndarray:
@@ -54,21 +91,10 @@ def quat_to_matrix(q) -> np.ndarray:
 
 
 def drake_state(robot, qpos, qvel, out=None) -> np.ndarray:
-    """MuJoCo's (qpos, qvel) as Drake's state [q; v]: the free body's
-    [quaternion (w, x, y, z); position] and [angular velocity in world;
-    velocity of the torso origin in world] (MuJoCo keeps [position;
-    quaternion] and the angular velocity in the body frame), then each
-    joint at its Drake row."""
-    nq = robot.nq
-    x = np.empty(nq + robot.nv) if out is None else out
-    fq, fv, iq, iv = robot.free_q, robot.free_v, robot.drake_iq, robot.drake_iv
-    quat = qpos[fq + 3:fq + 7]
-    x[iq:iq + 4] = quat
-    x[iq + 4:iq + 7] = qpos[fq:fq + 3]
-    x[robot.drake_q] = qpos[robot.q_rows]
-    x[nq + iv:nq + iv + 3] = quat_to_matrix(quat) @ qvel[fv + 3:fv + 6]
-    x[nq + iv + 3:nq + iv + 6] = qvel[fv:fv + 3]
-    x[nq + robot.drake_v] = qvel[robot.v_rows]
+    """MuJoCo's (qpos, qvel) as Drake's state [q; v] (mujoco_tick.drake_state_into)."""
+    x = np.empty(robot.nq + robot.nv) if out is None else out
+    drake_state_into(qpos, qvel, robot.free_q, robot.free_v, robot.drake_iq, robot.drake_iv,
+                     robot.nq, robot.q_rows, robot.drake_q, robot.v_rows, robot.drake_v, x)
     return x
 
 
@@ -181,9 +207,12 @@ class MujocoRun:
         self._accel = self._gyro = None
         if self.onboard:
             from .imu_chain import ImuChain
-            self.imu = ImuChain(scenario.sensing)
-            self._accel = slice(*_sensor_span(m, mujoco, "imu_accelerometer"))
-            self._gyro = slice(*_sensor_span(m, mujoco, "imu_gyro"))
+            samples = int(math.ceil(scenario.simulation.sim_time / scenario.sensing.imu_period))
+            self.imu = ImuChain(scenario.sensing, capacity=samples + 2)
+        self._accel = slice(*_sensor_span(m, mujoco, "imu_accelerometer"))
+        self._gyro = slice(*_sensor_span(m, mujoco, "imu_gyro"))
+        self._accel_adr, self._gyro_adr = self._accel.start, self._gyro.start
+        self._mj_step = mujoco.mj_step
 
         # The controller's context: its inputs are fixed from MuJoCo each tick.
         self.ctx = leaf.CreateDefaultContext()
@@ -199,7 +228,8 @@ class MujocoRun:
         # systems.sensors.joint_rows order.
         from ..systems.sensors import joint_rows
         mujoco_q = dict(zip(self.robot.drake_q, self.robot.q_rows))
-        self._shaft_qpos = np.array([mujoco_q[row] for row in joint_rows(plant, model)[0]])
+        self._shaft_qpos = np.array([mujoco_q[row] for row in joint_rows(plant, model)[0]],
+                                    dtype=np.int64)
         self._discrete = leaf.AllocateDiscreteVariables()
         self._fix_inputs(0.0, self._inputs(0.0))
         self._discrete.set_value(0, self.ctx.get_discrete_state(0).get_value())
@@ -208,6 +238,7 @@ class MujocoRun:
         #: of the last step.
         self.x = self._discrete.get_vector(0).get_value().copy()
         self._desired = leaf.layout.desired_state
+        self._desired_start = leaf.layout.desired_state.start
         self._na = leaf.mapping.na
         self._ratio = self.robot.kd_over_kp[self.robot.actuator_of]
         self._badqacc = int(mujoco.mjtWarning.mjWARN_BADQACC)
@@ -217,16 +248,27 @@ class MujocoRun:
         push = LateralPush(plant, scenario.push, scene_graph)
         self.push = push
         self.push_body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, scenario.push.body)
-        self.push_force = push.force_W.copy()
+        self.set_push_force(push.force_W)
         k0, k1 = (int(round(t / self.h)) for t in push.switch_times)
         self.push_steps = (k0, k1) if scenario.push.enabled else (0, -1)
 
-        # Logs, as the Drake diagram names them.
+        # Logs and fall checks, at the times the Drake diagram has them: a
+        # log at every log period from 0 to sim_time, a check every
+        # fall-check period before sim_time (the monitor's update at the
+        # end time is not run), each observed at the first step at or after
+        # its time (log_steps, check_steps).
         sim = scenario.simulation
         self.log_dt = sim.log_period or self.h
         self.check_dt = sim.fall_check_period
-        self.check_steps = max(1, int(round(sim.fall_check_period / self.h)))
-        self._next_log = self._next_check = 0
+        self.log_times = np.arange(int(math.floor(sim.sim_time / self.log_dt + 1e-9)) + 1) \
+            * self.log_dt
+        n_checks = int(math.ceil(sim.sim_time / self.check_dt - 1e-9))
+        self.check_times = np.arange(n_checks) * self.check_dt
+        self.log_steps = np.array([self._step_of(t) for t in self.log_times], dtype=np.int64)
+        self.check_steps = np.array([self._step_of(t) for t in self.check_times],
+                                    dtype=np.int64)
+        #: [step k, next log, next check].
+        self._counters = np.zeros(3, dtype=np.int64)
         self.end_time = 0.0
         internal = INTERNAL | {memory_name(name) for name in leaf.blocks}
         self.state_slices = {name: leaf.layout[name] for name in leaf.layout.names
@@ -235,13 +277,39 @@ class MujocoRun:
         from ..systems.fused import PLANT_SIGNALS, REFLEX_PLANT_SIGNALS
         self.python_signals = ({**PLANT_SIGNALS, **(REFLEX_PLANT_SIGNALS if leaf.reflex_on
                                                      else {})} if self.everything else {})
-        self._times, self._states, self._controller, self._forces = [], [], [], []
+        rows = len(self.log_times)
+        self._states = np.zeros((rows, self.robot.nq + self.robot.nv))
+        self._controller = np.zeros((rows, len(self.x)))
+        self._forces = np.zeros((rows, 3))
         self._signals = {name: [] for name in self.python_signals}
-        self.k = 0
-        self.fall = {"time": None, "reason": None}
+        #: [fall time (s), reason code (0: none)], as the FallMonitor's state.
+        self._fall_record = np.array([math.nan, 0.0])
         from ..metrics import fall_reasons
         self._reasons = fall_reasons(sim.fall_angle_deg)
         self._half_size = np.ascontiguousarray(geometry.torso_size / 2.0, dtype=float)
+        # MuJoCo's reset of the state at a non-finite acceleration is off:
+        # the run reports the divergence instead.
+        m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)
+        self._compiled_args = None
+        #: Whether run_until may use the compiled loop (tests compare the two).
+        self.compiled_loop = True
+
+    @property
+    def k(self) -> int:
+        """The current plant step (t = k h)."""
+        return int(self._counters[0])
+
+    @k.setter
+    def k(self, value: int) -> None:
+        self._counters[0] = value
+
+    @property
+    def fall(self) -> dict:
+        """{"time": s or None, "reason": str or None}, as FallMonitor.fall."""
+        t, code = self._fall_record
+        if not code:
+            return {"time": None, "reason": None}
+        return {"time": float(t), "reason": self._reasons[int(code) - 1]}
 
     # ------------------------------------------------------------------
     def state(self) -> np.ndarray:
@@ -283,11 +351,13 @@ class MujocoRun:
         systems.sensors.joint_rows: the Drake plant's joint order)."""
         return self.data.qpos[self._shaft_qpos]
 
-    def _log(self, t: float, x: np.ndarray, controller: np.ndarray, force) -> None:
-        self._times.append(t)
-        self._states.append(x)
-        self._controller.append(controller.copy())
-        self._forces.append(np.array(force, dtype=float))
+    def _log(self, j: int, x: np.ndarray, controller: np.ndarray, force) -> None:
+        """Log row ``j`` (of log_times): the plant's and the controller's
+        state and the push force at the current step."""
+        t = self.log_times[j]
+        self._states[j] = x
+        self._controller[j] = controller
+        self._forces[j] = force
         if self.python_signals:
             from ..systems.fused import _Signals
             self._fix_inputs(t, self._inputs(t))
@@ -314,70 +384,133 @@ class MujocoRun:
         return moment / total if total > 1e-9 else math.nan
 
     def _check_fall(self, t: float, x: np.ndarray) -> bool:
+        """The fall check at ``t`` on the state ``x`` (metrics.fall_code, as
+        the FallMonitor's), recording the first fall."""
         from ..metrics import fall_code
         iq = self.robot.drake_iq
         sim = self.scenario.simulation
         code = fall_code(np.ascontiguousarray(x[iq:iq + 4]),
                          np.ascontiguousarray(x[iq + 4:iq + 7]), self._half_size,
                          float(sim.fall_angle_deg), float(sim.fall_torso_clearance))
-        if code and self.fall["time"] is None:
-            self.fall = {"time": float(t), "reason": self._reasons[code - 1]}
-        if self.progress is not None:
-            self.progress(t)
+        if code and not self._fall_record[1]:
+            self._fall_record[:] = (t, code)
         return bool(code)
 
-    def _apply_push(self, k: int) -> np.ndarray:
-        """The force (N, world) on the step from k h, applied at the push's
-        point of its body (MuJoCo's xfrc_applied acts at the body's CoM:
-        the moment about it is added)."""
-        d = self.data
-        k0, k1 = self.push_steps
-        body = self.push_body
-        if k0 < k <= k1:
-            f_W = self.push_force
-            R = d.xmat[body].reshape(3, 3)
-            p_W = d.xpos[body] + R @ self.push.point(f_W)
-            d.xfrc_applied[body, :3] = f_W
-            d.xfrc_applied[body, 3:] = np.cross(p_W - d.xipos[body], f_W)
-            return f_W
-        d.xfrc_applied[body] = 0.0
-        return np.zeros(3)
-
     def set_push_force(self, force_W) -> None:
-        """The timed push's force (N, world), for a copy taken before the push."""
+        """The timed push's force (N, world), for a copy taken before the
+        push, and its point (the side face it enters, for a side push)."""
         self.push_force = np.asarray(force_W, dtype=float).copy()
+        self._push_point = np.asarray(self.push.point(self.push_force), dtype=float).copy()
 
     def step(self) -> None:
         """One plant step from t = k h: the PD targets the controller held
-        before its tick, the controller's tick at t (the compiled tick on
-        arrays, as FusedController._update calls it, or its Python tick on
-        the Context), then MuJoCo to t + h."""
-        mujoco, m, d, leaf = self.mujoco, self.robot.model, self.data, self.leaf
+        before its tick, the push, the controller's tick at t (one compiled
+        call, engines/mujoco_tick.py; the FusedController's own update on
+        its Context on the paper planner's pendulum ticks and with a Python
+        tick), then MuJoCo to t + h."""
+        d, leaf = self.data, self.leaf
         k = self.k
         t = k * self.h
         old = self.x
-        targets = old[self._desired]
-        d.ctrl[self.robot.actuator_of] = targets[:self._na] + self._ratio * targets[self._na:]
-        self._apply_push(k)
-        inputs = self._inputs(t)
         new = old.copy()
+        k0, k1 = self.push_steps
+        push_on = k0 < k <= k1
+        sample_now = self.onboard and k % leaf.sense_ratio == 0
+        if self.onboard and k % 128 == 0:
+            self.imu.reserve(128)
         if leaf._tick_args is not None and (leaf._paper_ticks is None
                                             or not leaf._needs_pendulum(old)):
-            if self.onboard:
-                fused_tick(old, new, t, k, *inputs, _NONE, _NONE, *leaf._tick_args)
-            else:
-                fused_tick(old, new, t, k, _NONE, _NONE, _NONE, *inputs, *leaf._tick_args)
+            x, vd = (_NONE, _NONE) if self.onboard else self._inputs(t)
+            a, g = (self.imu.accel, self.imu.gyro) if self.onboard else (_NO_CHANNEL,) * 2
+            mujoco_tick(k, t, old, new, self.onboard, sample_now, d.qpos, self._shaft_qpos,
+                        d.sensordata, self._accel_adr, self._gyro_adr, a.times, a.values,
+                        a.counter, a.noise, a.bias, g.times, g.values, g.counter, g.noise,
+                        a.delay, a.period, x, vd, d.ctrl, self.robot.actuator_of, self._ratio,
+                        self._desired_start, self._na, d.xfrc_applied, d.xpos, d.xmat,
+                        d.xipos, self.push_body, push_on, self.push_force, self._push_point,
+                        _NONE, *leaf._tick_args)
         else:
-            self._fix_inputs(t, inputs)
+            actuate(old, self._desired_start, self._na, self._ratio, self.robot.actuator_of,
+                    d.ctrl)
+            push_wrench(d.xfrc_applied, d.xpos, d.xmat, d.xipos, self.push_body, push_on,
+                        self.push_force, self._push_point)
+            self._fix_inputs(t, self._inputs(t))
             self.ctx.SetDiscreteState(0, old)
             self._discrete.set_value(0, old)
             leaf._update(self.ctx, self._discrete)
             new = self._discrete.get_vector(0).get_value().copy()
-        if self.onboard and k % leaf.sense_ratio == 0:
-            self.imu.sample(t, d.sensordata[self._accel], d.sensordata[self._gyro])
-        mujoco.mj_step(m, d)
-        self.x = new
+            if sample_now:
+                self.imu.sample(t, d.sensordata[self._accel], d.sensordata[self._gyro])
+        self._mj_step(self.robot.model, d)
+        self.x[:] = new
         self.k = k + 1
+
+    def run_until(self, k_stop: int) -> int:
+        """Observes and steps up to step ``k_stop`` (observed, not stepped
+        from): the compiled loop (mujoco_tick.run_steps) where it can run,
+        else :meth:`observe` and :meth:`step` in Python (the Python-logged
+        signals, a Python tick). Returns run_steps' outcome code."""
+        from .mujoco_tick import FELL, NON_FINITE, PYTHON_TICK, REACHED, run_steps
+        leaf = self.leaf
+        if self.compiled_loop and leaf._tick_args is not None and not self.python_signals:
+            while True:
+                if self.onboard:
+                    self.imu.reserve(k_stop - self.k + 2)
+                code = run_steps(k_stop, self._counters, *self._loop_args())
+                if code == PYTHON_TICK:
+                    self.step()
+                    continue
+                self.end_time = (float(self._fall_record[0]) if code == FELL
+                                 else self.k * self.h)
+                if code == NON_FINITE:
+                    self._nonfinite = "non-finite plant state"
+                if self.progress is not None and self._counters[2]:
+                    self.progress(float(self.check_times[self._counters[2] - 1]))
+                return code
+        while True:
+            if self.observe():
+                return NON_FINITE if self._nonfinite else FELL
+            if self.k >= k_stop:
+                return REACHED
+            self.step()
+            if self.diverged():
+                return NON_FINITE
+
+    def _loop_args(self) -> tuple:
+        """run_steps' arguments after (k_stop, counters)."""
+        if self._compiled_args is None:
+            leaf, d, r = self.leaf, self.data, self.robot
+            a, g = (self.imu.accel, self.imu.gyro) if self.onboard else (_NO_CHANNEL,) * 2
+            L = leaf.layout
+            rows = (np.array([r.free_q, r.free_v, r.drake_iq, r.drake_iv, r.nq], dtype=np.int64),
+                    r.q_rows, r.drake_q, r.v_rows, r.drake_v)
+            paper = leaf._paper_ticks is not None
+            memory = L[f"lateral_step_planner.memory"] if paper else slice(0, 0)
+            sim = self.scenario.simulation
+            k0, k1 = self.push_steps
+            self._compiled_args = (
+                self.h, self.x, np.empty_like(self.x), self.onboard,
+                leaf.sense_ratio if self.onboard else 1, d.qpos, d.qvel, d.qacc,
+                self._shaft_qpos, d.sensordata, self._accel_adr, self._gyro_adr, a.times,
+                a.values, a.counter, a.noise, a.bias, g.times, g.values, g.counter, g.noise,
+                a.delay, a.period, rows, np.zeros(r.nq + r.nv), np.zeros(r.nv), d.ctrl,
+                r.actuator_of, self._ratio, self._desired_start, self._na, d.xfrc_applied,
+                d.xpos, d.xmat, d.xipos, self.push_body, k0, k1, self.push_force,
+                self._push_point, _NONE, *leaf._tick_args, self.log_steps, self._states,
+                self._controller, self._forces, self.check_steps, self.check_times,
+                self._fall_record, self._half_size, float(sim.fall_angle_deg),
+                float(sim.fall_torso_clearance), bool(sim.stop_on_fall), paper,
+                L.reflex_state.start if paper else 0,
+                np.array([memory.start, memory.stop], dtype=np.int64),
+                np.array([L.cpg_x.start, L.cpg_x.stop], dtype=np.int64) if paper
+                else np.zeros(2, dtype=np.int64),
+                _mj_step_c(), r.model._address, d._address)
+            self._bound_noise = (a.noise, g.noise)
+        if self.onboard and (self.imu.accel.noise is not self._bound_noise[0]
+                             or self.imu.gyro.noise is not self._bound_noise[1]):
+            self._compiled_args = None           # the noise was drawn on: rebind
+            return self._loop_args()
+        return self._compiled_args
 
     def diverged(self) -> str | None:
         """Why the run has diverged, or None: MuJoCo's warning of a
@@ -388,41 +521,45 @@ class MujocoRun:
         return self._nonfinite
 
     def observe(self) -> bool:
-        """Logs and checks due in ((k - 1) h, k h], at the current step k:
-        True when a fall ends the run (with stop_on_fall). An event between
-        two steps sees the state after the earlier step, as Drake's publish
-        and check events see a discrete plant's state between its updates."""
-        t_now = self.k * self.h + 1e-9 * self.h
+        """The logs and fall checks due at the current step (log_steps,
+        check_steps): True when the run ends here, at a fall (with
+        stop_on_fall) or a non-finite state."""
+        c, k = self._counters, self.k
         x = None
-        if self.k % self.check_steps == 0 and not (np.isfinite(self.data.qpos).all()
-                                                   and np.isfinite(self.data.qvel).all()):
-            self._nonfinite = "non-finite plant state"
-            self.end_time = self.k * self.h
-            return True
-        while self._next_log * self.log_dt <= t_now:
-            t = self._next_log * self.log_dt
+        while c[1] < len(self.log_steps) and self.log_steps[c[1]] == k:
             x = self.state() if x is None else x
             k0, k1 = self.push_steps
-            force = self.push_force if k0 < self.k <= k1 else np.zeros(3)
-            self._log(t, x, self.x, force)
-            self._next_log += 1
-        while self._next_check * self.check_dt <= t_now:
-            t = self._next_check * self.check_dt
-            self._next_check += 1
+            self._log(int(c[1]), x, self.x, self.push_force if k0 < k <= k1 else np.zeros(3))
+            c[1] += 1
+        while c[2] < len(self.check_steps) and self.check_steps[c[2]] == k:
+            t = float(self.check_times[c[2]])
+            c[2] += 1
+            if not (np.isfinite(self.data.qpos).all() and np.isfinite(self.data.qvel).all()):
+                self._nonfinite = "non-finite plant state"
+                self.end_time = k * self.h
+                return True
             x = self.state() if x is None else x
-            if self._check_fall(t, x) and self.scenario.simulation.stop_on_fall:
+            fell = self._check_fall(t, x)
+            if self.progress is not None:
+                self.progress(t)
+            if fell and self.scenario.simulation.stop_on_fall:
                 self.end_time = t
                 return True
-        self.end_time = self.k * self.h
+        self.end_time = k * self.h
         return False
+
+    def _step_of(self, t: float) -> int:
+        """The first step k with t <= k h (the step that observes time t)."""
+        return int(math.ceil(t / self.h - 1e-9))
 
     def logs(self) -> dict:
         """name -> (times, data[n, samples]) of the run so far, under the
         Drake diagram's names (RunnerDiagram.logs)."""
-        t = np.array(self._times)
-        controller = np.array(self._controller).T if self._controller else np.zeros((0, 0))
-        out = {"plant_state": (t, np.array(self._states).T),
-               "push_force": (t.copy(), np.array(self._forces).T)}
+        n = int(self._counters[1])
+        t = self.log_times[:n].copy()
+        controller = self._controller[:n].T
+        out = {"plant_state": (t, self._states[:n].T.copy()),
+               "push_force": (t.copy(), self._forces[:n].T.copy())}
         for name, rows in self.state_slices.items():
             out[name] = (t.copy(), controller[rows].copy())
         for name, values in self._signals.items():
@@ -439,13 +576,13 @@ class MujocoRun:
         other.data = copy.copy(self.data)
         other.ctx = self.ctx.Clone()
         other._discrete = self._discrete.Clone()
-        other.x = self.x.copy()
+        for name in ("x", "_counters", "_fall_record", "_states", "_controller", "_forces"):
+            setattr(other, name, getattr(self, name).copy())
         other.imu = copy.deepcopy(self.imu) if self.onboard else None
-        for name in ("_times", "_states", "_controller", "_forces"):
-            setattr(other, name, list(getattr(self, name)))
         other._signals = {k: list(v) for k, v in self._signals.items()}
-        other.fall = dict(self.fall)
         other.push_force = self.push_force.copy()
+        other._push_point = self._push_point.copy()
+        other._compiled_args = None
         other.built = copy.copy(self.built)
         other.built.systems = dict(self.built.systems, mujoco=other)
         return other
@@ -458,26 +595,29 @@ def _sensor_span(m, mujoco, name) -> tuple:
 
 
 def run_to_end(run: MujocoRun, *, check_times=()) -> tuple:
-    """Steps ``run`` to its scenario's sim_time, or to its outcome at one of
-    ``check_times`` (stop_on_outcome): (stopped_on, diverged)."""
+    """Runs ``run`` to its scenario's sim_time, or to its outcome at one of
+    ``check_times`` (stop_on_outcome), as runner_drake.simulate._advance
+    does on Drake: (stopped_on, diverged)."""
     from ..metrics import recovery_verdict_at
-    scenario = run.scenario
-    K = int(round(scenario.simulation.sim_time / run.h))
-    checks = {int(round(t / run.h)) for t in check_times}
+    from .mujoco_tick import FELL, NON_FINITE
+    K = int(round(run.scenario.simulation.sim_time / run.h))
+    checks = [k for k in (int(round(t / run.h)) for t in check_times) if k >= run.k]
     while True:
-        if run.observe():
-            return None, run.diverged()
-        if run.k in checks:
-            if run.fall["time"] is not None:
-                return "fell", None
-            if recovery_verdict_at(run.built, run.logs(), run.end_time)[0] is True:
-                return "recovered", None
-        if run.k >= K:
+        stop = checks[0] if checks else K
+        code = run.run_until(stop)
+        if code == NON_FINITE or run.diverged():
+            return None, run.diverged() or "non-finite plant state"
+        if code == FELL:
+            # Drake's run ends at the fall inside its AdvanceTo of a check
+            # time: "fell" then, as the check after it would say.
+            return ("fell" if checks else None), None
+        if not checks:
             return None, None
-        run.step()
-        reason = run.diverged()
-        if reason:
-            return None, reason
+        checks.pop(0)
+        if run.fall["time"] is not None:
+            return "fell", None
+        if recovery_verdict_at(run.built, run.logs(), run.end_time)[0] is True:
+            return "recovered", None
 
 
 #: Runs simulated up to their push (simulate's ``reuse_prefix``): prefix
@@ -492,10 +632,8 @@ def _prefix_run(scenario, acc_threshold):
     key = prefix_key(scenario)
     if key not in _PREFIXES:
         run = MujocoRun(scenario, acc_threshold=acc_threshold)
-        k0 = run.push_steps[0]
-        while run.k < k0:
-            if run.observe() or run.step() or run.diverged():
-                return None
+        if run.run_until(run.push_steps[0]) or run.diverged():
+            return None
         _PREFIXES[key] = run
         while len(_PREFIXES) > PREFIX_CACHE_SIZE:
             _PREFIXES.pop(next(iter(_PREFIXES)))

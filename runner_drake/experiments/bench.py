@@ -167,6 +167,44 @@ def idle_replay(scenario: Scenario, replay_class, *, falls: bool = False):
     return result
 
 
+def mujoco_plant_only_wall_time(scenario: Scenario, desired_log) -> float:
+    """Wall time of MuJoCo's plant alone (the model of engines/mujoco_model,
+    the push) replaying ``desired_log``'s targets, sampled at each step as
+    Drake's first-order-hold replay gives them: MuJoCo's share of its
+    closed loop."""
+    import mujoco
+    import numpy as np
+    from pydrake.systems.framework import DiagramBuilder
+    from ..engines.mujoco_sim import MujocoRun
+    run = MujocoRun(with_overrides(scenario, **{"simulation.engine": "mujoco"}))
+    robot, d = run.robot, run.data
+    t, data = desired_log
+    h = run.h
+    steps = int(round(float(t[-1]) / h))
+    times = np.arange(steps) * h
+    targets = np.array([np.interp(times, t, row) for row in data]).T
+    na = targets.shape[1] // 2
+    ctrl = targets[:, :na] + robot.kd_over_kp[robot.actuator_of] * targets[:, na:]
+    from ..engines.mujoco_tick import push_wrench
+    m = robot.model
+    k0, k1 = run.push_steps
+    wall0 = time.perf_counter()
+    for k in range(steps):
+        d.ctrl[robot.actuator_of] = ctrl[k]
+        push_wrench(d.xfrc_applied, d.xpos, d.xmat, d.xipos, run.push_body, k0 < k <= k1,
+                    run.push_force, run._push_point)
+        mujoco.mj_step(m, d)
+    return time.perf_counter() - wall0
+
+
+def _mujoco_available() -> bool:
+    try:
+        import mujoco  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
 def _spread(values) -> float | None:
     """(max - min) / median: the relative spread of a figure's repeats."""
     values = [v for v in values if v is not None]
@@ -191,6 +229,9 @@ def benchmark(repeats: int = 5, sim_time: float = 8.0, base: Scenario | None = N
         with_overrides(push, **{"simulation.log_period": 0.0}))
     trot_walls, push_walls, plant_walls, idle_walls, sensor_walls, served_walls = \
         [], [], [], [], [], []
+    engines = _mujoco_available() and base.simulation.implementation == "fused"
+    mj_push = with_overrides(push, **{"simulation.engine": "mujoco"}) if engines else None
+    mj_push_walls, mj_plant_walls = [], []
     for _ in range(repeats):
         trot_walls.append(closed_loop(trot)[0])
         push_walls.append(closed_loop(push)[0])
@@ -198,6 +239,9 @@ def benchmark(repeats: int = 5, sim_time: float = 8.0, base: Scenario | None = N
         idle_walls.append(idle_controller_wall_time(push, desired, fell=summary["fell"]))
         sensor_walls.append(plant_only_wall_time(push, desired, sensors=True))
         served_walls.append(plant_only_wall_time(push, desired, sensors=True, served=True))
+        if engines:
+            mj_push_walls.append(closed_loop(mj_push)[0])
+            mj_plant_walls.append(mujoco_plant_only_wall_time(push, desired))
     push_sim_time = float(desired[0][-1])
     med = statistics.median
     overhead = [p / q for p, q in zip(push_walls, plant_walls)]
@@ -205,7 +249,22 @@ def benchmark(repeats: int = 5, sim_time: float = 8.0, base: Scenario | None = N
             if idle_walls[0] is not None else None)
     compiled_floor = [c / q for c, q in zip(sensor_walls, plant_walls)]
     callback_floor = [c / q for c, q in zip(served_walls, plant_walls)]
+    mj = {}
+    if engines:
+        engine_ratio = [p / q for p, q in zip(push_walls, mj_push_walls)]
+        plant_ratio = [p / q for p, q in zip(plant_walls, mj_plant_walls)]
+        mj = dict(
+            mujoco_push_rtf=push_sim_time / med(mj_push_walls),
+            mujoco_plant_only_rtf=push_sim_time / med(mj_plant_walls),
+            # Paired: each round's Drake push wall time over MuJoCo's.
+            mujoco_over_drake_push=med(engine_ratio),
+            mujoco_over_drake_plant_only=med(plant_ratio),
+            mujoco_spread=dict(push=_spread(mj_push_walls), plant_only=_spread(mj_plant_walls),
+                               over_drake_push=_spread(engine_ratio),
+                               over_drake_plant_only=_spread(plant_ratio)),
+            mujoco_wall_times=dict(push=mj_push_walls, plant_only=mj_plant_walls))
     return dict(
+        **mj,
         trot_rtf=sim_time / med(trot_walls),
         push_rtf=push_sim_time / med(push_walls),
         plant_only_rtf=push_sim_time / med(plant_walls),

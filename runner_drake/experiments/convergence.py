@@ -42,16 +42,24 @@ LIMIT_TOLERANCE_N = 5.0
 
 @dataclass(frozen=True)
 class Setting:
+    """A plant step and Drake's contact options; on MuJoCo (the base's
+    simulation.engine) the step alone, MuJoCo's contact is the scenario's
+    mujoco section."""
     time_step: float
     contact_approximation: str
     foot_mesh_resolution: float      # 0: the URDF's hint
+    engine: str = "drake"
 
     @property
     def key(self) -> str:
+        if self.engine == "mujoco":
+            return f"{self.time_step * 1e3:g}ms/mujoco"
         mesh = "urdf" if self.foot_mesh_resolution == 0 else f"{self.foot_mesh_resolution:g}"
         return f"{self.time_step * 1e3:g}ms/{self.contact_approximation}/mesh={mesh}"
 
     def apply(self, base: Scenario) -> Scenario:
+        if self.engine == "mujoco":
+            return with_overrides(base, **{"plant_config.time_step": self.time_step})
         return with_overrides(base, **{
             "plant_config.time_step": self.time_step,
             "plant_config.discrete_contact_approximation": self.contact_approximation,
@@ -59,7 +67,9 @@ class Setting:
 
 
 def settings(time_steps=(0.0005, 0.001, 0.002, 0.005),
-             approximations=("sap", "similar", "lagged"), meshes=(0.0,)):
+             approximations=("sap", "similar", "lagged"), meshes=(0.0,), engine="drake"):
+    if engine == "mujoco":
+        return [Setting(dt, "sap", 0.0, "mujoco") for dt in time_steps]
     return [Setting(dt, a, m) for dt, a, m in itertools.product(time_steps, approximations, meshes)]
 
 
