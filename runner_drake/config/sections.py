@@ -232,10 +232,10 @@ MUJOCO_INTEGRATORS = ("implicitfast", "implicit", "euler", "rk4")
 
 @dataclass
 class MujocoConfig(_Section):
-    """MuJoCo's contact and integrator (``simulation.engine: mujoco`` only;
-    the time step is plant_config.time_step). The defaults are the
-    convergence check's (docs/RESULTS.md, "Two engines"): with them the
-    trot, its frequency and the push outcomes agree with a 4x shorter step."""
+    """MuJoCo's contact, integrator and step (``simulation.engine: mujoco``
+    only; MuJoCo's time step is plant_config.time_step / substeps). The
+    defaults are the convergence check's (docs/RESULTS.md, "Two engines"):
+    with them the probes agree with a step half as long."""
     cone: str = _param("elliptic", choices=MUJOCO_CONES, doc=(
         "friction cone: 'elliptic' (Coulomb's), or 'pyramidal' (MuJoCo's "
         "default, whose feet slip in this trot: the torso rolls 4-6 deg)"))
@@ -251,6 +251,10 @@ class MujocoConfig(_Section):
         "as Drake's SAP treats the whole PD"))
     noslip_iterations: int = _param(0, lo=0, hi=100, doc=(
         "MuJoCo's no-slip solver iterations (0: off)"))
+    substeps: int = _param(2, lo=1, hi=32, doc=(
+        "MuJoCo steps per plant step (plant_config.time_step / substeps is MuJoCo's "
+        "time step); the controller, the sensors and the logs keep the plant step. "
+        "2 (1 ms) is the convergence check's choice (docs/RESULTS.md)"))
 
     def check(self) -> None:
         pass

@@ -28,8 +28,9 @@ both engines read one parse of the robot's actuators):
   give the foot exactly that coefficient (tests/test_mujoco.py reads it from
   the compiled model);
 * the contact options of the scenario's ``mujoco`` section (cone, impratio,
-  the contact's time constant and damping ratio, the integrator) and the
-  plant step ``plant_config.time_step`` as MuJoCo's time step.
+  the contact's time constant and damping ratio, the integrator) and
+  MuJoCo's time step, the plant step ``plant_config.time_step`` over
+  ``mujoco.substeps`` (the controller ticks at the plant step).
 
 Contact differs in kind: MuJoCo's feet are point contacts of the 2 cm
 spheres through its soft constraints, Drake's are compliant hydroelastic
@@ -262,7 +263,7 @@ _INTEGRATORS = {"implicitfast": "mjINT_IMPLICITFAST", "euler": "mjINT_EULER",
 def _set_options(spec, mujoco, scenario) -> None:
     cfg = scenario.mujoco
     option = spec.option
-    option.timestep = scenario.plant_config.time_step
+    option.timestep = scenario.plant_config.time_step / cfg.substeps
     option.gravity = [0.0, 0.0, -9.81]
     option.cone = getattr(mujoco.mjtCone, _CONES[cfg.cone])
     option.impratio = cfg.impratio

@@ -19,7 +19,8 @@ The loop, for each plant step k (t = k h): the logs and the fall check
 read the state at t (as Drake's publish events and the FallMonitor's check
 do); the plant step from t reads the targets the controller held before
 its tick at t (Drake updates both from the same context); the controller
-ticks; MuJoCo steps to t + h with the PD targets and the push. The push
+ticks; MuJoCo steps to t + h (``mujoco.substeps`` steps of its own) with
+the PD targets and the push. The push
 acts on the steps from ``start + h`` to ``start + duration`` (the steps
 Drake's LateralPush covers), at the same point of the torso.
 
@@ -194,6 +195,7 @@ class MujocoRun:
         m = self.robot.model
         self.data = mujoco.MjData(m)
         self.h = scenario.plant_config.time_step
+        self.substeps = scenario.mujoco.substeps
 
         # The start: Drake's default joint positions, the torso standing.
         context = plant.CreateDefaultContext()
@@ -441,7 +443,8 @@ class MujocoRun:
             new = self._discrete.get_vector(0).get_value().copy()
             if sample_now:
                 self.imu.sample(t, d.sensordata[self._accel], d.sensordata[self._gyro])
-        self._mj_step(self.robot.model, d)
+        for _ in range(self.substeps):
+            self._mj_step(self.robot.model, d)
         self.x[:] = new
         self.k = k + 1
 
@@ -504,7 +507,7 @@ class MujocoRun:
                 np.array([memory.start, memory.stop], dtype=np.int64),
                 np.array([L.cpg_x.start, L.cpg_x.stop], dtype=np.int64) if paper
                 else np.zeros(2, dtype=np.int64),
-                _mj_step_c(), r.model._address, d._address)
+                _mj_step_c(), r.model._address, d._address, self.substeps)
             self._bound_noise = (a.noise, g.noise)
         if self.onboard and (self.imu.accel.noise is not self._bound_noise[0]
                              or self.imu.gyro.noise is not self._bound_noise[1]):

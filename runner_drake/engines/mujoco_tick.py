@@ -153,12 +153,13 @@ def run_steps(k_stop, counters, h, x, scratch, onboard, sense_ratio, qpos, qvel,
               f_table, J, j_table, q_kin, out, log_steps, log_states, log_x,
               log_forces, check_steps, check_times, fall_record, half_size, fall_angle,
               clearance, stop_on_fall, paper, active_row, planner_memory, cpg_x,
-              mj_step, m_ptr, d_ptr):
+              mj_step, m_ptr, d_ptr, substeps):
     """The closed loop from step ``counters[0]`` up to ``k_stop``, all in
     compiled code (MuJoCo's mj_step called through its C entry point): at
     each step k the logs and fall checks due there (log_steps,
     check_steps: the first step observing each log time and check time),
-    then, unless k = k_stop, mujoco_tick and MuJoCo's step. ``counters``:
+    then, unless k = k_stop, mujoco_tick and ``substeps`` of MuJoCo's
+    steps (the plant step's). ``counters``:
     [k, next log, next check]; ``layout_rows``: the state layout's [free q,
     free v, iq, iv, nq] and the MuJoCo/Drake rows of the joints (for the
     state conversion). Returns REACHED at k_stop, FELL at a fall with
@@ -226,7 +227,8 @@ def run_steps(k_stop, counters, h, x, scratch, onboard, sense_ratio, qpos, qvel,
                     x_plant, vd_plant, ctrl, actuators, ratio, desired_start, na, xfrc, xpos,
                     xmat, xipos, push_body, push_on, force_W, p_B, none, index,
                     F, f_table, J, j_table, q_kin, out)
-        mj_step(m_ptr, d_ptr)
+        for _ in range(substeps):
+            mj_step(m_ptr, d_ptr)
         for i in range(x.shape[0]):
             x[i] = scratch[i]
         counters[0] = k + 1

@@ -193,7 +193,8 @@ def mujoco_plant_only_wall_time(scenario: Scenario, desired_log) -> float:
         d.ctrl[robot.actuator_of] = ctrl[k]
         push_wrench(d.xfrc_applied, d.xpos, d.xmat, d.xipos, run.push_body, k0 < k <= k1,
                     run.push_force, run._push_point)
-        mujoco.mj_step(m, d)
+        for _ in range(run.substeps):
+            mujoco.mj_step(m, d)
     return time.perf_counter() - wall0
 
 

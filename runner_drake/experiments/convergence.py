@@ -49,17 +49,20 @@ class Setting:
     contact_approximation: str
     foot_mesh_resolution: float      # 0: the URDF's hint
     engine: str = "drake"
+    substeps: int = 1                # MuJoCo's steps per plant step
 
     @property
     def key(self) -> str:
         if self.engine == "mujoco":
-            return f"{self.time_step * 1e3:g}ms/mujoco"
+            return (f"{self.time_step * 1e3:g}ms/mujoco x{self.substeps} "
+                    f"({self.time_step / self.substeps * 1e3:g} ms)")
         mesh = "urdf" if self.foot_mesh_resolution == 0 else f"{self.foot_mesh_resolution:g}"
         return f"{self.time_step * 1e3:g}ms/{self.contact_approximation}/mesh={mesh}"
 
     def apply(self, base: Scenario) -> Scenario:
         if self.engine == "mujoco":
-            return with_overrides(base, **{"plant_config.time_step": self.time_step})
+            return with_overrides(base, **{"plant_config.time_step": self.time_step,
+                                           "mujoco.substeps": self.substeps})
         return with_overrides(base, **{
             "plant_config.time_step": self.time_step,
             "plant_config.discrete_contact_approximation": self.contact_approximation,
@@ -67,9 +70,11 @@ class Setting:
 
 
 def settings(time_steps=(0.0005, 0.001, 0.002, 0.005),
-             approximations=("sap", "similar", "lagged"), meshes=(0.0,), engine="drake"):
+             approximations=("sap", "similar", "lagged"), meshes=(0.0,), engine="drake",
+             substeps=(1,)):
     if engine == "mujoco":
-        return [Setting(dt, "sap", 0.0, "mujoco") for dt in time_steps]
+        return [Setting(dt, "sap", 0.0, "mujoco", n)
+                for dt, n in itertools.product(time_steps, substeps)]
     return [Setting(dt, a, m) for dt, a, m in itertools.product(time_steps, approximations, meshes)]
 
 
@@ -130,7 +135,8 @@ def run_study(base: Scenario | None = None, setting_list=None, *, jobs: int = 2,
             lim = robust_limit(st.apply(base), jobs=jobs)
             row["limit"] = lim["max_force"]
             row["limit_simulations"] = lim["simulations"]
-    finest = min(setting_list, key=lambda st: (st.time_step, st.contact_approximation != "sap",
+    finest = min(setting_list, key=lambda st: (st.time_step / st.substeps,
+                                               st.contact_approximation != "sap",
                                                -(st.foot_mesh_resolution or 1.0)))
     period = controller_period(base)
     for st in setting_list:
