@@ -157,12 +157,13 @@ def simulate(scenario: Scenario, *, meshcat=None, progress=None,
     run's own after the prefix.
     """
     if scenario.simulation.engine == "mujoco":
-        if meshcat is not None or fused_class is not None:
-            raise ConfigError("simulation.engine = 'mujoco' draws nothing in Meshcat and "
-                              "runs the FusedController itself: use the Drake engine")
+        if fused_class is not None:
+            raise ConfigError("simulation.engine = 'mujoco' runs the FusedController "
+                              "itself: a replacement controller class needs the Drake engine")
         from .engines.mujoco_sim import simulate_mujoco
         return simulate_mujoco(scenario, acc_threshold=acc_threshold(scenario),
-                               progress=progress, reuse_prefix=reuse_prefix)
+                               progress=progress, reuse_prefix=reuse_prefix and meshcat is None,
+                               meshcat=meshcat)
     snapshot = None
     if reuse_prefix and meshcat is None and progress is None:
         built, snapshot = _prefix(scenario, fused_class)

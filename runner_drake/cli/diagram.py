@@ -10,6 +10,10 @@ from .scenarios import _reflex_overrides, _scenario
 def cmd_diagram(args) -> int:
     from ..visual import render_diagram
     scenario = _scenario(args)
+    if scenario.simulation.engine != "drake":
+        from ..errors import ConfigError
+        raise ConfigError(f"simulation.engine = {scenario.simulation.engine!r}: diagram draws "
+                          "Drake's block diagram (the engine is 'drake')")
     over = _reflex_overrides(args)
     if not args.fused and scenario.simulation.implementation == "fused":
         # The drawing shows the paper's modules: the block diagram whose

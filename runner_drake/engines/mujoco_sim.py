@@ -645,11 +645,32 @@ def _prefix_run(scenario, acc_threshold):
     return _PREFIXES[key].copy()
 
 
+def draw_logged_run(run: MujocoRun, meshcat) -> None:
+    """Draws the run in ``meshcat`` from its logged plant state (Drake's
+    geometry of the robot, posed at every log sample at its time: a
+    recording, when meshcat records)."""
+    from pydrake.geometry import MeshcatVisualizer
+    builder = run._builder
+    built = run.built
+    visualizer = MeshcatVisualizer.AddToBuilder(builder, built.scene_graph, meshcat)
+    diagram = builder.Build()
+    run._builder = None
+    context = diagram.CreateDefaultContext()
+    plant_context = built.plant.GetMyMutableContextFromRoot(context)
+    vis_context = visualizer.GetMyContextFromRoot(context)
+    t, x = run.logs()["plant_state"]
+    for k in range(len(t)):
+        context.SetTime(float(t[k]))
+        built.plant.SetPositionsAndVelocities(plant_context, x[:, k])
+        visualizer.ForcedPublish(vis_context)
+
+
 def simulate_mujoco(scenario, *, acc_threshold=None, progress=None,
-                    reuse_prefix: bool = False):
+                    reuse_prefix: bool = False, meshcat=None):
     """runner_drake.simulate.simulate on MuJoCo: the RunResult of
     ``scenario``. ``reuse_prefix``: continue a copy of the run taken at the
-    push's first step (the same run: tests/test_mujoco.py)."""
+    push's first step (the same run: tests/test_mujoco.py). ``meshcat``:
+    the run drawn there after it ends, from its logs (draw_logged_run)."""
     from ..core.compiled import compile_seconds
     from ..metrics import summarize
     from ..simulate import RunResult, outcome_check_times
@@ -670,6 +691,8 @@ def simulate_mujoco(scenario, *, acc_threshold=None, progress=None,
     compile0 = compile_seconds()
     stopped, diverged = run_to_end(run, check_times=outcome_check_times(scenario))
     wall = time.perf_counter() - wall0
+    if meshcat is not None:
+        draw_logged_run(run, meshcat)
     logs = run.logs()
     summary = summarize(run.built, logs, wall_time=wall, end_time=run.end_time,
                         fall=run.fall, diverged=diverged, stopped_on=stopped,

@@ -444,6 +444,10 @@ def run_live(scenario: Scenario, *, port: int | None = None,
              sim_time: float | None = None, out=None) -> int:
     """``runner-drake live``: a Meshcat server at ``port``, the session's
     loop; returns the exit code."""
+    if scenario.simulation.engine != "drake":
+        from ..errors import ConfigError
+        raise ConfigError(f"simulation.engine = {scenario.simulation.engine!r}: live runs "
+                          "Drake's simulator, paced to real time (the engine is 'drake')")
     meshcat = open_meshcat(port)
     try:
         return LiveSession(scenario, meshcat, sim_time=sim_time, out=out).run()
