@@ -470,3 +470,37 @@ def test_what_mujoco_cannot_honour_is_a_config_error(overrides, field):
 def test_mujoco_options_on_the_drake_engine_are_a_config_error():
     with pytest.raises(ConfigError, match="mujoco section"):
         validate(with_overrides(Scenario(), **{"mujoco.cone": "pyramidal"}))
+
+
+# --- the world ----------------------------------------------------------------------
+def test_the_world_conditions_reach_mujocos_model(robot):
+    _, plant, model, _ = robot
+
+    def built(**over):
+        s = _scenario(**over)
+        _, p, _, m_, _, _ = _drake_world(s)
+        return build_mujoco_robot(s, p, m_).model
+
+    assert sum(built(**{"robot.payload_mass": 4.0}).body_mass) == pytest.approx(26.0)
+    half = math.radians(6.0) / 2
+    ground = built(**{"ground.slope_deg": 6.0})
+    gid = mujoco.mj_name2id(ground, mujoco.mjtObj.mjOBJ_GEOM, "ground")
+    np.testing.assert_allclose(ground.geom_quat[gid], [math.cos(half), math.sin(half), 0, 0])
+    rough = built(**{"ground.roughness": 0.01})
+    from runner_drake.systems.model import tile_heights
+    tiles = [i for i in range(rough.ngeom) if rough.geom(i).name.startswith("tile_")]
+    heights = tile_heights(with_overrides(Scenario(), **{"ground.roughness": 0.01}).ground)
+    assert len(tiles) == heights.size
+    tops = sorted(rough.geom_pos[i][2] + rough.geom_size[i][2] for i in tiles)
+    np.testing.assert_allclose(tops, np.sort(heights.ravel()), atol=1e-12)
+    weak = built(**{"robot.effort_scale": 0.5})
+    assert np.abs(weak.actuator_forcerange).max() == pytest.approx(300.0)
+
+
+@pytest.mark.parametrize("overrides", [{"ground.slope_deg": 6.0}, {"ground.roughness": 0.01},
+                                       {"robot.payload_mass": 4.4}])
+def test_the_robot_trots_upright_in_each_world(overrides):
+    s = _scenario(**{"simulation.sim_time": 3.0, **overrides})
+    summary = simulate(s).summary
+    assert summary["fell"] is False and summary["diverged"] is False
+    assert summary["engine"] == "mujoco"
