@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, InitializeParams, Simulator
 
-from .config import ConfigError, Scenario, to_raw, with_overrides
+from .config import ConfigError, Scenario, to_raw
 from .core.compiled import compile_seconds
 from .metrics import recovery_verdict_at, summarize
 from .systems.diagram import RunnerDiagram, build_diagram
@@ -100,9 +100,11 @@ PREFIX_CACHE_SIZE = 8
 
 def prefix_key(scenario: Scenario) -> str:
     """What a run's course before its push depends on: the whole scenario
-    but the push's magnitude and direction."""
-    neutral = with_overrides(scenario, **{"push.magnitude": 0.0, "push.direction_deg": 0.0})
-    return json.dumps(to_raw(neutral), sort_keys=True, default=str)
+    but the push's magnitude and direction (the scenario's plain values
+    with those two set to zero)."""
+    raw = to_raw(scenario)
+    raw["push"] = dict(raw["push"], magnitude=0.0, direction_deg=0.0)
+    return json.dumps(raw, sort_keys=True, default=str)
 
 
 def can_reuse_prefix(built: RunnerDiagram) -> bool:

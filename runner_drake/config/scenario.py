@@ -2,6 +2,7 @@
 with the ranges this package allows in them) and its validation pass."""
 
 import dataclasses
+import functools
 import math
 import typing
 from dataclasses import dataclass, field
@@ -125,6 +126,26 @@ def common_step(a: float, b: float) -> float:
                           fa.denominator * fb.denominator))
 
 
+@functools.lru_cache(maxsize=16)
+def _urdf_links(path: str, mtime_ns: int, size: int) -> tuple:
+    """(the link names, or None; the first problem, or None) of the URDF at
+    ``path`` as it is at ``mtime_ns`` and ``size`` (a batch validates one
+    file hundreds of times: it is read once while it is unchanged)."""
+    try:
+        root = ElementTree.parse(path).getroot()
+    except ElementTree.ParseError as e:
+        return None, f"robot.urdf = {path!r} does not parse: {e}"
+    links = frozenset(link.get("name") for link in root.findall("link"))
+    for joint in root.findall("joint"):
+        for end in ("parent", "child"):
+            node = joint.find(end)
+            name = node.get("link") if node is not None else None
+            if name not in links:
+                return None, (f"robot.urdf = {path!r}: joint {joint.get('name')!r} names "
+                              f"an unknown {end} link {name!r}")
+    return links, None
+
+
 def _check_model_file(scenario: Scenario) -> None:
     """robot.urdf exists, parses as XML, every joint names links it defines,
     and push.body is one of them (Drake's own parse errors come later, as
@@ -132,19 +153,10 @@ def _check_model_file(scenario: Scenario) -> None:
     path = scenario.robot.urdf_path
     if not path.is_file():
         raise ConfigError(f"robot.urdf = {str(path)!r} does not exist")
-    try:
-        root = ElementTree.parse(str(path)).getroot()
-    except ElementTree.ParseError as e:
-        raise ConfigError(f"robot.urdf = {str(path)!r} does not parse: {e}") from None
-    links = {link.get("name") for link in root.findall("link")}
-    for joint in root.findall("joint"):
-        for end in ("parent", "child"):
-            node = joint.find(end)
-            name = node.get("link") if node is not None else None
-            if name not in links:
-                raise ConfigError(
-                    f"robot.urdf = {str(path)!r}: joint {joint.get('name')!r} names "
-                    f"an unknown {end} link {name!r}")
+    stat = path.stat()
+    links, problem = _urdf_links(str(path), stat.st_mtime_ns, stat.st_size)
+    if problem:
+        raise ConfigError(problem)
     if scenario.push.body not in links:
         raise ConfigError(
             f"push.body = {scenario.push.body!r} is not a link of {path.name}: "

@@ -251,6 +251,8 @@ class MujocoConfig(_Section):
         "as Drake's SAP treats the whole PD"))
     noslip_iterations: int = _param(0, lo=0, hi=100, doc=(
         "MuJoCo's no-slip solver iterations (0: off)"))
+    solver_tolerance: float = _param(1e-8, lo=0.0, hi=1e-2, lo_open=True, doc=(
+        "MuJoCo's constraint solver tolerance (its opt.tolerance, MuJoCo's default)"))
     substeps: int = _param(2, lo=1, hi=32, doc=(
         "MuJoCo steps per plant step (plant_config.time_step / substeps is MuJoCo's "
         "time step); the controller, the sensors and the logs keep the plant step. "

@@ -28,7 +28,8 @@ both engines read one parse of the robot's actuators):
   give the foot exactly that coefficient (tests/test_mujoco.py reads it from
   the compiled model);
 * the contact options of the scenario's ``mujoco`` section (cone, impratio,
-  the contact's time constant and damping ratio, the integrator) and
+  the contact's time constant and damping ratio, the integrator, the
+  solver's tolerance) and
   MuJoCo's time step, the plant step ``plant_config.time_step`` over
   ``mujoco.substeps`` (the controller ticks at the plant step).
 
@@ -269,6 +270,7 @@ def _set_options(spec, mujoco, scenario) -> None:
     option.impratio = cfg.impratio
     option.integrator = getattr(mujoco.mjtIntegrator, _INTEGRATORS[cfg.integrator])
     option.noslip_iterations = cfg.noslip_iterations
+    option.tolerance = cfg.solver_tolerance
     for geom in spec.geoms:
         geom.solref = [cfg.contact_timeconst, cfg.contact_dampratio]
 

@@ -199,7 +199,8 @@ def plot_crosscheck(result: dict, path) -> None:
                    label="limit at the first timing" if i == 0 else None)
     bare = result["engines"]["drake"]["limits"].get("none", {}).get("robust")
     if bare:
-        ax.axhline(bare, color="#1f5fa8", lw=0.8, ls="--")
+        ax.axhline(bare, color="#1f5fa8", lw=0.8, ls="--",
+                   label=f"no reflex on drake: {bare:g} N")
     cap = result["max_force_n"]
     ax.axhline(cap, color="grey", lw=0.8, ls=":", label=f"search cap {cap:g} N")
     ax.set_xticks(x, names)
