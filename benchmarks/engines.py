@@ -1,5 +1,5 @@
 """Batch speed on both engines: python benchmarks/engines.py [--json PATH]
-[--jobs N] [--skip-drake-limit]
+[--jobs N] [--skip-drake-limit] [--quick]
 
 Times, on each engine (``simulation.engine: drake``, then ``mujoco``), in
 a fresh process each (timed from just after its imports, so both pay the
@@ -49,17 +49,23 @@ def main(argv=None):
     ap.add_argument("--json", metavar="PATH")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--skip-drake-limit", action="store_true")
+    ap.add_argument("--quick", action="store_true", help=(
+        "a tiny limit (1 timing, up to 40 N) and sweep (2 forces, reflex on): the "
+        "script's plumbing, for tests"))
     args = ap.parse_args(argv)
+    limit_args = ["--timings", "1", "--max-force", "40"] if args.quick else []
+    sweep_args = ["--forces", "50,100", "--reflex", "on"] if args.quick else []
     out = {}
     for engine in ("mujoco", "drake"):
         row = {}
         if engine == "mujoco" or not args.skip_drake_limit:
-            lim = timed(["limit", "--jobs", str(args.jobs)], engine)
+            lim = timed(["limit", "--jobs", str(args.jobs), *limit_args], engine)
             row["limit"] = dict(wall_time=lim["wall_time"],
                                 simulations=lim["result"]["simulations"],
                                 max_force=lim["result"]["max_force"])
         with tempfile.TemporaryDirectory() as tmp:
-            sweep = timed(["sweep", "--out", tmp, "--jobs", str(args.jobs)], engine)
+            sweep = timed(["sweep", "--out", tmp, "--jobs", str(args.jobs), *sweep_args],
+                          engine)
             row["sweep"] = dict(wall_time=sweep["wall_time"],
                                 runs=sweep["result"].get("new_runs"),
                                 outcomes=sweep["result"].get("outcomes"))

@@ -18,8 +18,21 @@ def run(script, *args, timeout=600):
 
 def test_every_script_is_covered_here():
     assert {p.name for p in BENCHMARKS.glob("*.py")} == {
-        "bench.py", "convergence.py", "estimator_accuracy.py", "first_use.py", "live_rtf.py",
-        "mutation.py", "profile_push.py", "sweep_scaling.py"}
+        "bench.py", "convergence.py", "engines.py", "estimator_accuracy.py", "first_use.py",
+        "live_rtf.py", "mutation.py", "profile_push.py", "sweep_scaling.py"}
+
+
+def test_engines_script(tmp_path):
+    pytest.importorskip("mujoco")
+    out = tmp_path / "engines.json"
+    done = run("engines.py", "--quick", "--jobs", "1", "--json", str(out))
+    assert done.returncode == 0, done.stderr
+    result = json.loads(out.read_text())
+    for engine in ("drake", "mujoco"):
+        assert result[engine]["limit"]["simulations"] >= 4
+        assert result[engine]["sweep"]["runs"] == 2
+    assert result["drake_over_mujoco"]["sweep"] == pytest.approx(
+        result["drake"]["sweep"]["wall_time"] / result["mujoco"]["sweep"]["wall_time"])
 
 
 def test_first_use_script_on_the_warm_cache(tmp_path):
@@ -78,6 +91,9 @@ def test_bench_script(tmp_path):
     assert result["overhead_ratio"] == pytest.approx(sum(ratios) / 2)
     spread = result["spread"]["overhead_ratio"]
     assert spread == pytest.approx((ratios[1] - ratios[0]) / (sum(ratios) / 2))
+    if "mujoco_wall_times" in result:             # the MuJoCo extra is installed
+        mj = sorted(p / q for p, q in zip(walls["push"], result["mujoco_wall_times"]["push"]))
+        assert result["mujoco_over_drake_push"] == pytest.approx(sum(mj) / 2)
 
 
 def test_convergence_script_at_one_coarse_setting(tmp_path):
