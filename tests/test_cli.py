@@ -123,6 +123,8 @@ FLAGS = {
                           "--from", "--add", "--remove", "--grid", "--protocol",
                           "--jobs", "--scheduler"},
     "diagram": {"--scenario", "--set", "--out", "--max-depth", "--no-reflex", "--fused"},
+    "crosscheck": COMMON | {"--out", "--force", "--timings", "--grid", "--max-force",
+                            "--trot-time", "--no-rows", "--protocol", "--jobs", "--scheduler"},
     "robustness": COMMON | {"--out", "--conditions", "--controllers", "--force",
                             "--timings", "--no-limits", "--limit-grid", "--max-force",
                             "--resume", "--list", "--jobs", "--scheduler"},
