@@ -3,11 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
-import json
-import math
 import time
 from collections import OrderedDict
-from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, InitializeParams, Simulator
@@ -19,13 +16,9 @@ from .systems.diagram import RunnerDiagram, build_diagram
 from .systems.model import start_pose
 from .systems.push import push_direction_world
 from .threshold import trot_threshold
-
-
-@dataclass
-class RunResult:
-    summary: dict
-    logs: dict
-    built: RunnerDiagram
+# What a run is on either engine (its result, when its outcome is checked,
+# what its course before the push depends on), re-exported here.
+from .runs import PREFIX_CACHE_SIZE, RunResult, outcome_check_times, prefix_key  # noqa: F401
 
 
 def acc_threshold(scenario: Scenario) -> float | None:
@@ -54,24 +47,6 @@ def make_simulator(built: RunnerDiagram):
     return simulator
 
 
-def outcome_check_times(scenario: Scenario) -> np.ndarray:
-    """When ``simulation.stop_on_outcome`` checks the recovery criteria: from
-    the first time a verdict is possible (the push's end plus the recovery
-    window) every ``outcome_check_period``, on the plant's step grid (k h,
-    as Drake computes the plant's sample times, so that no check splits a
-    step of the block diagram's continuous state), up to the run's end."""
-    sim = scenario.simulation
-    h = scenario.plant_config.time_step
-    push = scenario.push
-    if not (sim.stop_on_outcome and push.enabled) or h <= 0:
-        return np.array([])
-    first = push.start + push.duration + sim.recovery_window
-    every = max(1, round(sim.outcome_check_period / h))
-    k0 = int(math.ceil(first / h - 1e-9))
-    ks = np.arange(k0, int(math.floor(sim.sim_time / h + 1e-9)), every)
-    return ks * h
-
-
 def _advance(simulator, built) -> str | None:
     """Advances to the run's end, or, with stop_on_outcome, until its
     outcome is known at a check time: returns 'recovered' when the run meets
@@ -94,19 +69,6 @@ def _advance(simulator, built) -> str | None:
 #: only in the push's magnitude and direction (``reuse_prefix``): prefix key
 #: -> (the built diagram, its Context just before the push), most recent last.
 _PREFIXES: OrderedDict = OrderedDict()
-#: How many prefixes a process keeps (a limit search has one per timing).
-PREFIX_CACHE_SIZE = 8
-
-
-def prefix_key(scenario: Scenario) -> str:
-    """What a run's course before its push depends on: the whole scenario
-    but the push's magnitude and direction (the scenario's plain values
-    with those two set to zero)."""
-    raw = to_raw(scenario)
-    raw["push"] = dict(raw["push"], magnitude=0.0, direction_deg=0.0)
-    return json.dumps(raw, sort_keys=True, default=str)
-
-
 def can_reuse_prefix(built: RunnerDiagram) -> bool:
     """A run may start from a stored prefix when it has a timed push and no
     continuous state: the prefix ends between two plant steps, which would

@@ -72,8 +72,7 @@ class Scenario(_Section):
     def check(self) -> None:
         _check_model_file(self)
         if self.simulation.engine == "mujoco":
-            from ..engines.mujoco_sim import check_mujoco_scenario
-            check_mujoco_scenario(self)
+            _check_mujoco(self)
         elif to_raw(self.mujoco) != to_raw(MujocoConfig()):
             raise ConfigError(
                 "the mujoco section has no effect on simulation.engine = 'drake': "
@@ -111,6 +110,41 @@ class Scenario(_Section):
 
     def __reduce__(self):
         return (_scenario_from_raw, (to_raw(self),))
+
+
+def _check_mujoco(scenario: Scenario) -> None:
+    """What the MuJoCo engine cannot honour, as a ConfigError naming the
+    field: no mujoco package, the block-diagram controller, Drake's contact
+    options, the foot mesh's resolution, a controller tick shorter than the
+    plant step (engines/mujoco_sim.py ticks at the plant step)."""
+    import importlib.util
+    if importlib.util.find_spec("mujoco") is None:
+        raise ConfigError("simulation.engine = 'mujoco' needs the mujoco package: "
+                          "pip install -e \".[mujoco]\"")
+    sim = scenario.simulation
+    if sim.implementation != "fused":
+        raise ConfigError(
+            "simulation.implementation = 'diagram' runs on Drake only: "
+            "simulation.engine = 'mujoco' runs the fused controller")
+    default = _default_plant_config()
+    for key in ("discrete_contact_approximation", "contact_model"):
+        if getattr(scenario.plant_config, key) != getattr(default, key):
+            raise ConfigError(
+                f"plant_config.{key} is Drake's contact option and has no effect on "
+                "simulation.engine = 'mujoco' (its contact is the mujoco section's)")
+    if scenario.robot.foot_mesh_resolution > 0:
+        raise ConfigError(
+            "robot.foot_mesh_resolution sets Drake's hydroelastic foot mesh and has "
+            "no effect on simulation.engine = 'mujoco' (point contact)")
+    h = scenario.plant_config.time_step
+    tick = common_step(h, sim.controller_period or h)
+    if scenario.sensing.mode == "onboard":
+        tick = common_step(tick, scenario.sensing.imu_period)
+    if tick < h - 1e-12:
+        raise ConfigError(
+            f"simulation.controller_period and sensing.imu_rate need a controller tick "
+            f"of {tick * 1e3:g} ms, shorter than plant_config.time_step = {h * 1e3:g} ms: "
+            "on simulation.engine = 'mujoco' the controller ticks at the plant step")
 
 
 def _scenario_from_raw(raw: dict) -> "Scenario":

@@ -178,8 +178,10 @@ class SensingConfig(_Section):
     accel_bias: float = _param(0.0, lo=-5.0, hi=5.0, doc=(
         "constant accelerometer bias (m/s^2) on each of the IMU's three axes"))
     latency: float = _param(0.005, lo=0.0, hi=0.1, doc=(
-        "IMU latency (s): a sample reaches the estimator this long after it "
-        "was taken; a multiple of 0.1 ms"))
+        "IMU latency (s): the delay line after the sample-and-hold, a multiple "
+        "of 0.1 ms. Drake's hold and delay line (systems/sensors.py) hand the "
+        "estimator at t the sample taken at t - (latency line + one update + one "
+        "sample period): 8 ms for the default 5 ms at 500 Hz (tests/test_mujoco.py)"))
     seed: int = _param(0, lo=0, hi=2 ** 31 - 1, doc="seed of the sensor noise")
     encoder_resolution: float = _param(3.835e-4, lo=0.0, hi=0.1, doc=(
         "revolute joint encoder resolution (rad), 0 = exact; default 2 pi / "

@@ -124,40 +124,6 @@ def set_mujoco_state(robot, data, x) -> None:
     data.qvel[robot.v_rows] = x[nq + robot.drake_v]
 
 
-def check_mujoco_scenario(scenario) -> None:
-    """What the MuJoCo shell cannot honour, as a ConfigError naming the
-    field: the block-diagram controller, Drake's contact options, the
-    foot mesh's resolution, a controller tick shorter than the plant step."""
-    from ..config.scenario import _default_plant_config
-    import_mujoco()
-    sim = scenario.simulation
-    if sim.implementation != "fused":
-        raise ConfigError(
-            "simulation.implementation = 'diagram' runs on Drake only: "
-            "simulation.engine = 'mujoco' runs the fused controller")
-    default = _default_plant_config()
-    for key in ("discrete_contact_approximation", "contact_model"):
-        if getattr(scenario.plant_config, key) != getattr(default, key):
-            raise ConfigError(
-                f"plant_config.{key} is Drake's contact option and has no effect on "
-                "simulation.engine = 'mujoco' (its contact is the mujoco section's)")
-    if scenario.robot.foot_mesh_resolution > 0:
-        raise ConfigError(
-            "robot.foot_mesh_resolution sets Drake's hydroelastic foot mesh and has "
-            "no effect on simulation.engine = 'mujoco' (point contact)")
-    h = scenario.plant_config.time_step
-    from ..config import common_step
-    from ..core.blocks import controller_period
-    tick = common_step(h, controller_period(scenario))
-    if scenario.sensing.mode == "onboard":
-        tick = common_step(tick, scenario.sensing.imu_period)
-    if tick < h - 1e-12:
-        raise ConfigError(
-            f"simulation.controller_period and sensing.imu_rate need a controller tick "
-            f"of {tick * 1e3:g} ms, shorter than plant_config.time_step = {h * 1e3:g} ms: "
-            "on simulation.engine = 'mujoco' the controller ticks at the plant step")
-
-
 class MujocoRun:
     """A scenario's closed loop on MuJoCo, steppable and copyable (a run
     continued from a copy taken before the push is the same run: the
@@ -171,7 +137,6 @@ class MujocoRun:
         from ..systems.model import controller_model, make_runner, start_pose
         from ..systems.push import LateralPush
         mujoco = import_mujoco()
-        check_mujoco_scenario(scenario)
         self.mujoco = mujoco
         self.scenario = scenario
         self.progress = progress
@@ -630,8 +595,8 @@ _PREFIXES: dict = {}
 
 def _prefix_run(scenario, acc_threshold):
     """A copy of ``scenario``'s run taken at its push's first step, made
-    once per prefix key (runner_drake.simulate.prefix_key)."""
-    from ..simulate import PREFIX_CACHE_SIZE, prefix_key
+    once per prefix key (runner_drake.runs.prefix_key)."""
+    from ..runs import PREFIX_CACHE_SIZE, prefix_key
     key = prefix_key(scenario)
     if key not in _PREFIXES:
         run = MujocoRun(scenario, acc_threshold=acc_threshold)
@@ -673,7 +638,7 @@ def simulate_mujoco(scenario, *, acc_threshold=None, progress=None,
     the run drawn there after it ends, from its logs (draw_logged_run)."""
     from ..core.compiled import compile_seconds
     from ..metrics import summarize
-    from ..simulate import RunResult, outcome_check_times
+    from ..runs import RunResult, outcome_check_times
     from ..systems.push import push_direction_world
     run = None
     start = 0.0

@@ -47,10 +47,10 @@ def summary_of(scenario: Scenario) -> dict:
 
 def prefix_affinity(scenario: Scenario) -> frozenset:
     """The fields of the stored prefix a batch run of ``scenario`` starts
-    from (simulate.prefix_key), as (dotted name, value) pairs: a LocalPool
+    from (runs.prefix_key), as (dotted name, value) pairs: a LocalPool
     gives the runs of one prefix to one worker where it can, and a worker
     alike ones (_Plan)."""
-    from ..simulate import prefix_key
+    from ..runs import prefix_key
     return frozenset((name, _frozen(value))
                      for name, value in flat_raw(json.loads(prefix_key(scenario))).items())
 
