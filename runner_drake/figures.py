@@ -62,6 +62,7 @@ class FigureRuns:
     push: object              # PushConfig of the push experiment
     bare_magnitudes: list = None   # [(force, summary)]: the same pushes, no reflex
     quick: bool = False       # short runs (figures --quick): marked on each figure
+    engine: str = "drake"     # simulation.engine: marked on each figure but Drake's
 
 
 def figure_scenarios(base: Scenario, *, force: float = 220.0, quick: bool = False):
@@ -95,7 +96,7 @@ def run_figure_simulations(base: Scenario, *, force: float = 220.0, quick: bool 
     return FigureRuns(trot=results[0], reflex=results[1], no_reflex=results[2],
                       magnitudes=[(f, *r) for f, r in zip(forces, results[3:3 + n])],
                       bare_magnitudes=[(f, r[0]) for f, r in zip(forces, results[3 + n:])],
-                      push=push.push, quick=quick)
+                      push=push.push, quick=quick, engine=base.simulation.engine)
 
 
 def shade_push(ax, push, label=True):
@@ -121,11 +122,13 @@ def shade_reflex(ax, logs, label=True):
                    label="reflex active" if label and k == 0 else None)
 
 
-def _save(fig, out: Path, key: str, quick: bool = False) -> Path:
+def _save(fig, out: Path, key: str, quick: bool = False, engine: str = "drake") -> Path:
     path = out / FIGURES[key]
     fig.tight_layout()
-    if quick:   # short runs: say so on the figure itself
-        fig.text(0.995, 0.005, "quick mode: short runs", ha="right", va="bottom",
+    marks = (["quick mode: short runs"] if quick else []) + (
+        [f"simulated on {engine}"] if engine != "drake" else [])
+    if marks:   # say so on the figure itself
+        fig.text(0.995, 0.005, "; ".join(marks), ha="right", va="bottom",
                  fontsize=8, color="tab:red")
     fig.savefig(path)
     import matplotlib.pyplot as plt
@@ -193,7 +196,7 @@ def fig09(out: Path, runs: FigureRuns) -> Path:
     axes[1].set_xlabel("time (s)")
     axes[0].set_title(f"Fig. 9: network output around the trigger "
                       f"(reflex on at {_fmt_time(summary.get('reflex_on_time'))})")
-    return _save(fig, out, "fig09", runs.quick)
+    return _save(fig, out, "fig09", runs.quick, runs.engine)
 
 
 def _fmt_time(t):
@@ -218,7 +221,7 @@ def fig17(out: Path, runs: FigureRuns, threshold: float) -> Path:
     ax.set_ylabel("lateral acceleration (m/s$^2$)")
     ax.set_title("Fig. 17: lateral acceleration in normal walking")
     ax.legend(fontsize=8, loc="upper right")
-    return _save(fig, out, "fig17", runs.quick)
+    return _save(fig, out, "fig17", runs.quick, runs.engine)
 
 
 def fig19(out: Path, runs: FigureRuns, threshold: float) -> Path:
@@ -236,7 +239,7 @@ def fig19(out: Path, runs: FigureRuns, threshold: float) -> Path:
     ax.set_ylabel("lateral acceleration (m/s$^2$)")
     ax.set_title("Fig. 19: lateral acceleration around the push")
     ax.legend(fontsize=8, loc="upper right")
-    return _save(fig, out, "fig19", runs.quick)
+    return _save(fig, out, "fig19", runs.quick, runs.engine)
 
 
 def fig20(out: Path, runs: FigureRuns) -> Path:
@@ -257,7 +260,7 @@ def fig20(out: Path, runs: FigureRuns) -> Path:
     ax.set_title("Fig. 20: CoG and ZMP lateral position, with the reflex"
                  + (" (fell)" if summary.get("fell") else ""))
     ax.legend(fontsize=8, loc="upper right")
-    return _save(fig, out, "fig20", runs.quick)
+    return _save(fig, out, "fig20", runs.quick, runs.engine)
 
 
 def _attitude(out: Path, runs: FigureRuns, row: int, key: str, title: str) -> Path:
@@ -274,7 +277,7 @@ def _attitude(out: Path, runs: FigureRuns, row: int, key: str, title: str) -> Pa
     ax.set_ylabel(f"{'roll' if row == 0 else 'pitch'} (deg)")
     ax.set_title(title)
     ax.legend(fontsize=8, loc="upper left")
-    return _save(fig, out, key, runs.quick)
+    return _save(fig, out, key, runs.quick, runs.engine)
 
 
 def fig24(out: Path, runs: FigureRuns) -> Path:
@@ -293,7 +296,7 @@ def fig24(out: Path, runs: FigureRuns) -> Path:
     ax.set_ylabel("roll (deg)")
     ax.set_title("Fig. 24: roll for each push magnitude, the paper's controller")
     ax.legend(ncol=4, fontsize=7, loc="upper left")
-    return _save(fig, out, "fig24", runs.quick)
+    return _save(fig, out, "fig24", runs.quick, runs.engine)
 
 
 def fig24_outcomes(out: Path, runs: FigureRuns) -> Path:
@@ -332,7 +335,7 @@ def fig24_outcomes(out: Path, runs: FigureRuns) -> Path:
     ax.set_ylim(-0.6, len(rows) - 0.4)
     ax.set_title("Fig. 24's pushes: the paper's claim and this model")
     ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.28), ncol=3)
-    return _save(fig, out, "fig24_outcomes", runs.quick)
+    return _save(fig, out, "fig24_outcomes", runs.quick, runs.engine)
 
 
 def make_figures(base: Scenario, out: str | Path, *, force: float = 220.0,
@@ -360,4 +363,4 @@ def make_figures(base: Scenario, out: str | Path, *, force: float = 220.0,
                      no_reflex_magnitudes={f"{f:g}": outcome(s)
                                            for f, s in runs.bare_magnitudes})
     return dict(figures={k: str(v) for k, v in paths.items()}, summaries=summaries,
-                force=force, quick=quick)
+                force=force, quick=quick, engine=base.simulation.engine)
