@@ -504,3 +504,19 @@ def test_the_robot_trots_upright_in_each_world(overrides):
     summary = simulate(s).summary
     assert summary["fell"] is False and summary["diverged"] is False
     assert summary["engine"] == "mujoco"
+
+
+def test_the_trot_on_mujoco_in_the_trot_tests_bands():
+    """tests/test_trot.py's bands on MuJoCo's 10 s trot: 1.67 Hz within 3 %,
+    the filtered lateral acceleration under 2 m/s^2, the roll band under
+    3 deg wide, the reflex never firing, the yaw drift under 5 deg, the
+    speed within 20 % of Eq. 10's. (The pitch band is 3.0 deg wide here,
+    2.7 on Drake: docs/RESULTS.md, "Two engines".)"""
+    s = simulate(_scenario(**{"simulation.sim_time": 10.0})).summary
+    assert not s["fell"] and s["sim_time"] == pytest.approx(10.0)
+    assert s["gait_frequency_hz"] == pytest.approx(1.67, rel=0.03)
+    assert s["peak_filtered_lateral_acc"] < 2.0
+    assert s["roll_deg"][1] - s["roll_deg"][0] < 3.0
+    assert s["reflex_firings"] == 0
+    assert abs(s["yaw_drift_deg"]) < 5.0
+    assert s["forward_speed"] == pytest.approx(s["expected_forward_speed"], rel=0.2)
