@@ -202,7 +202,13 @@ def plot_crosscheck(result: dict, path) -> None:
         ax.axhline(bare, color="#1f5fa8", lw=0.8, ls="--",
                    label=f"no reflex on drake: {bare:g} N")
     cap = result["max_force_n"]
-    ax.axhline(cap, color="grey", lw=0.8, ls=":", label=f"search cap {cap:g} N")
+    top = 1.25 * max(max(lim[n][k] for n in names for k in ("robust", "at_start"))
+                     for lim in (result["engines"][e]["limits"] for e in ENGINES))
+    if cap <= top:
+        ax.axhline(cap, color="grey", lw=0.8, ls=":", label=f"search cap {cap:g} N")
+    else:       # the cap off the chart: named, not drawn
+        ax.plot([], [], color="grey", lw=0.8, ls=":", label=f"search cap {cap:g} N (not reached)")
+        ax.set_ylim(0, top)
     ax.set_xticks(x, names)
     ax.set_ylabel("push (N)")
     ax.set_title(f"Both engines, {result['protocol']} protocol: "
