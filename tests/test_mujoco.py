@@ -461,6 +461,7 @@ def test_220_n_push_outcome_per_controller(controller, right, left):
     ({"plant_config.contact_model": "point"}, "plant_config.contact_model"),
     ({"robot.foot_mesh_resolution": 0.01}, "robot.foot_mesh_resolution"),
     ({"simulation.controller_period": 0.003}, "controller tick"),
+    ({"mujoco.contact_timeconst": 0.0015}, "mujoco.contact_timeconst"),
 ])
 def test_what_mujoco_cannot_honour_is_a_config_error(overrides, field):
     with pytest.raises(ConfigError, match=field.replace(".", r"\.")):

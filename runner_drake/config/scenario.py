@@ -137,6 +137,12 @@ def _check_mujoco(scenario: Scenario) -> None:
             "robot.foot_mesh_resolution sets Drake's hydroelastic foot mesh and has "
             "no effect on simulation.engine = 'mujoco' (point contact)")
     h = scenario.plant_config.time_step
+    step = h / scenario.mujoco.substeps
+    if scenario.mujoco.contact_timeconst < 2.0 * step - 1e-12:
+        raise ConfigError(
+            f"mujoco.contact_timeconst = {scenario.mujoco.contact_timeconst:g} s is under "
+            f"twice MuJoCo's step ({step * 1e3:g} ms = plant_config.time_step / "
+            "mujoco.substeps): MuJoCo would clamp it, so it cannot take effect")
     tick = common_step(h, sim.controller_period or h)
     if scenario.sensing.mode == "onboard":
         tick = common_step(tick, scenario.sensing.imu_period)

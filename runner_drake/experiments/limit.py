@@ -155,6 +155,7 @@ def _search(base, timings, grid, resolution, max_force, run, results, wall0):
         at_cap=bool(max_withstood >= max_force),
         reflex_enabled=base.reflex.enabled,
         strategy=base.reflex.strategy if base.reflex.enabled else None,
+        engine=base.simulation.engine,
         wall_time=time.perf_counter() - wall0,
         runs_per_minute=60.0 * len(results) / max(time.perf_counter() - wall0, 1e-9),
         yardsticks=yardsticks(geometry, base.reflex, base.push.duration,
