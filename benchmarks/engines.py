@@ -20,7 +20,6 @@ import json
 import subprocess
 import sys
 import tempfile
-import time
 
 
 def timed(args, engine: str) -> dict:

@@ -9,7 +9,7 @@ from collections import OrderedDict
 import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, InitializeParams, Simulator
 
-from .config import ConfigError, Scenario, to_raw
+from .config import ConfigError, Scenario
 from .core.compiled import compile_seconds
 from .metrics import recovery_verdict_at, summarize
 from .systems.diagram import RunnerDiagram, build_diagram

@@ -38,9 +38,9 @@ import time
 
 import numpy as np
 
-from ..errors import ConfigError
 from .mujoco_model import build_mujoco_robot, import_mujoco
-from .mujoco_tick import actuate, drake_state_into, mujoco_tick, push_wrench
+from .mujoco_tick import (actuate, drake_acceleration_into, drake_state_into, mujoco_tick,
+                          push_wrench)
 
 _NONE = np.zeros(1)
 
@@ -58,6 +58,7 @@ class _NoChannel:
 _NO_CHANNEL = _NoChannel()
 
 
+#: MuJoCo's C mj_step, loaded once a process (_mj_step_entry).
 _MJ_STEP = []
 
 
@@ -100,14 +101,11 @@ def drake_state(robot, qpos, qvel, out=None) -> np.ndarray:
 
 
 def drake_acceleration(robot, qpos, qacc) -> np.ndarray:
-    """MuJoCo's qacc as Drake's generalized acceleration: the free body's
-    [angular acceleration in world; acceleration of the torso origin in
-    world] (d/dt (R w_B) = R dw_B/dt), then each joint at its Drake row."""
+    """MuJoCo's qacc as Drake's generalized acceleration
+    (mujoco_tick.drake_acceleration_into)."""
     vd = np.empty(robot.nv)
-    fq, fv, iv = robot.free_q, robot.free_v, robot.drake_iv
-    vd[iv:iv + 3] = quat_to_matrix(qpos[fq + 3:fq + 7]) @ qacc[fv + 3:fv + 6]
-    vd[iv + 3:iv + 6] = qacc[fv:fv + 3]
-    vd[robot.drake_v] = qacc[robot.v_rows]
+    drake_acceleration_into(qpos, qacc, robot.free_q, robot.free_v, robot.drake_iv,
+                            robot.v_rows, robot.drake_v, vd)
     return vd
 
 
