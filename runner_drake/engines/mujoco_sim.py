@@ -169,7 +169,6 @@ class MujocoRun:
 
         # The IMU at the torso origin.
         self.onboard = scenario.sensing.mode == "onboard"
-        self._accel = self._gyro = None
         if self.onboard:
             from .imu_chain import ImuChain
             samples = int(math.ceil(scenario.simulation.sim_time / scenario.sensing.imu_period))
