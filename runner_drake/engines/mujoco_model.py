@@ -47,7 +47,6 @@ from xml.etree import ElementTree
 import numpy as np
 
 from ..errors import ConfigError
-from ..frames import LEGS
 
 #: The free joint's name in the MuJoCo model.
 FREE_JOINT = "torso_free"
@@ -308,9 +307,3 @@ def _index(m, mujoco, plant, model) -> MujocoRobot:
         drake_iv=torso.floating_velocities_start_in_v(), nq=plant.num_positions(),
         nv=plant.num_velocities())
 
-
-def feet_geoms(robot: MujocoRobot) -> list:
-    """The geom id of each leg's foot sphere (LEGS order)."""
-    mujoco = import_mujoco()
-    return [mujoco.mj_name2id(robot.model, mujoco.mjtObj.mjOBJ_GEOM, f"{leg}_foot_collision")
-            for leg in LEGS]

@@ -201,7 +201,6 @@ class MujocoRun:
         #: The controller's state (FusedController.layout), after its tick
         #: of the last step.
         self.x = self._discrete.get_vector(0).get_value().copy()
-        self._desired = leaf.layout.desired_state
         self._desired_start = leaf.layout.desired_state.start
         self._na = leaf.mapping.na
         self._ratio = self.robot.kd_over_kp[self.robot.actuator_of]
@@ -529,11 +528,7 @@ class MujocoRun:
             out[name] = (t.copy(), controller[rows].copy())
         for name, values in self._signals.items():
             out[name] = (t.copy(), np.array(values).T)
-        if self.onboard and "rpy" in out:
-            out["rpy_estimated"] = out.pop("rpy")
-        if "rpy" not in out:
-            out["rpy"] = self.built.rpy_from_state_log(*out["plant_state"])
-        return out
+        return self.built.name_attitude(out)
 
     def copy(self) -> "MujocoRun":
         """An independent copy of the run as it is now."""

@@ -174,7 +174,6 @@ def mujoco_plant_only_wall_time(scenario: Scenario, desired_log) -> float:
     closed loop."""
     import mujoco
     import numpy as np
-    from pydrake.systems.framework import DiagramBuilder
     from ..engines.mujoco_sim import MujocoRun
     run = MujocoRun(with_overrides(scenario, **{"simulation.engine": "mujoco"}))
     robot, d = run.robot, run.data

@@ -79,8 +79,13 @@ class RunnerDiagram:
             t, data = log.sample_times(), log.data()
             for name, rows in slices.items():
                 out[name] = (t.copy(), data[rows].copy())
+        return self.name_attitude(out)
+
+    def name_attitude(self, out: dict) -> dict:
+        """The logs' attitude names, on either engine: on onboard sensing the
+        controller's logged attitude is its estimate (``rpy_estimated``),
+        and ``rpy`` is the truth, from the plant-state log."""
         if self.scenario.sensing.mode == "onboard" and "rpy" in out:
-            # The controller's attitude is the estimate; "rpy" is the truth.
             out["rpy_estimated"] = out.pop("rpy")
         if "rpy" not in out:
             out["rpy"] = self.rpy_from_state_log(*out["plant_state"])
