@@ -29,10 +29,6 @@ FORWARD_AXIS = np.array([1.0, 0.0, 0.0])
 
 #: Leg names in the paper's numbering 1 LF, 2 RF, 3 RH, 4 LH.
 LEGS = ("lf", "rf", "rh", "lh")
-#: Fore legs bend as elbows (+1), hind legs as knees (-1): the sign of Eq. 14.
-KNEE_SIGN = {"lf": +1.0, "rf": +1.0, "rh": -1.0, "lh": -1.0}
-#: Fore legs use foot = 5.5 x_L, hind legs foot = 6.08 x_L (Eq. 1).
-IS_FORE = {"lf": True, "rf": True, "rh": False, "lh": False}
 #: +1 for legs on the robot's left, -1 on its right.
 SIDE = {"lf": +1.0, "rf": -1.0, "rh": -1.0, "lh": +1.0}
 

@@ -8,7 +8,7 @@ import numpy as np
 
 from .core.amplitudes import speed_from_hip_amplitude
 from .core.trigger import CAUSES
-from .frames import LATERAL_AXIS
+from .frames import GRAVITY, LATERAL_AXIS
 from .core.compiled import compiled
 from .systems.sensing import _rpy_jit, rpy_series
 
@@ -135,6 +135,7 @@ def summarize(built, logs, *, wall_time, end_time, fall, diverged, stopped_on=No
     sim_time = float(end_time)
     summary = dict(
         engine=sim.engine,
+        robot=scenario.robot.model,
         fell=fall["time"] is not None,
         fall_time=fall["time"],
         fall_reason=fall["reason"],
@@ -168,7 +169,8 @@ def summarize(built, logs, *, wall_time, end_time, fall, diverged, stopped_on=No
         p = scenario.push
         summary.update(push_force=p.magnitude, push_start=p.start,
                        push_duration=p.duration, push_direction_deg=p.direction_deg,
-                       push_impulse=p.impulse, push_point=p.point)
+                       push_impulse=p.impulse, push_point=p.point,
+                       push_g=p.magnitude / (built.geometry.total_mass * GRAVITY))
         if p.point == "side":
             summary["push_height_m"] = p.height
         # How far the push carried the robot sideways: a push at the CoG
@@ -240,7 +242,8 @@ def reflex_summary(built, logs, summary) -> dict:
         # reflex is active of feet displaced sideways by more than 2 cm.
         t_y, y = logs["cpg_y"]
         t_x, x = logs["plant_state"]
-        lm = np.array([x[built.index.position[(leg, "lm")]] for leg in ("lf", "rf", "rh", "lh")])
+        lm = np.array([built.geometry.legs[leg].lateral_foot_offset(
+            x[built.index.position[(leg, "lm")]]) for leg in ("lf", "rf", "rh", "lh")])
         for i in range(4):
             td = np.where((y[i, :-1] <= 0) & (y[i, 1:] > 0))[0] + 1
             for k in td:

@@ -10,8 +10,9 @@ from pydrake.systems.framework import DiagramBuilder
 from runner_drake.config import CpgConfig, GaitConfig
 from runner_drake.core.block import Inputs
 from runner_drake.core.joints import JointMap
-from runner_drake.core.joints import crouch_angles, limit_pd_force, linkage_ratio
-from runner_drake.frames import KNEE_SIGN, LEGS
+from runner_drake.core.joints import crouch_angles, limit_pd_force
+from runner_drake.frames import LEGS
+from runner_drake.robots.runner import RUNNER
 from runner_drake.systems.adapter import BlockSystem
 from runner_drake.systems.model import make_runner
 
@@ -55,11 +56,11 @@ def test_hip_knee_lm_by_hand(parts):
     # = the prismatic LM joint towards -y.
     amps = [0.01, 0.02, -0.01, 0.0]
     for i, leg in enumerate(LEGS):
-        foot = linkage_ratio(leg) * amps[i] * x[4 + i]
+        foot = RUNNER.linkage_ratio[leg] * amps[i] * x[4 + i]
         assert q[index.actuator[(leg, "lm")]] == pytest.approx(-foot)
         assert v[index.actuator[(leg, "lm")]] == pytest.approx(
-            -linkage_ratio(leg) * amps[i] * dxy[4 + i])
-    assert linkage_ratio("lf") == 5.5 and linkage_ratio("rh") == 6.08
+            -RUNNER.linkage_ratio[leg] * amps[i] * dxy[4 + i])
+    assert RUNNER.linkage_ratio["lf"] == 5.5 and RUNNER.linkage_ratio["rh"] == 6.08
 
 
 def test_adapted_mu_scales_hip_and_keeps_knee_amplitude(parts):
@@ -174,11 +175,11 @@ def test_crouch_lowers_the_hips_with_the_feet_under_them(parts):
     for drop in (0.0, 0.05, 0.10):
         for leg in LEGS:
             g = geo.legs[leg]
-            hip, knee = crouch_angles(g, KNEE_SIGN[leg], drop)
+            hip, knee = crouch_angles(g, RUNNER.knee_sign[leg], drop)
             q[index.position[(leg, "hip")]] = hip
             q[index.position[(leg, "knee")]] = knee
             if drop > 0:
-                assert np.sign(knee) == -KNEE_SIGN[leg]
+                assert np.sign(knee) == -RUNNER.knee_sign[leg]
         plant.SetPositions(ctx, q)
         for leg in LEGS:
             foot = plant.GetBodyByName(f"{leg}_foot", model).EvalPoseInWorld(ctx).translation()
@@ -264,7 +265,7 @@ def test_the_map_adds_the_crouch_offsets_and_limits_each_lm_force_both_ways(part
     trot, _ = evaluate(m, x, y, dxy)
     crouched, _ = evaluate(m, x, y, dxy, body_drop=np.array([0.06]))
     for leg in LEGS:
-        hip, knee = crouch_angles(geo.legs[leg], KNEE_SIGN[leg], 0.06)
+        hip, knee = crouch_angles(geo.legs[leg], RUNNER.knee_sign[leg], 0.06)
         assert hip != 0.0 and knee != 0.0
         for kind, off in (("hip", hip), ("knee", knee)):
             k = index.actuator[(leg, kind)]

@@ -9,7 +9,7 @@ from pydrake.systems.framework import DiagramBuilder
 
 from helpers import Stepper
 from runner_drake.config import CpgConfig, ReflexConfig, with_overrides
-from runner_drake.core.joints import linkage_ratio
+from runner_drake.robots.runner import RUNNER
 from runner_drake.core.lipm import lipm_propagate
 from runner_drake.core.planner import PLANNERS, make_planner
 from runner_drake.core.planner.crouch import crouch_step
@@ -60,7 +60,7 @@ def test_paper_strategy_steps_by_the_capture_point_at_zero_crossings(geometry):
         t_left = (-math.atan2(y[i], after[i]) / (math.pi / 0.3) if y[i] < 0 else 0.15)
         x_td, xd_td = lipm_propagate(0.0, 0.4, 0.0, t_left, q)
         expected = min(xd_td / q, 5.5 * 0.03 if i < 2 else 6.08 * 0.03)
-        assert amp[i] * linkage_ratio(["lf", "rf", "rh", "lh"][i]) == pytest.approx(
+        assert amp[i] * RUNNER.linkage_ratio[["lf", "rf", "rh", "lh"][i]] == pytest.approx(
             expected, rel=1e-3)
     # A step against the push is never taken (condition i).
     p2, p2_run = planner(geometry, "paper_literal")
@@ -710,7 +710,7 @@ def test_paper_with_the_widen_foothold_steps_the_push_side_out_and_the_far_side_
     for i, leg in enumerate(["lf", "rf", "rh", "lh"]):
         push_side = p.right[i] == direction
         expected = direction * 0.6 * p.reach[i] if push_side else 0.0
-        assert amp[i] * linkage_ratio(leg) == pytest.approx(expected, abs=1e-12), leg
+        assert amp[i] * RUNNER.linkage_ratio[leg] == pytest.approx(expected, abs=1e-12), leg
 
 
 def test_paper_with_the_crouch_lowers_the_body_while_stepping_and_rises_after(geometry):

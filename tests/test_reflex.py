@@ -400,3 +400,30 @@ def test_the_ground_roll_follows_with_its_time_constant_and_holds_while_active()
     # No stance foot on one side: unchanged.
     m = update(idle(ground_roll=0.01), feet=tilted(5.0), hip_y=[0.5, -0.5, -0.5, 0.5], p=p)
     assert m[L["ground_roll"]][0] == 0.01
+
+
+@pytest.mark.parametrize("arm, auto, expected", [(0.0, False, 0.0), (1.5, False, 1.5),
+                                                  (0.0, True, 2.0), (3.0, True, 3.0)])
+def test_reflex_arm_time_reaches_the_trigger(arm, auto, expected):
+    """reflex.arm_time arms the trigger; a measured ('auto') threshold arms it
+    from simulation.settle_time (2 s) at the earliest."""
+    from pydrake.systems.framework import DiagramBuilder
+    from runner_drake.config import Scenario
+    from runner_drake.core.blocks import reflex_blocks, trot_blocks
+    from runner_drake.systems.model import make_runner
+    over = {"reflex.arm_time": arm, "reflex.strategy": "paper" if auto else "brace"}
+    scenario = with_overrides(Scenario(), **over)
+    assert scenario.reflex.auto_threshold is auto
+    _, _, _, geometry, index = make_runner(DiagramBuilder(), scenario)
+    mapping = trot_blocks(scenario, geometry, index)["joint_mapping"]
+    blocks = reflex_blocks(scenario, geometry, mapping, 3.0 if auto else None)
+    assert blocks["reflex_trigger"].arm_time == expected
+
+
+def test_a_push_before_the_arm_time_is_a_config_error():
+    from runner_drake.config import ConfigError, Scenario
+    with pytest.raises(ConfigError, match="reflex.arm_time"):
+        with_overrides(Scenario(), **{"reflex.arm_time": 3.0, "push.enabled": True})
+    # Without the reflex it has no effect on the push.
+    with_overrides(Scenario(), **{"reflex.arm_time": 3.0, "push.enabled": True,
+                                  "reflex.enabled": False})

@@ -6,15 +6,17 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-TROT_HEADLINE = ["engine", "fell", "fall_time", "sim_time", "wall_time", "compile_time", "real_time_factor",
+TROT_HEADLINE = ["engine", "robot", "fell", "fall_time", "sim_time", "wall_time", "compile_time", "real_time_factor",
                  "gait_frequency_hz", "forward_speed", "expected_forward_speed",
                  "peak_filtered_lateral_acc", "roll_deg", "pitch_deg", "yaw_drift_deg",
                  "reflex_firings"]
-PUSH_HEADLINE = ["engine", "push_force", "push_direction_deg", "push_start", "push_duration",
+PUSH_HEADLINE = ["engine", "robot", "push_force", "push_g", "push_direction_deg", "push_start",
+                 "push_duration",
                  "push_impulse", "push_point", "fell", "fall_time", "recovered", "peak_filtered_lateral_acc",
                  "reflex_on_time", "reflex_fired_by", "reflex_off_time", "lateral_steps", "roll_deg",
                  "pitch_deg", "lateral_travel_m", "compile_time", "real_time_factor"]
-LIMIT_HEADLINE = ["engine", "protocol", "push_point", "duration", "max_force", "max_impulse", "at_cap",
+LIMIT_HEADLINE = ["engine", "robot", "protocol", "push_point", "duration", "max_force",
+                  "max_force_g", "max_impulse", "at_cap",
                   "grid_limit", "simulations", "per_timing_limits",
                   "reflex_enabled", "strategy", "wall_time", "runs_per_minute"]
 BENCH_HEADLINE = ["trot_rtf", "push_rtf", "plant_only_rtf", "mujoco_push_rtf",
@@ -30,7 +32,7 @@ MAP_HEADLINE = ["figure", "results", "robust_limits", "tipping_force_narrow",
 
 # The unit of each headline key; "" for counts, words and flags.
 UNITS = {
-    "engine": "", "fell": "", "fall_time": "s", "sim_time": "s", "wall_time": "s", "compile_time": "s", "real_time_factor": "x",
+    "engine": "", "robot": "", "push_g": "g", "max_force_g": "g", "fell": "", "fall_time": "s", "sim_time": "s", "wall_time": "s", "compile_time": "s", "real_time_factor": "x",
     "gait_frequency_hz": "Hz", "forward_speed": "m/s", "expected_forward_speed": "m/s",
     "peak_filtered_lateral_acc": "m/s^2", "roll_deg": "deg", "pitch_deg": "deg",
     "yaw_drift_deg": "deg", "reflex_firings": "", "push_force": "N",

@@ -1,5 +1,6 @@
 """Scenarios from YAML and ``--set`` overrides, and back to text."""
 
+import copy
 import dataclasses
 from pathlib import Path
 from typing import Any
@@ -43,12 +44,52 @@ def load_scenario(filename: str | Path | None = None, *, data: str | None = None
         where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
         raise ConfigError(
             f"{filename or 'scenario'}: not valid YAML{where}: {first}") from None
-    return validate(_convert(schema, raw, "", base))
+    return validate(_convert(schema, with_robot_defaults(schema, raw, base), "", base))
 
 
 def scenario_from_dict(raw: dict[str, Any], schema=Scenario):
     """Builds a scenario from a nested dict with the same checks as YAML."""
-    return validate(_convert(schema, raw, ""))
+    return validate(_convert(schema, with_robot_defaults(schema, raw, None), ""))
+
+
+def with_robot_defaults(schema, raw, base):
+    """``raw`` (nested YAML data for ``schema`` over ``base``) with, when it
+    switches robot.model away from ``base``'s (default 'runner'), every
+    robot-dependent field it does not set taken from the new model's
+    defaults (robots/*.py ``defaults``; a field only another model sets
+    returns to the schema's default). Otherwise ``raw`` itself."""
+    if schema is not Scenario or not isinstance(raw, dict):
+        return raw
+    robot = raw.get("robot")
+    if not isinstance(robot, dict) or "model" not in robot:
+        return raw
+    from ..robots import ROBOT_MODELS, description
+    new = robot["model"]
+    old = base.robot.model if base is not None else Scenario().robot.model
+    if new == old or new not in ROBOT_MODELS:
+        return raw
+    target = description(new).defaults()
+    keys = set(target)
+    for name in ROBOT_MODELS:
+        if name != new:
+            keys |= set(description(name).defaults())
+    schema_default = Scenario()
+    out = copy.deepcopy(raw)
+    for key in sorted(keys):
+        *sections, last = key.split(".")
+        node = out
+        for part in sections:
+            node = node.setdefault(part, {})
+        if last in node:
+            continue
+        if key in target:
+            node[last] = target[key]
+        else:
+            value = schema_default
+            for part in key.split("."):
+                value = getattr(value, part)
+            node[last] = copy.deepcopy(value)
+    return out
 
 
 def dump_scenario(scenario) -> str:
@@ -70,6 +111,7 @@ def with_overrides(config, **dotted: Any):
                 raise ConfigError(f"unknown key {key!r}")
         node[parts[-1]] = value
     try:
+        raw = with_robot_defaults(type(config), raw, config)
         return validate(_convert(type(config), raw, "", config))
     except ConfigError as e:
         if "unknown key" in str(e) or "must be a mapping" in str(e):

@@ -213,6 +213,12 @@ class ReflexConfig(_Section):
         "reflex.paper.threshold)"))
     min_active_time: float = _param(0.0, lo=0.0, doc=(
         "stepping lasts at least this long after firing (s); the paper: 0"))
+    arm_time: float = _param(0.0, lo=0.0, doc=(
+        "the trigger fires only from this simulated time on (s): 0 arms it at "
+        "once; a robot whose start-up from standing shakes it past the "
+        "thresholds arms it once the trot has settled (with "
+        "reflex.paper.threshold = 'auto' it is armed from simulation.settle_time "
+        "at the earliest)"))
     slide_travel: float = _param(0.03, lo=0.0, hi=0.1, lo_open=True, doc=(
         "LM slide travel x_L limit (m); with Eq. 1 the foot reach is 5.5 x_L "
         "(fore) and 6.08 x_L (hind); checked against the URDF joint range"))

@@ -89,6 +89,11 @@ class Scenario(_Section):
                 f"{self.simulation.settle_time:g} s: with reflex.paper.threshold = 'auto' "
                 "the trigger is armed only once the trot has settled (set "
                 "reflex.paper.threshold = 'fixed' to push earlier)")
+        if (self.reflex.enabled and self.push.enabled
+                and self.push.start < self.reflex.arm_time):
+            raise ConfigError(
+                f"push.start = {self.push.start:g} s is before reflex.arm_time = "
+                f"{self.reflex.arm_time:g} s: the trigger would not be armed for the push")
         step = self.plant_config.time_step
         period = self.simulation.controller_period or step
         if common_step(step, period) < 1e-4 - 1e-12:
@@ -122,6 +127,10 @@ def _check_mujoco(scenario: Scenario) -> None:
         raise ConfigError("simulation.engine = 'mujoco' needs the mujoco package: "
                           "pip install -e \".[mujoco]\"")
     sim = scenario.simulation
+    if scenario.robot.model != "runner":
+        raise ConfigError(
+            f"robot.model = {scenario.robot.model!r} runs on simulation.engine = 'drake': "
+            "the MuJoCo model is checked against Drake's for Runner only")
     if sim.implementation != "fused":
         raise ConfigError(
             "simulation.implementation = 'diagram' runs on Drake only: "

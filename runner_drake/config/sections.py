@@ -8,6 +8,7 @@ from pathlib import Path
 from ..errors import ConfigError
 from .fields import _Section, _param
 from .reflex import STRATEGIES
+from ..robots.description import ROBOT_MODELS
 
 PACKAGE_ROOT = Path(__file__).resolve().parent.parent.parent
 DEFAULT_URDF = PACKAGE_ROOT / "models" / "runner.urdf"
@@ -99,8 +100,16 @@ class GaitConfig(_Section):
 
 @dataclass
 class RobotConfig(_Section):
-    """The robot model file."""
-    urdf: str = _param("", doc="robot model (URDF); empty means models/runner.urdf")
+    """The robot: its model and model file, and the world's changes to it."""
+    model: str = _param("runner", choices=ROBOT_MODELS, doc=(
+        "the robot (runner_drake/robots): 'runner', the paper's (models/runner.urdf), "
+        "or 'go1', a Unitree Go1 (example-robot-data's URDF, pip install -e "
+        "\".[robots]\"; hip abduction as the lateral joint). Switching the model "
+        "sets the fields that depend on the robot (gait, push, reflex sizes) to "
+        "its defaults unless the same file or override sets them"))
+    urdf: str = _param("", doc=(
+        "robot model file (URDF); empty means robot.model's (models/runner.urdf "
+        "for runner)"))
     leg_collisions: bool = _param(True, doc=(
         "two legs collide (the URDF's thigh, shank and foot geometry; the "
         "paper's condition iii, Section II-B: 'No interference occurs between "
@@ -127,7 +136,10 @@ class RobotConfig(_Section):
 
     @property
     def urdf_path(self) -> Path:
-        return Path(self.urdf) if self.urdf else DEFAULT_URDF
+        if self.urdf:
+            return Path(self.urdf)
+        from ..robots import description
+        return description(self.model).urdf()
 
 
 @dataclass

@@ -44,7 +44,7 @@ def reflex_blocks(scenario, geometry, mapping: JointMap,
     (reflex.amplitudes). ``acc_threshold`` (m/s^2) is the trigger threshold
     measured on the trot when reflex.paper.threshold is 'auto'
     (runner_drake.threshold); the trigger is then armed from
-    simulation.settle_time.
+    simulation.settle_time, or from reflex.arm_time if that is later.
     """
     dt = controller_period(scenario)
     reflex = scenario.reflex
@@ -52,7 +52,8 @@ def reflex_blocks(scenario, geometry, mapping: JointMap,
     adapt_hip = faithful or reflex.amplitudes.adapt_hip
     if reflex.auto_threshold and acc_threshold is None:
         raise ValueError("reflex.paper.threshold = 'auto' needs the measured threshold")
-    arm_time = scenario.simulation.settle_time if reflex.auto_threshold else 0.0
+    arm_time = max(reflex.arm_time,
+                   scenario.simulation.settle_time if reflex.auto_threshold else 0.0)
     blocks = [
         ReflexTrigger(reflex, dt, acc_threshold if reflex.auto_threshold else None,
                       arm_time),

@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from ..frames import IS_FORE, KNEE_SIGN, LEGS
+from ..frames import LEGS
 from .amplitudes import hip_amplitude
 from .block import Block, Output
 from .compiled import compiled
@@ -20,9 +20,50 @@ HIND_LINKAGE_RATIO = 6.08
 UNLIMITED = 1e9
 
 
-def linkage_ratio(leg: str) -> float:
-    """Eq. 1: foot = 5.5 x_L (fore legs), 6.08 x_L (hind legs)."""
-    return FORE_LINKAGE_RATIO if IS_FORE[leg] else HIND_LINKAGE_RATIO
+def lateral_offset(kind, height, offset, q):
+    """The foot's lateral displacement (m, positive left) for the lateral
+    joint's position q: q itself for a prismatic slide (kind 0, Runner's LM
+    joint), and for a hip abduction (kind 1) turning by q (rad) about the
+    forward axis, the foot centre ``height`` below and ``offset`` beside
+    (y, m) the axis at q = 0:
+
+        dy = height sin q - offset (1 - cos q)
+
+    (the leg length times the sine of the angle, and the hip's side offset
+    turning with it)."""
+    if kind == 0.0:
+        return q
+    return height * math.sin(q) - offset * (1.0 - math.cos(q))
+
+
+lateral_offset = compiled(lateral_offset)
+
+
+def lateral_rate(kind, height, offset, q):
+    """d(lateral_offset)/dq at q (m per m or per rad): 1 for a slide,
+    height cos q - offset sin q for an abduction."""
+    if kind == 0.0:
+        return 1.0
+    return height * math.cos(q) - offset * math.sin(q)
+
+
+lateral_rate = compiled(lateral_rate)
+
+
+def lateral_position(kind, height, offset, dy):
+    """The lateral joint's position giving the foot displacement dy (m):
+    the inverse of lateral_offset. For an abduction, with R = hypot(height,
+    offset) and b = atan2(offset, height), height sin q + offset cos q =
+    R sin(q + b) = offset + dy, so q = asin((offset + dy) / R) - b (the
+    argument held within [-1, 1])."""
+    if kind == 0.0:
+        return dy
+    r = math.hypot(height, offset)
+    s = min(max((offset + dy) / r, -1.0), 1.0)
+    return math.asin(s) - math.atan2(offset, height)
+
+
+lateral_position = compiled(lateral_position)
 
 
 def limit_pd_force(q_d, v_d, q, v, kp, kd, limit):
@@ -41,14 +82,17 @@ def limit_pd_force(q_d, v_d, q, v, kp, kd, limit):
 #: The constants of each leg, one row per leg (legs 1 LF, 2 RF, 3 RH, 4 LH)
 #: of the joint map's LEG_TABLE, by column: where each joint sits in the
 #: desired state, the knee sign of Eq. 14, the linkage ratio of Eq. 1, the
-#: LM joint's range (m) and in-plant PD gains, and the leg's two-link
-#: geometry (m, rad) for the crouch. One 2-D array crosses into the compiled
-#: kernel cheaply; the kernel reads it by these column names.
+#: lateral joint's range as foot offset (m) and in-plant PD gains per metre
+#: of foot offset (N/m, N s/m), the leg's two-link geometry (m, rad) for the
+#: crouch, and the lateral joint's kind (0 slide, 1 abduction) with its
+#: foot height and side offset (lateral_offset). One 2-D array crosses into
+#: the compiled kernel cheaply; the kernel reads it by these column names.
 LEG_COLUMNS = ("i_hip", "i_knee", "i_lm", "knee_sign", "ratio", "lm_lo", "lm_hi", "lm_kp",
                "lm_kd", "thigh_length", "shank_length", "hip_to_foot", "rest_thigh_angle",
-               "rest_shank_angle")
+               "rest_shank_angle", "lateral_kind", "lateral_height", "lateral_offset")
 (I_HIP, I_KNEE, I_LM, KNEE_SIGN_COL, RATIO, LM_LO, LM_HI, LM_KP, LM_KD, THIGH, SHANK,
- HIP_TO_FOOT, REST_THETA, REST_GAMMA) = range(len(LEG_COLUMNS))
+ HIP_TO_FOOT, REST_THETA, REST_GAMMA, LAT_KIND, LAT_HEIGHT, LAT_OFFSET) = \
+    range(len(LEG_COLUMNS))
 
 
 def crouch_offsets(l_h, l_k, d, rest_theta, rest_gamma, knee_sign, drop):
@@ -112,7 +156,11 @@ def joint_targets(P, hip_scale, unit, x, y, dx, dy, mu, knee_amplitude,
         lo, hi = P[i, LM_LO], P[i, LM_HI]
         q_lm = min(max(-foot, lo), hi)
         v_lm = -foot_rate if lo < -foot < hi else 0.0
-        q_meas, v_meas = lm_joint_state[i], lm_joint_state[4 + i]
+        # The rule runs in foot offset (m): the joint's state converted.
+        kind, height, side = P[i, LAT_KIND], P[i, LAT_HEIGHT], P[i, LAT_OFFSET]
+        q_joint = lm_joint_state[i]
+        q_meas = lateral_offset(kind, height, side, q_joint)
+        v_meas = lm_joint_state[4 + i] * lateral_rate(kind, height, side, q_joint)
         q_lm = q_meas + lm_gain[i] * (q_lm - q_meas)
         v_lm = v_meas + lm_gain[i] * (v_lm - v_meas)
         # limit_pd_force, one joint.
@@ -121,6 +169,9 @@ def joint_targets(P, hip_scale, unit, x, y, dx, dy, mu, knee_amplitude,
         if abs(force) > limit:
             q_lm = q_meas + min(max(force, -limit), limit) / P[i, LM_KP]
             v_lm = v_meas
+        if kind != 0.0:
+            q_lm = lateral_position(kind, height, side, q_lm)
+            v_lm = v_lm / lateral_rate(kind, height, side, q_lm)
         out[i_hip] = q_hip
         out[na + i_hip] = v_hip
         out[i_knee] = q_knee
@@ -144,6 +195,14 @@ def crouch_angles(leg, knee_sign: float, drop: float):
     theta, gamma = _rest_angles(leg)
     return crouch_offsets(leg.thigh_length, leg.shank_length, leg.hip_to_foot, theta,
                           gamma, knee_sign, drop)
+
+
+def _lateral_lever(leg) -> float:
+    """Foot offset per unit of the lateral joint at joint zero (1 for a
+    slide; the foot's height below the axis for an abduction): the in-plant
+    PD's gains per metre of foot offset are its own over this squared."""
+    kind = 1.0 if leg.lateral_kind == "revolute" else 0.0
+    return lateral_rate(kind, leg.lateral_height, leg.lateral_offset, 0.0)
 
 
 def _f(v):
@@ -210,17 +269,22 @@ class JointMap(Block):
             "i_hip": [index.actuator[(leg, "hip")] for leg in LEGS],
             "i_knee": [index.actuator[(leg, "knee")] for leg in LEGS],
             "i_lm": [index.actuator[(leg, "lm")] for leg in LEGS],
-            "knee_sign": [KNEE_SIGN[leg] for leg in LEGS],
-            "ratio": [linkage_ratio(leg) for leg in LEGS],
+            "knee_sign": [g.knee_sign for g in legs],
+            "ratio": [g.linkage_ratio for g in legs],
             "lm_lo": [g.lm_limits[0] for g in legs],
             "lm_hi": [g.lm_limits[1] for g in legs],
-            "lm_kp": [index.gains[(leg, "lm")][0] for leg in LEGS],
-            "lm_kd": [index.gains[(leg, "lm")][1] for leg in LEGS],
+            "lm_kp": [index.gains[(leg, "lm")][0] / _lateral_lever(g) ** 2
+                      for leg, g in zip(LEGS, legs)],
+            "lm_kd": [index.gains[(leg, "lm")][1] / _lateral_lever(g) ** 2
+                      for leg, g in zip(LEGS, legs)],
             "thigh_length": [g.thigh_length for g in legs],
             "shank_length": [g.shank_length for g in legs],
             "hip_to_foot": [g.hip_to_foot for g in legs],
             "rest_thigh_angle": [r[0] for r in rest],
-            "rest_shank_angle": [r[1] for r in rest]}
+            "rest_shank_angle": [r[1] for r in rest],
+            "lateral_kind": [1.0 if g.lateral_kind == "revolute" else 0.0 for g in legs],
+            "lateral_height": [g.lateral_height for g in legs],
+            "lateral_offset": [g.lateral_offset for g in legs]}
         #: LEG_TABLE[leg, column]: the kernel's constants (LEG_COLUMNS).
         self.leg_table = np.ascontiguousarray(
             np.array([columns[name] for name in LEG_COLUMNS], dtype=float).T)

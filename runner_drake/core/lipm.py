@@ -9,7 +9,6 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..frames import GRAVITY, LEGS
-from .joints import linkage_ratio
 
 
 # ----------------------------------------------------------------------------
@@ -67,15 +66,17 @@ def capturability_distance(n_steps: int, max_step: float, step_time: float,
 
 
 def foot_reach(geometry, leg: str, slide_travel: float) -> float:
-    """Lateral foot reach (m) of one leg: Eq. 1 of the slide travel, checked
-    against the URDF's LM joint range (impossible geometry is an error)."""
-    reach = linkage_ratio(leg) * slide_travel
+    """Lateral foot reach (m) of one leg: Eq. 1 of the slide travel (the
+    robot's linkage ratio times it), checked against the URDF's lateral
+    joint range (impossible geometry is an error)."""
+    ratio = geometry.legs[leg].linkage_ratio
+    reach = ratio * slide_travel
     limit = geometry.lm_reach[leg]
     if reach > limit + 1e-9:
         raise ConfigError(
             f"reflex.slide_travel = {slide_travel:g} m gives a {leg} foot reach of "
             f"{reach:.3f} m, beyond the URDF's LM joint range ({limit:.3f} m): "
-            f"must be <= {limit / linkage_ratio(leg):.4f} m")
+            f"must be <= {limit / ratio:.4f} m")
     return reach
 
 

@@ -174,8 +174,9 @@ class ReflexTrigger(Block):
     controller period: threshold crossings of a discrete plant's signals are
     found by periodic updates, not witness functions).
 
-    * idle -> active, from ``arm_time`` on (0, or simulation.settle_time
-      when the threshold is measured on the trot: reflex.paper.threshold),
+    * idle -> active, from ``arm_time`` on (reflex.arm_time, or
+      simulation.settle_time if later when the threshold is measured on the
+      trot: reflex.paper.threshold),
       when |lateral_acc_filtered| > acc_threshold (the paper), or, with ``trigger: fast``, |heading_lateral_velocity| >
       fast.speed_threshold (when > 0) or |lateral_acc| (unfiltered) >
       fast.raw_acc_threshold (when > 0) for fast.raw_acc_time with one sign

@@ -138,6 +138,7 @@ def _search(base, timings, grid, resolution, max_force, run, results, wall0):
             per_timing_5[t] = g
     from pydrake.systems.framework import DiagramBuilder
     from ..core.lipm import yardsticks
+    from ..frames import GRAVITY
     from ..systems.model import make_runner
     geometry = make_runner(DiagramBuilder(), base)[3]
     return dict(
@@ -151,6 +152,8 @@ def _search(base, timings, grid, resolution, max_force, run, results, wall0):
         push_point=base.push.point,
         push_height_m=base.push.height if base.push.point == "side" else None,
         max_impulse=float(max_withstood * base.push.duration),
+        max_force_g=float(max_withstood / (geometry.total_mass * GRAVITY)),
+        robot=base.robot.model,
         search_cap=float(max_force),
         at_cap=bool(max_withstood >= max_force),
         reflex_enabled=base.reflex.enabled,

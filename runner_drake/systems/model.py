@@ -322,9 +322,22 @@ class LegGeometry:
     shank_angle: float            # gamma: shank angle from vertical (rad)
     hip_to_foot: float            # d: vertical hip-to-foot-centre distance (m)
     foot_radius: float            # (m)
-    lm_limits: tuple              # LM (prismatic) joint travel (m, positive = left)
+    lm_limits: tuple              # the lateral joint's travel as foot offset (m, + left)
     hip_limits: tuple
     knee_limits: tuple
+    knee_sign: float = 1.0        # Eq. 14's sign (robots/: +1 knee behind the hip)
+    linkage_ratio: float = 1.0    # Eq. 1: foot offset per unit lateral command
+    lateral_kind: str = "prismatic"   # the lateral joint: 'prismatic' or 'revolute'
+    lateral_height: float = 0.0   # revolute: foot centre below its axis, standing (m)
+    lateral_offset: float = 0.0   # revolute: foot centre's y from its axis (m, + left)
+
+    def lateral_foot_offset(self, q):
+        """The foot's lateral displacement (m, positive left) for the lateral
+        joint's position ``q`` (m or rad; core/joints.py lateral_offset)."""
+        from ..core.joints import lateral_offset
+        kind = 1.0 if self.lateral_kind == "revolute" else 0.0
+        return np.vectorize(lambda v: lateral_offset(
+            kind, self.lateral_height, self.lateral_offset, float(v)))(q)
 
 
 @dataclass
@@ -340,7 +353,12 @@ class RunnerGeometry:
     roll_inertia: float = 0.0               # whole-body roll inertia about CoM (kg m^2)
 
     @staticmethod
-    def from_plant(plant, scene_graph, model) -> "RunnerGeometry":
+    def from_plant(plant, scene_graph, model, robot: str = "runner") -> "RunnerGeometry":
+        """``robot``: the robot.model whose description gives what the
+        URDF cannot (robots/description.py)."""
+        from ..core.joints import lateral_offset
+        from ..robots import description
+        desc = description(robot)
         ctx = plant.CreateDefaultContext()
         torso = plant.GetBodyByName("torso", model)
         F = torso.body_frame()
@@ -366,6 +384,10 @@ class RunnerGeometry:
                     "vertical leg)")
             l_h = float(np.linalg.norm(thigh))
             l_k = float(np.linalg.norm(shank))
+            lo, hi = lm.position_lower_limits()[0], lm.position_upper_limits()[0]
+            kind, height, offset = _lateral_joint(plant, ctx, F, lm, foot, leg)
+            if kind == "revolute":
+                lo, hi = (lateral_offset(1.0, height, offset, v) for v in (lo, hi))
             geo.legs[leg] = LegGeometry(
                 name=leg,
                 hip_in_torso=p_hip,
@@ -375,12 +397,14 @@ class RunnerGeometry:
                 shank_angle=float(np.arctan2(abs(shank[0]), -shank[2])),
                 hip_to_foot=float(p_hip[2] - p_foot[2]),
                 foot_radius=_foot_radius(plant, inspector, foot),
-                lm_limits=(lm.position_lower_limits()[0],
-                           lm.position_upper_limits()[0]),
+                lm_limits=(float(lo), float(hi)),
                 hip_limits=(hip.position_lower_limits()[0],
                             hip.position_upper_limits()[0]),
                 knee_limits=(knee.position_lower_limits()[0],
                              knee.position_upper_limits()[0]),
+                knee_sign=float(desc.knee_sign[leg]),
+                linkage_ratio=float(desc.linkage_ratio[leg]),
+                lateral_kind=kind, lateral_height=height, lateral_offset=offset,
             )
         geo.total_mass = float(plant.CalcTotalMass(ctx, [model]))
         geo.torso_mass = float(torso.default_mass())
@@ -411,6 +435,31 @@ class RunnerGeometry:
     def half_stance_width(self) -> float:
         """Lateral distance from the body centre line to the feet (m)."""
         return float(np.mean([abs(g.hip_in_torso[1]) for g in self.legs.values()]))
+
+
+def _lateral_joint(plant, ctx, F, joint, foot, leg):
+    """(kind, height, offset) of a leg's lateral joint: a prismatic slide
+    along the torso's y (height and offset unused), or a revolute joint
+    about the torso's x (hip abduction) with the foot centre ``height``
+    below and ``offset`` beside (y) its axis at joint zero."""
+    X_FJ = plant.CalcRelativeTransform(ctx, F, joint.frame_on_child())
+    kind = joint.type_name()
+    if kind == "prismatic":
+        axis = X_FJ.rotation().multiply(joint.translation_axis())
+        if not np.allclose(axis, [0.0, 1.0, 0.0], atol=1e-9):
+            raise ConfigError(f"{joint.name()}: a prismatic lateral joint must move along "
+                              f"the torso's +y, not {axis}")
+        return kind, 0.0, 0.0
+    if kind == "revolute":
+        axis = X_FJ.rotation().multiply(joint.revolute_axis())
+        if not np.allclose(axis, [1.0, 0.0, 0.0], atol=1e-9):
+            raise ConfigError(f"{joint.name()}: a revolute lateral joint must turn about "
+                              f"the torso's +x (hip abduction), not {axis}")
+        p = plant.CalcRelativeTransform(ctx, F, foot.body_frame()).translation() \
+            - X_FJ.translation()
+        return kind, float(-p[2]), float(p[1])
+    raise ConfigError(f"{joint.name()}: the lateral joint of leg {leg} must be prismatic "
+                      f"or revolute, not {kind}")
 
 
 def _foot_radius(plant, inspector, foot_body) -> float:
@@ -459,7 +508,8 @@ class JointIndex:
 def make_runner(builder, scenario=None, *, world: bool = True):
     """:func:`add_runner` plus the geometry and joint index read from it."""
     plant, scene_graph, model = add_runner(builder, scenario, world=world)
-    geometry = RunnerGeometry.from_plant(plant, scene_graph, model)
+    scenario = scenario if scenario is not None else Scenario()
+    geometry = RunnerGeometry.from_plant(plant, scene_graph, model, scenario.robot.model)
     index = JointIndex.from_plant(plant, model)
     return plant, scene_graph, model, geometry, index
 

@@ -4,8 +4,12 @@ controller.
 
 IMU (:func:`add_imu`), all compiled Drake systems (no Python per sample):
     Drake's ``Accelerometer`` (specific force, gravity included, torso frame)
-    and ``Gyroscope`` (body rate, torso frame), fixed at the torso origin and
-    fed by the plant's body poses, velocities and accelerations;
+    and ``Gyroscope`` (body rate, torso frame), fixed at the model's
+    ``imu_link`` (the Go1's) or else the torso origin (Runner) and fed by the
+    plant's body poses, velocities and accelerations; the estimator reads
+    them as the torso origin's (on the Go1 the 7 cm lever arm's
+    alpha x r + w x (w x r) is part of what it reads, as on a robot whose
+    estimator ignores the mount);
     + seeded Gaussian white noise (``RandomSource`` x ``sensing.accel_noise``
       / ``gyro_noise``, a new sample each IMU period) and a constant bias on
       the accelerometer (``sensing.accel_bias``, each axis);
@@ -146,15 +150,28 @@ def add_sample_and_delay(builder: DiagramBuilder, port, name: str, period: float
     return port
 
 
+def imu_mount(plant, torso) -> RigidTransform:
+    """The IMU's pose in the torso frame: the model's ``imu_link`` welded to
+    the torso where it has one (the Go1's, 7 cm from the trunk's origin),
+    else the torso origin (Runner)."""
+    model = torso.model_instance()
+    if not plant.HasBodyNamed("imu_link", model):
+        return RigidTransform()
+    ctx = plant.CreateDefaultContext()
+    return plant.CalcRelativeTransform(ctx, torso.body_frame(),
+                                       plant.GetBodyByName("imu_link", model).body_frame())
+
+
 def add_imu(builder: DiagramBuilder, plant, torso, sensing: SensingConfig, *,
             name: str = "imu"):
     """The torso IMU chain of the module docstring in ``builder``: returns
     (specific_force port, body_rate port, [the noise sources]) ."""
     period = sensing.imu_period
     gravity = plant.gravity_field().gravity_vector()
+    X_BS = imu_mount(plant, torso)
     accel = builder.AddNamedSystem(f"{name}_accelerometer",
-                                   Accelerometer(torso, RigidTransform(), gravity))
-    gyro = builder.AddNamedSystem(f"{name}_gyroscope", Gyroscope(torso, RigidTransform()))
+                                   Accelerometer(torso, X_BS, gravity))
+    gyro = builder.AddNamedSystem(f"{name}_gyroscope", Gyroscope(torso, X_BS))
     for sensor in (accel, gyro):
         builder.Connect(plant.get_body_poses_output_port(),
                         sensor.get_body_poses_input_port())

@@ -11,7 +11,7 @@ import numpy as np
 from ...frames import GRAVITY, LEGS, SIDE
 from ..block import ALL, MEMORY, UNCHANGED, Block, Output
 from ..compiled import compiled
-from ..joints import UNLIMITED, linkage_ratio
+from ..joints import UNLIMITED
 from ..layout import Layout
 from ..lipm import foot_reach, lipm_frequency
 
@@ -135,7 +135,7 @@ class StepPlanner(Block):
         self.w_sw = math.pi / swing_time
         self.period = period
         self.unit = 1.0 / math.sqrt(mu0)
-        self.ratio = np.array([linkage_ratio(leg) for leg in LEGS])
+        self.ratio = np.array([geometry.legs[leg].linkage_ratio for leg in LEGS])
         self.reach = np.array([foot_reach(geometry, leg, config.slide_travel)
                                for leg in LEGS])
         # +1 for legs on the robot's right (the paper's +x side).

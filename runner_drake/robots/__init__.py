@@ -1,0 +1,15 @@
+"""The robots the controller drives, one description per model
+(``robot.model``): where its model file comes from, what the URDF cannot
+say (the knee sign of Eq. 14 and the lateral linkage of Eq. 1) and the
+scenario defaults that depend on the robot (gait, push, reflex sizes).
+
+* ``runner`` (robots/runner.py): the paper's Runner, ``models/runner.urdf``;
+* ``go1`` (robots/go1.py): a Unitree Go1, its URDF from the
+  ``example-robot-data`` package rewritten to the controller's conventions.
+
+Nothing here imports Drake.
+"""
+
+from .description import ROBOT_MODELS, RobotDescription, description
+
+__all__ = ["ROBOT_MODELS", "RobotDescription", "description"]
