@@ -142,7 +142,7 @@ NAMED = [
      'return previous_y > 0.0 and y <= 0.0',
      'return (previous_y > 0.0) != (y > 0.0)',
      'tests/test_amplitudes.py'),
-    ('LM linkage ratios swapped', 'runner_drake/core/joints.py',
+    ('LM linkage ratios swapped', 'runner_drake/robots/runner.py',
      'FORE_LINKAGE_RATIO = 5.5\nHIND_LINKAGE_RATIO = 6.08',
      'FORE_LINKAGE_RATIO = 6.08\nHIND_LINKAGE_RATIO = 5.5',
      'tests/test_joints.py'),

@@ -36,7 +36,7 @@ def test_models_and_descriptions():
     runner = description("runner")
     assert runner.knee_sign == {"lf": 1.0, "rf": 1.0, "rh": -1.0, "lh": -1.0}
     assert runner.linkage_ratio == {"lf": 5.5, "rf": 5.5, "rh": 6.08, "lh": 6.08}
-    assert runner.defaults() == {}
+    assert runner.defaults(Scenario()) == {}
 
 
 def test_go1_mass_joints_and_actuators(go1):
@@ -174,7 +174,7 @@ def test_the_joint_map_turns_a_foot_offset_into_the_abduction_angle(go1, foot):
 def test_switching_the_model_sets_its_defaults_and_keeps_what_is_set():
     base = Scenario()
     go1 = with_overrides(base, **GO1)
-    defaults = description("go1").defaults()
+    defaults = description("go1").defaults(base)
     for key, value in defaults.items():
         section, *rest = key.split(".")
         v = getattr(go1, section)

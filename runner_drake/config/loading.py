@@ -68,12 +68,12 @@ def with_robot_defaults(schema, raw, base):
     old = base.robot.model if base is not None else Scenario().robot.model
     if new == old or new not in ROBOT_MODELS:
         return raw
-    target = description(new).defaults()
+    schema_default = Scenario()
+    target = description(new).defaults(schema_default)
     keys = set(target)
     for name in ROBOT_MODELS:
         if name != new:
-            keys |= set(description(name).defaults())
-    schema_default = Scenario()
+            keys |= set(description(name).defaults(schema_default))
     out = copy.deepcopy(raw)
     for key in sorted(keys):
         *sections, last = key.split(".")

@@ -9,9 +9,10 @@ from ..errors import ConfigError
 from .fields import _Section, _param
 from .reflex import STRATEGIES
 from ..robots.description import ROBOT_MODELS
+from ..robots.runner import RUNNER_URDF
 
 PACKAGE_ROOT = Path(__file__).resolve().parent.parent.parent
-DEFAULT_URDF = PACKAGE_ROOT / "models" / "runner.urdf"
+DEFAULT_URDF = RUNNER_URDF
 
 
 

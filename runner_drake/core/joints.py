@@ -13,9 +13,6 @@ from .amplitudes import hip_amplitude
 from .block import Block, Output
 from .compiled import compiled
 
-#: Eq. 1: lateral foot displacement per unit slide travel x_L.
-FORE_LINKAGE_RATIO = 5.5
-HIND_LINKAGE_RATIO = 6.08
 #: The LM force limit that means "unlimited" (N).
 UNLIMITED = 1e9
 

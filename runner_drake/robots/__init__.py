@@ -10,6 +10,18 @@ scenario defaults that depend on the robot (gait, push, reflex sizes).
 Nothing here imports Drake.
 """
 
-from .description import ROBOT_MODELS, RobotDescription, description
+from .description import ROBOT_MODELS, RobotDescription
+
+
+def description(name: str) -> RobotDescription:
+    """The description of ``robot.model = name``."""
+    if name == "runner":
+        from .runner import RUNNER
+        return RUNNER
+    if name == "go1":
+        from .go1 import GO1
+        return GO1
+    raise KeyError(name)
+
 
 __all__ = ["ROBOT_MODELS", "RobotDescription", "description"]

@@ -27,8 +27,9 @@ class RobotDescription:
     * ``linkage_ratio`` (leg -> unitless): lateral foot displacement per unit
       of the lateral oscillator's command, Eq. 1 (Runner's LM linkage: 5.5
       fore, 6.08 hind; 1 where the command is the foot offset itself).
-    * ``defaults``: a function returning the scenario fields that depend on
-      the robot, as dotted keys (``gait.knee_amplitude``) and values; applied
+    * ``defaults``: a function of the schema's default Scenario returning
+      the scenario fields that depend on the robot, as dotted keys
+      (``gait.knee_amplitude``) and values; applied
       when a scenario switches to this model (config/loading.py
       with_robot_defaults). Runner's are the schema's own.
     * ``urdf``: a function returning the model file's path (it may build it;
@@ -38,20 +39,9 @@ class RobotDescription:
     knee_sign: dict
     linkage_ratio: dict
     urdf: Callable
-    defaults: Callable = dict
+    defaults: Callable = None
     summary: str = ""
 
     def __post_init__(self):
         for table in (self.knee_sign, self.linkage_ratio):
             assert set(table) == set(LEGS), table
-
-
-def description(name: str) -> RobotDescription:
-    """The description of ``robot.model = name``."""
-    if name == "runner":
-        from .runner import RUNNER
-        return RUNNER
-    if name == "go1":
-        from .go1 import GO1
-        return GO1
-    raise KeyError(name)

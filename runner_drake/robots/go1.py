@@ -43,7 +43,6 @@ lose the dry friction (0.2 N m) Drake does not model.
 from __future__ import annotations
 
 import hashlib
-import math
 import os
 import tempfile
 from pathlib import Path
@@ -244,7 +243,7 @@ def _mass(path) -> float:
     return sum(float(m.get("value")) for m in ET.parse(str(path)).getroot().iter("mass"))
 
 
-def scenario_defaults() -> dict:
+def scenario_defaults(base) -> dict:
     """The scenario fields set for the Go1 (dotted keys):
 
     * the trot: a 2 Hz gait (swing 0.25 s; Runner's 0.3 s gives 1.65 Hz),
@@ -254,11 +253,11 @@ def scenario_defaults() -> dict:
       Runner): the crouch 0.08 m, the knee-lift cap 0.04 m; the lateral
       foot reach 0.10 m (the abduction reaches 0.198 m);
     * forces scaled by the weight (13.10 / 22.0 kg of Runner): the push
-      (the paper's 220 N becomes 131 N, 1.02 g for both) and the sweep
-      grid.
+      (the paper's 220 N becomes 131 N, 1.02 g for both) and ``base``'s
+      (the schema's) sweep grid.
     """
-    from ..config.sections import DEFAULT_URDF, SweepConfig
-    scale = _mass(go1_urdf()) / _mass(DEFAULT_URDF)
+    from .runner import RUNNER_URDF
+    scale = _mass(go1_urdf()) / _mass(RUNNER_URDF)
     return {
         "cpg.swing_time": 0.25,
         "gait.forward_speed": 0.3,
@@ -274,7 +273,7 @@ def scenario_defaults() -> dict:
         "reflex.arm_time": 2.0,
         "reflex.widen.lm_gain_boost": 1.0,
         "push.magnitude": round(220.0 * scale, 1),
-        "sweep.forces": [round(f * scale, 1) for f in SweepConfig().forces],
+        "sweep.forces": [round(f * scale, 1) for f in base.sweep.forces],
     }
 
 

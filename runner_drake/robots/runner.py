@@ -4,9 +4,16 @@ fore legs and knee hind legs. Its scenario defaults are the schema's own."""
 
 from __future__ import annotations
 
-from ..config.sections import DEFAULT_URDF
-from ..core.joints import FORE_LINKAGE_RATIO, HIND_LINKAGE_RATIO
+from pathlib import Path
+
 from .description import RobotDescription
+
+#: Runner's model file.
+RUNNER_URDF = Path(__file__).resolve().parent.parent.parent / "models" / "runner.urdf"
+
+#: Eq. 1: lateral foot displacement per unit slide travel x_L.
+FORE_LINKAGE_RATIO = 5.5
+HIND_LINKAGE_RATIO = 6.08
 
 RUNNER = RobotDescription(
     name="runner",
@@ -15,6 +22,7 @@ RUNNER = RobotDescription(
     # Eq. 1: foot = 5.5 x_L (fore legs), 6.08 x_L (hind legs).
     linkage_ratio={"lf": FORE_LINKAGE_RATIO, "rf": FORE_LINKAGE_RATIO,
                    "rh": HIND_LINKAGE_RATIO, "lh": HIND_LINKAGE_RATIO},
-    urdf=lambda: DEFAULT_URDF,
+    urdf=lambda: RUNNER_URDF,
+    defaults=lambda base: {},
     summary="the paper's Runner (models/runner.urdf), LM linkages as the lateral joints",
 )
