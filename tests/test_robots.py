@@ -245,3 +245,20 @@ def test_go1_trots_in_its_bands(go1_trot):
     assert max(abs(v) for v in s["roll_deg"]) <= 3.0
     assert max(abs(v) for v in s["pitch_deg"]) <= 3.0
     assert s["gait_frequency_hz"] == pytest.approx(2.0, rel=0.02)
+
+
+@pytest.mark.parametrize("direction", [0.0, 180.0])
+def test_go1_push_30_percent_over_the_bare_limit(direction):
+    """65 N for 0.2 s at the CoG from t = 2.5 s (1.3 x the bare Go1's robust
+    limit of 50 N, docs/RESULTS.md), to the right and to the left: the bare
+    trot falls, the default reflex recovers."""
+    from runner_drake.simulate import simulate
+    base = with_overrides(Scenario(), **GO1, **{
+        "push.enabled": True, "push.magnitude": 65.0, "push.direction_deg": direction,
+        "simulation.sim_time": 6.7})
+    bare = simulate(with_overrides(base, **{"reflex.enabled": False})).summary
+    braced = simulate(base).summary
+    assert bare["fell"] is True
+    assert braced["fell"] is False and braced["recovered"] is True
+    assert braced["push_g"] == pytest.approx(65.0 / (13.100448 * 9.81))
+    assert 2.5 < braced["reflex_on_time"] < 2.7           # fired by this push

@@ -12,6 +12,13 @@ MAP_FORCES = "20:300:15"
 MAP_PHASES = "6"
 
 
+def _default_force(args, scenario) -> None:
+    """``--force`` not given: the scenario's push.magnitude (the paper's
+    220 N on Runner; the same fraction of the weight on another robot)."""
+    if getattr(args, "force", None) is None:
+        args.force = scenario.push.magnitude
+
+
 def cmd_limit(args) -> int:
     from ..experiments.limit import PROTOCOLS, protocol_scenario, push_timings, robust_limit
     scenario = _batch_scenario(args)
@@ -54,6 +61,7 @@ def cmd_ablation(args) -> int:
         raise ConfigError(f"--elements {letters!r}: give each of the letters "
                           f"{''.join(ELEMENTS)} at most once")
     scenario = _batch_scenario(args)
+    _default_force(args, scenario)
     with Progress(args, "sim", desc="ablation") as bar:
         result = run_ablation(scenario, letters=letters, force=args.force,
                               timings=args.timings, max_force=args.max_force,
@@ -85,6 +93,7 @@ def cmd_crosscheck(args) -> int:
     from ..config import with_overrides as _with
     from .tables import print_table
     scenario = _batch_scenario(args)
+    _default_force(args, scenario)
     if scenario.simulation.engine != "drake":
         scenario = _with(scenario, **{"simulation.engine": "drake"})
     with Progress(args, "sim", desc="crosscheck") as bar:
@@ -132,6 +141,7 @@ def _cmd_change_ablation(args) -> int:
         raise ConfigError(f"{flag[wanted]}: {bad[0]!r} is not a change: must be one of "
                           f"{', '.join(CHANGES)}")
     scenario = _batch_scenario(args)
+    _default_force(args, scenario)
     with Progress(args, "sim", desc="ablation") as bar:
         result = run_change_ablation(
             scenario, start_from=args.start_from, changes=names,
@@ -176,6 +186,7 @@ def cmd_robustness(args) -> int:
                           f"{', '.join(CONTROLLERS)}")
     conditions = select(args.conditions)
     scenario = _batch_scenario(args)
+    _default_force(args, scenario)
     with Progress(args, "sim", desc="robustness") as bar:
         result = run_robustness(
             scenario, args.out, conditions=conditions, controllers=controllers,
@@ -234,6 +245,7 @@ def cmd_map(args) -> int:
 def cmd_figures(args) -> int:
     from ..figures import make_figures
     scenario = _scenario(args)
+    _default_force(args, scenario)
     with Progress(args, "sim", desc="figure simulations") as bar:
         result = make_figures(scenario, args.out, force=args.force, quick=args.quick,
                               jobs=args.jobs, progress=bar.add)

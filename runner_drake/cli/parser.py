@@ -32,8 +32,9 @@ LIMIT = [
 FIGURES = [
     ("--out", dict(metavar="DIR", default="figures",
                    help="output directory (default ./figures)")),
-    ("--force", dict(type=opt._non_negative_float, default=220.0, metavar="N", help=(
-        "push magnitude of Figs. 9, 19-23 (default 220, the paper's)"))),
+    ("--force", dict(type=opt._non_negative_float, metavar="N", help=(
+        "push magnitude of Figs. 9, 19-23 (default push.magnitude: 220, the "
+        "paper's; its share of the weight on another robot.model)"))),
     ("--quick", dict(action="store_true", help="short runs and 3 magnitudes (for tests)")),
 ]
 DIAGRAM = [
@@ -51,8 +52,9 @@ ABLATION = [
     ("--elements", dict(default="abcdef", metavar="LETTERS", help=(
         "the elements to switch (default abcdef: a release, b threshold, c stance, "
         "d lead screw, e push point, f foothold)"))),
-    ("--force", dict(type=opt._non_negative_float, default=220.0, metavar="N",
-                     help="the push each row takes from both sides (N; default 220)")),
+    ("--force", dict(type=opt._non_negative_float, metavar="N", help=(
+        "the push each row takes from both sides (N; default push.magnitude, "
+        "220)"))),
     ("--timings", dict(type=opt._positive_int, default=6, metavar="N", help=(
         "push times over a gait cycle for the robust limit (default 6)"))),
     ("--max-force", dict(type=opt._positive_float, metavar="N", help=(
@@ -71,8 +73,9 @@ ABLATION = [
 CROSSCHECK = [
     ("--out", dict(metavar="DIR", help=(
         "also write crosscheck.json, crosscheck.csv and crosscheck.png there"))),
-    ("--force", dict(type=opt._non_negative_float, default=220.0, metavar="N",
-                     help="the push each controller takes from both sides (N; default 220)")),
+    ("--force", dict(type=opt._non_negative_float, metavar="N", help=(
+        "the push each controller takes from both sides (N; default "
+        "push.magnitude, 220)"))),
     ("--timings", dict(type=opt._positive_int, default=6, metavar="N", help=(
         "push times over a gait cycle for the robust limits (default 6)"))),
     ("--grid", dict(type=opt._positive_float, default=10.0, metavar="N", help=(
@@ -95,8 +98,8 @@ ROBUSTNESS = [
     ("--controllers", dict(default="default,paper,none", metavar="LIST", help=(
         "default (the scenario's reflex), paper (the paper's controller), none "
         "(no reflex); default all three"))),
-    ("--force", dict(type=opt._non_negative_float, default=220.0, metavar="N",
-                     help="the push at each timing (N; default 220)")),
+    ("--force", dict(type=opt._non_negative_float, metavar="N", help=(
+        "the push at each timing (N; default push.magnitude, 220)"))),
     ("--timings", dict(type=opt._positive_int, default=6, metavar="N", help=(
         "push times over a gait cycle (default 6)"))),
     ("--no-limits", dict(action="store_true", help=(

@@ -252,6 +252,13 @@ def scenario_defaults(base) -> dict:
     * lengths scaled by the legs' hip-foot distance (0.297 / 0.364 m of
       Runner): the crouch 0.08 m, the knee-lift cap 0.04 m; the lateral
       foot reach 0.10 m (the abduction reaches 0.198 m);
+    * three of the reflex's settings (docs/RESULTS.md measures each against
+      Runner's value): the trigger armed from 2 s (the start-up from
+      standing fires it and leaves the brace on), stepping for at least the
+      push's 0.2 s (a release inside the push lets it fire again only after
+      the refractory time), and the lateral joints tracking at the in-plant
+      PD's stiffness while stepping (the abduction motors, 23.7 N m,
+      saturate under Runner's 5x);
     * forces scaled by the weight (13.10 / 22.0 kg of Runner): the push
       (the paper's 220 N becomes 131 N, 1.02 g for both) and ``base``'s
       (the schema's) sweep grid.
@@ -265,10 +272,6 @@ def scenario_defaults(base) -> dict:
         "reflex.slide_travel": 0.10,
         "reflex.crouch.depth": 0.08,
         "reflex.amplitudes.max_knee_lift": 0.04,
-        "reflex.fast.raw_acc_threshold": 5.0,
-        "reflex.fast.speed_threshold": 0.18,
-        "reflex.fast.refractory_time": 0.3,
-        "reflex.fast.release_speed": 0.15,
         "reflex.min_active_time": 0.2,
         "reflex.arm_time": 2.0,
         "reflex.widen.lm_gain_boost": 1.0,
