@@ -102,7 +102,7 @@ def crouch_offsets(l_h, l_k, d, rest_theta, rest_gamma, knee_sign, drop):
     acos((l_k^2 + h^2 - l_h^2) / (2 l_k h)); both fold further by dt = theta'
     - theta and ds = gamma' - gamma (theta, gamma: the same formulas at
     drop = 0, so no drop gives exactly 0). The hip turns by -sign dt and the
-    knee by -sign (dt + ds), sign = KNEE_SIGN (+1 elbow fore legs, -1 knee
+    knee by -sign (dt + ds), sign = the leg's knee sign (robots/; Runner: +1 elbow fore legs, -1 knee
     hind legs), so that drop > 0 flexes every leg the way its swing does.
     """
     h = d - drop
@@ -226,7 +226,10 @@ class JointMap(Block):
       q_lm = -(foot + offset) (positive foot = the paper's +lateral, the
       robot's right; the joint's positive axis is the robot's left), limited
       to the joint's travel. With X_L > 0 a swing foot moves to the right, in
-      phase with its hip (x rises in swing).
+      phase with its hip (x rises in swing). The ratio is the robot's
+      (robots/: 1 on the Go1, whose lateral joint is a hip abduction: the
+      rules below run in foot offset and the target becomes the angle
+      lateral_position at the end).
     * LM tracking: q_d <- q + G (q_d - q), v_d <- v + G (v_d - v) (the
       in-plant PD acts G times stiffer), then the PD force kp (q_d - q) +
       kd (v_d - v) is kept within the force limit (limit_pd_force).
