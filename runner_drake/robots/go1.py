@@ -162,7 +162,7 @@ def rewrite(text: str) -> str:
             ET.SubElement(visual, "material", name="silver" if name != "trunk" else "grey")
             link.insert(0, visual)
         if name.endswith("_foot"):
-            (sphere,) = [c for c in collisions]
+            (sphere,) = collisions
             props = ET.SubElement(sphere, f"{{{_DRAKE}}}proximity_properties")
             ET.SubElement(props, f"{{{_DRAKE}}}compliant_hydroelastic")
             for key, value in FOOT_PROPERTIES:
@@ -190,7 +190,10 @@ def rewrite(text: str) -> str:
             offset = STANDING_THIGH if kind == "hip" else STANDING_CALF
             origin = _pose(joint)
             r, p, y = (float(v) for v in origin.get("rpy", "0 0 0").split())
-            origin.set("rpy", f"{r:.17g} {p + offset:.17g} {y:.17g}")
+            if r != 0.0 or y != 0.0:         # a pitch offset adds only to a pure pitch
+                raise ConfigError(f"{source_name(joint)}: the Go1 rewrite expects a "
+                                  "thigh or calf frame with no roll or yaw")
+            origin.set("rpy", f"0 {p + offset:.17g} 0")
             limit = joint.find("limit")
             lo, hi = float(limit.get("lower")), float(limit.get("upper"))
             if kind == "hip":        # q_hip = STANDING_THIGH - thigh, axis reversed
@@ -217,6 +220,10 @@ def rewrite(text: str) -> str:
     return header + ET.tostring(robot, encoding="unicode") + "\n"
 
 
+def source_name(joint) -> str:
+    return f"example-robot-data's go1.urdf, joint {joint.get('name')!r}"
+
+
 def _copy(node):
     return ET.fromstring(ET.tostring(node))
 
@@ -232,10 +239,6 @@ def _transmission(leg: str, kind: str, rotor_inertia: float):
     kp, kd = GAINS[kind]
     ET.SubElement(a, f"{{{_DRAKE}}}controller_gains", p=f"{kp:g}", d=f"{kd:g}")
     return t
-
-
-def _urdf() -> Path:
-    return go1_urdf()
 
 
 def _mass(path) -> float:
@@ -284,7 +287,7 @@ GO1 = RobotDescription(
     name="go1",
     knee_sign={"lf": 1.0, "rf": 1.0, "rh": 1.0, "lh": 1.0},
     linkage_ratio={"lf": 1.0, "rf": 1.0, "rh": 1.0, "lh": 1.0},
-    urdf=_urdf,
+    urdf=go1_urdf,
     defaults=scenario_defaults,
     summary="Unitree Go1 (example-robot-data's URDF), hip abduction as the lateral joint",
 )
