@@ -5,6 +5,7 @@ and push."""
 
 import math
 import sys
+from pathlib import Path
 from xml.etree import ElementTree as ET
 
 import numpy as np
@@ -215,12 +216,30 @@ def test_the_rewrite_is_cached_and_deterministic():
     path = go1_module.go1_urdf()
     text = path.read_text()
     assert go1_module.go1_urdf() == path
-    assert go1_module.rewrite(go1_module.package_urdf().read_text()) == text
+    source, folder = go1_module.package_urdf(), path.with_suffix("")
+    mesh_file = lambda uri: str(folder / f"{Path(uri).stem}.obj")     # noqa: E731
+    assert go1_module.rewrite(source.read_text(), mesh_file) == text
     root = ET.fromstring(text)
     names = {link.get("name") for link in root.findall("link")}
     assert "torso" in names and "base" not in names and "imu_link" in names
     assert not any(n.startswith(("camera", "ultraSound")) for n in names)
-    assert "package://" not in text                         # draws no meshes
+    assert "package://" not in text                    # meshes by absolute path
+    meshes = [m.get("filename") for m in root.iter("mesh")]
+    assert len(meshes) == 13 and all(Path(m).is_file() and m.endswith(".obj")
+                                     for m in meshes)
+
+
+def test_the_drawn_meshes_are_the_package_s_simplified(tmp_path):
+    """A leg part keeps its shape (bounding box within 2 mm of the COLLADA
+    file's) with a tenth of the triangles or fewer."""
+    import trimesh
+    share = go1_module.package_urdf().parents[1] / "meshes"
+    for name in ("calf", "hip"):
+        source = trimesh.load(str(share / f"{name}.dae"), force="mesh")
+        go1_module.simplify_mesh(share / f"{name}.dae", tmp_path / f"{name}.obj", 2000)
+        drawn = trimesh.load(str(tmp_path / f"{name}.obj"), force="mesh")
+        assert len(drawn.faces) <= 2200 and len(drawn.faces) * 10 <= len(source.faces)
+        assert np.allclose(drawn.bounds, source.bounds, atol=0.002)
 
 
 def test_go1_on_mujoco_is_a_config_error():

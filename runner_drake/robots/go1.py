@@ -33,8 +33,12 @@ version, under the temporary directory) in which
   (one collision filter group per leg), legs collide with each other;
 * the sensor links (cameras, ultrasound, laser frames: 1e-5 kg or less
   each) and the massless ``base`` root are dropped, and ``imu_link`` is
-  kept as the IMU's mount; the visuals are the package's meshes, which
-  Drake does not draw (COLLADA), replaced by the collision shapes.
+  kept as the IMU's mount; the visuals are the package's meshes, simplified
+  once towards MESH_FACES triangles and written as OBJ beside the rewritten
+  URDF (the package's COLLADA files hold 0.5 M triangles, 60 MB in every
+  replay page; simplified, 36 k and 1.3 MB), the collision shapes where a
+  link has none (the rotors' and the
+  feet's small visuals are dropped).
 
 The joints' ``dynamics`` keep their viscous damping (0.01 N m s/rad) and
 lose the dry friction (0.2 N m) Drake does not model.
@@ -72,9 +76,15 @@ GAINS = {"lm": (150.0, 3.0), "hip": (150.0, 3.0), "knee": (150.0, 3.0)}
 FOOT_PROPERTIES = (("hydroelastic_modulus", "5.0e6"), ("mesh_resolution_hint", "0.04"),
                    ("hunt_crossley_dissipation", "5.0"), ("relaxation_time", "0.01"))
 
+#: Triangles kept per mesh when simplifying the package's meshes for drawing
+#: (the trunk's 351 k triangles, a leg part's 16-30 k).
+MESH_FACES = {"trunk": 8000}
+MESH_FACES_DEFAULT = 2000
+
 _DRAKE = "http://drake.mit.edu"
+_PACKAGE = "package://example-robot-data/"
 #: Bumped whenever the rewrite changes (the cached file's key).
-_VERSION = 2
+_VERSION = 4
 
 
 def package_urdf() -> Path:
@@ -97,14 +107,48 @@ def go1_urdf() -> Path:
     source = package_urdf()
     text = source.read_bytes()
     key = hashlib.sha1(text + repr((_VERSION, STANDING_THIGH, GEAR_RATIO, GAINS,
-                                    FOOT_PROPERTIES)).encode()).hexdigest()[:16]
+                                    FOOT_PROPERTIES, MESH_FACES,
+                                    MESH_FACES_DEFAULT)).encode()).hexdigest()[:16]
     path = Path(tempfile.gettempdir()) / "runner_drake_robots" / f"go1_{key}.urdf"
     if not path.exists():
-        path.parent.mkdir(parents=True, exist_ok=True)
+        share = source.parents[3]
+        meshes = path.with_suffix("")
+        meshes.mkdir(parents=True, exist_ok=True)
+
+        def mesh_file(uri: str) -> str:
+            name = Path(uri).stem
+            out = meshes / f"{name}.obj"
+            if not out.exists():
+                simplify_mesh(share / uri[len(_PACKAGE):], out,
+                              MESH_FACES.get(name, MESH_FACES_DEFAULT))
+            return str(out)
+
         tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(rewrite(text.decode()))
+        tmp.write_text(rewrite(text.decode(), mesh_file))
         tmp.replace(path)
     return path
+
+
+def simplify_mesh(source: Path, out: Path, faces: int) -> None:
+    """Writes ``source`` (any format trimesh reads; COLLADA here) to ``out``
+    as an OBJ of about ``faces`` triangles (quadric decimation; more where
+    many small disconnected pieces cannot shrink: the trunk keeps 28.5 k of
+    351 k), in the source's own frame and metres."""
+    try:
+        import fast_simplification
+        import trimesh
+    except ImportError as error:
+        raise ConfigError(f"robot.model = 'go1' draws simplified meshes and needs "
+                          f"{error.name}: pip install -e \".[robots]\"") from None
+    mesh = trimesh.load(str(source), force="mesh")
+    mesh.merge_vertices()       # COLLADA repeats a vertex per triangle
+    if len(mesh.faces) > faces:
+        vertices, triangles = fast_simplification.simplify(
+            mesh.vertices, mesh.faces, target_reduction=1.0 - faces / len(mesh.faces))
+        mesh = trimesh.Trimesh(vertices, triangles)
+    tmp = out.with_suffix(f".{os.getpid()}.tmp.obj")
+    mesh.export(str(tmp))
+    tmp.replace(out)
 
 
 def _kept(name: str) -> bool:
@@ -135,8 +179,10 @@ def _pose(node):
     return origin
 
 
-def rewrite(text: str) -> str:
-    """The package's go1.urdf text rewritten (module docstring)."""
+def rewrite(text: str, mesh_file) -> str:
+    """The package's go1.urdf text rewritten (module docstring);
+    ``mesh_file(uri)``: the file to draw for the package's mesh ``uri``
+    (``package://example-robot-data/...``)."""
     ET.register_namespace("drake", _DRAKE)
     root = ET.fromstring(text)
     robot = ET.Element("robot", name="go1")
@@ -147,8 +193,14 @@ def rewrite(text: str) -> str:
     for name in sorted(kept, key=list(links).index):
         link = links[name]
         link.set("name", _rename(name))
+        meshes = False
         for visual in link.findall("visual"):
-            link.remove(visual)
+            mesh = visual.find("geometry/mesh")
+            if mesh is not None and mesh.get("filename", "").startswith(_PACKAGE):
+                mesh.set("filename", mesh_file(mesh.get("filename")))
+                meshes = True
+            else:
+                link.remove(visual)
         collisions = link.findall("collision")
         if name.endswith("_rotor") or name == "imu_link":
             for c in collisions:
@@ -156,6 +208,8 @@ def rewrite(text: str) -> str:
             collisions = []
         for c in collisions:
             c.set("name", f"{_rename(name)}_collision")
+            if meshes:
+                continue
             visual = ET.Element("visual")
             for child in c:
                 visual.append(_copy(child))
