@@ -97,7 +97,11 @@ heun_hopf_steps = compiled(heun_hopf_steps)
 
 
 def _floats(v, n):
-    """v (a scalar or n values) as a contiguous float array of n."""
+    """v (a scalar or n values) as a contiguous float array of n (v itself
+    when it is one: the integrators call this three times a derivative)."""
+    if (type(v) is np.ndarray and v.dtype == np.float64 and v.shape == (n,)
+            and v.flags.c_contiguous):
+        return v
     return np.ascontiguousarray(np.broadcast_to(np.asarray(v, dtype=float), (n,)))
 
 

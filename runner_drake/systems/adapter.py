@@ -38,7 +38,7 @@ class PortInputs:
     def get(self, name):
         if name in self._values:
             return self._values[name]
-        port = self._system.GetInputPort(name)
+        port = self._system.input_ports.get(name) or self._system.GetInputPort(name)
         context = self._context
         value = port.Eval(context) if port.HasValue(context) else None
         self._values[name] = value
@@ -56,8 +56,9 @@ class BlockSystem(LeafSystem):
         super().__init__()
         self.block = block
         self.set_name(block.name)
-        for name, size in block.inputs.items():
-            self.DeclareVectorInputPort(name, size)
+        #: The input ports by name (PortInputs reads them every evaluation).
+        self.input_ports = {name: self.DeclareVectorInputPort(name, size)
+                            for name, size in block.inputs.items()}
         if block.kind == "discrete":
             self._declare_discrete(block)
         elif block.kind == "continuous":
