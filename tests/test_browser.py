@@ -43,7 +43,7 @@ def _browser_or_reason():
     return True, None
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def browser():
     """A headless Chromium (Selenium 4) whose console log can be read."""
     ok, reason = _browser_or_reason()

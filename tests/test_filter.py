@@ -94,7 +94,7 @@ def test_the_default_filter_is_the_papers_second_order_at_the_walking_frequency(
     assert 20 * math.log10(abs(f.response(10 * walking))) == pytest.approx(-40.0, abs=1.0)
 
 
-def test_the_design_solves_on_one_blas_thread_and_hands_out_copies(monkeypatch):
+def test_the_design_solves_on_one_blas_thread_and_hands_out_copies(monkeypatch, tmp_path):
     """cont2discrete runs with every BLAS limited to one thread (a woken
     OpenBLAS pool spins beside the simulation), gives scipy's own result
     bit for bit, once a process for each filter, and each caller gets
@@ -113,7 +113,8 @@ def test_the_design_solves_on_one_blas_thread_and_hands_out_copies(monkeypatch):
                        if i["user_api"] == "blas")
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(filter_module.signal, "cont2discrete", spy)
+    monkeypatch.setattr(signal, "cont2discrete", spy)
+    monkeypatch.setattr(filter_module, "DESIGN_FILE", tmp_path / "designs.json")
     filter_module._zoh_design.cache_clear()
     first = discrete_butterworth(1.3, 3, 0.004)
     second = discrete_butterworth(1.3, 3, 0.004)
@@ -123,4 +124,28 @@ def test_the_design_solves_on_one_blas_thread_and_hands_out_copies(monkeypatch):
         assert np.array_equal(mine, theirs) and np.array_equal(again, theirs)
     first[0][0, 0] = 99.0
     assert discrete_butterworth(1.3, 3, 0.004)[0][0, 0] == expected[0][0, 0]
+    filter_module._zoh_design.cache_clear()
+
+
+def test_a_design_is_read_back_from_its_file_bit_for_bit(monkeypatch, tmp_path):
+    """The next process reads the design an earlier one wrote (scipy.signal
+    not imported, nothing designed), the same bits, shapes and dtype."""
+    from runner_drake.core import filter as filter_module
+    monkeypatch.setattr(filter_module, "DESIGN_FILE", tmp_path / "designs.json")
+    filter_module._zoh_design.cache_clear()
+    designed = discrete_butterworth(2.3, 3, 0.0025)
+    assert (tmp_path / "designs.json").is_file()
+    filter_module._zoh_design.cache_clear()        # as in a new process
+
+    def no_design(*args):
+        raise AssertionError("designed again")
+    monkeypatch.setattr(filter_module, "butterworth_state_space", no_design)
+    read = discrete_butterworth(2.3, 3, 0.0025)
+    for a, b in zip(designed, read):
+        assert a.shape == b.shape and a.dtype == b.dtype and a.tobytes() == b.tobytes()
+    filter_module._zoh_design.cache_clear()
+    other = tmp_path / "other.json"                 # another filter is designed afresh
+    monkeypatch.setattr(filter_module, "DESIGN_FILE", other)
+    with pytest.raises(AssertionError, match="designed again"):
+        discrete_butterworth(2.3, 3, 0.0025)
     filter_module._zoh_design.cache_clear()

@@ -32,7 +32,12 @@ def run_notebook(name: str, *, figures: int, tmp_path: Path, monkeypatch) -> Non
     # The stored widget state holds the images of the last interactive run:
     # drop it so only this run's images are counted.
     book.metadata.pop("widgets", None)
-    client = nbclient.NotebookClient(book, timeout=600, kernel_name="python3",
+    # The kernel talks over Unix sockets in tmp_path, not TCP ports: a free
+    # port picked for it could be taken by another test's server (or
+    # kernel) before the kernel binds it, and the client then waits forever.
+    from jupyter_client.manager import KernelManager
+    km = KernelManager(kernel_name="python3", transport="ipc", ip=str(tmp_path / "kernel"))
+    client = nbclient.NotebookClient(book, km=km, timeout=600,
                                      resources={"metadata": {"path": str(tmp_path)}})
     client.execute()  # raises CellExecutionError if a cell raises
 
@@ -70,9 +75,6 @@ def test_every_notebook_is_tested():
     assert on_disk == [p.values[0] for p in NOTEBOOKS]
 
 
-# One worker runs every notebook, one after the other: two kernels started
-# at once by two workers can race for the same free ports.
-@pytest.mark.xdist_group("notebook_kernels")
 @pytest.mark.parametrize("name, figures", NOTEBOOKS)
 def test_notebook_runs(name, figures, tmp_path, monkeypatch):
     run_notebook(name, figures=figures, tmp_path=tmp_path, monkeypatch=monkeypatch)

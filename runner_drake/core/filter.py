@@ -12,16 +12,23 @@ a zero-order hold at the controller period (scipy.signal.cont2discrete):
 from __future__ import annotations
 
 import functools
+import json
 import math
+import os
 
 import numpy as np
-from scipy import signal
 from threadpoolctl import threadpool_limits
 
 from ..errors import ConfigError
 from .block import ALL, Block, Output
-from .compiled import compiled
+from .compiled import CACHE_DIR, compiled
 from .layout import Layout
+
+#: The designs made (cutoff, order, period -> A_d, B_d, C_d, D_d, exactly, as
+#: float.hex), kept beside the compiled kernels: importing scipy.signal to
+#: design a filter takes about 1 s, the first part of every process that
+#: builds a controller with the reflex.
+DESIGN_FILE = CACHE_DIR.parent / "butterworth_designs.json"
 
 
 def butterworth_state_space(cutoff_hz: float, order: int):
@@ -31,6 +38,7 @@ def butterworth_state_space(cutoff_hz: float, order: int):
     if not cutoff_hz > 0 or order < 1:
         raise ConfigError(f"a Butterworth filter needs a cut-off > 0 and order >= 1, "
                           f"got {cutoff_hz!r} Hz, order {order!r}")
+    from scipy import signal
     z, p, k = signal.butter(order, 2.0 * math.pi * cutoff_hz, btype="low",
                             analog=True, output="zpk")
     return signal.zpk2ss(z, p, k)
@@ -51,11 +59,34 @@ def _zoh_design(cutoff_hz: float, order: int, period: float):
     an order-2 system's solve to its thread pool; the woken threads then
     spin for about 0.1 s, taking that much of a core from the simulation
     built next, or from a batch's other process. One thread solves the
-    same, bit for bit."""
+    same, bit for bit. Each design is read from DESIGN_FILE when an earlier
+    process made it (under the same scipy and numpy versions)."""
+    import scipy
+    key = f"scipy {scipy.__version__} numpy {np.__version__} {cutoff_hz!r} {order} {period!r}"
+    designs = _read_designs()
+    if key in designs:
+        return tuple(np.array([float.fromhex(v) for v in flat]).reshape(shape)
+                     for shape, flat in designs[key])
+    from scipy import signal
     A, B, C, D = butterworth_state_space(cutoff_hz, order)
     with threadpool_limits(limits=1, user_api="blas"):
         Ad, Bd, Cd, Dd, _ = signal.cont2discrete((A, B, C, D), period, method="zoh")
+    designs[key] = [(list(m.shape), [float(v).hex() for v in np.ravel(m)])
+                    for m in (Ad, Bd, Cd, Dd)]
+    try:
+        tmp = DESIGN_FILE.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(json.dumps(designs, indent=0))
+        tmp.replace(DESIGN_FILE)
+    except OSError:
+        pass                                # a read-only cache: designed again next time
     return Ad, Bd, Cd, Dd
+
+
+def _read_designs() -> dict:
+    try:
+        return json.loads(DESIGN_FILE.read_text())
+    except (OSError, ValueError):
+        return {}
 
 
 def filter_step(A, B, C, x, u, x_next):
