@@ -127,6 +127,19 @@ def test_lateral_mapping_by_hand():
         / (2 * h) == pytest.approx(lateral_rate(1.0, 0.3, 0.08, 0.3), rel=1e-8)
 
 
+def test_the_series_mapping_is_the_rule_value_by_value():
+    """lateral_offsets (a log's series, in the metrics) gives lateral_offset
+    of each value, bit for bit, in the series' shape, for both kinds and
+    both sides."""
+    from runner_drake.core.joints import lateral_offsets
+    q = np.linspace(-0.4, 0.4, 12).reshape(3, 4)
+    for kind, y0 in ((0.0, 0.0), (1.0, 0.08), (1.0, -0.08)):
+        out = lateral_offsets(kind, 0.2968, y0, q)
+        assert out.shape == q.shape
+        assert [float(v) for v in out.ravel()] == [
+            lateral_offset(kind, 0.2968, y0, float(v)) for v in q.ravel()]
+
+
 @pytest.mark.parametrize("leg", LEGS)
 def test_lateral_mapping_matches_drake_kinematics(go1, leg):
     """The foot's lateral displacement in the torso frame as Drake computes

@@ -36,6 +36,19 @@ def lateral_offset(kind, height, offset, q):
 lateral_offset = compiled(lateral_offset)
 
 
+def lateral_offsets(kind, height, offset, q):
+    """lateral_offset of every value of the float array ``q`` (a new array
+    of its shape: the logs' series)."""
+    flat = q.ravel()
+    out = np.empty(flat.shape[0])
+    for i in range(flat.shape[0]):
+        out[i] = lateral_offset(kind, height, offset, flat[i])
+    return out.reshape(q.shape)
+
+
+lateral_offsets = compiled(lateral_offsets)
+
+
 def lateral_rate(kind, height, offset, q):
     """d(lateral_offset)/dq at q (m per m or per rad): 1 for a slide,
     height cos q - offset sin q for an abduction."""

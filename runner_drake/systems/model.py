@@ -334,10 +334,10 @@ class LegGeometry:
     def lateral_foot_offset(self, q):
         """The foot's lateral displacement (m, positive left) for the lateral
         joint's position ``q`` (m or rad; core/joints.py lateral_offset)."""
-        from ..core.joints import lateral_offset
+        from ..core.joints import lateral_offsets
         kind = 1.0 if self.lateral_kind == "revolute" else 0.0
-        return np.vectorize(lambda v: lateral_offset(
-            kind, self.lateral_height, self.lateral_offset, float(v)))(q)
+        return lateral_offsets(kind, self.lateral_height, self.lateral_offset,
+                               np.ascontiguousarray(q, dtype=float))
 
 
 @dataclass
