@@ -4,9 +4,9 @@ The README's test command installs Debian's ``chromium`` and
 ``chromium-driver`` when they are missing (and pip's ``selenium`` comes with
 the test extra); these tests skip, saying why, only when that install
 failed. One test opens a replay file and checks that its canvas draws the
-robot and that the camera follows it; the other starts ``runner-drake
-live``, clicks Push right in Meshcat's control panel and reads what the
-command says it did.
+robot and that the camera follows it; one does the same for a Go1's
+replay (its meshes); the other starts ``runner-drake live``, clicks Push
+right in Meshcat's control panel and reads what the command says it did.
 """
 
 import os
@@ -182,6 +182,33 @@ def test_replay_draws_the_robot_and_the_camera_follows_it(browser, replay_html):
     assert np.hypot(*(end - start)[[0, 2]]) > 0.05    # the robot moved (pushed, trotting)
     assert target[[0, 2]] == pytest.approx(end[[0, 2]], abs=1e-3)
     assert _camera_offset(driver) == pytest.approx(turned, abs=1e-3)
+    assert not _severe_errors(driver)
+
+
+def test_a_go1_replay_draws_its_meshes(browser, tmp_path):
+    """The Go1 is drawn with its package's meshes (simplified OBJ files):
+    the canvas with the robot differs from the same view without it over
+    more than a few thousand pixels, and the page logs no error."""
+    from runner_drake.config import Scenario, with_overrides
+    from runner_drake.visual import simulate_with_replay
+    s = with_overrides(Scenario(), **{"robot.model": "go1", "simulation.sim_time": 0.3})
+    html = tmp_path / "go1.html"
+    simulate_with_replay(s, html)
+    assert html.stat().st_size < 10e6                 # simplified meshes, not 60 MB
+    driver = browser
+    driver.get(html.as_uri())
+    _wait(lambda: driver.execute_script(
+        "return typeof viewer !== 'undefined' && viewer.animator.duration > 0"), 60,
+        "the recording to load")
+    _wait(lambda: _follow(driver), 30, "the camera follow loop")
+    _seek(driver, 0.0)
+    drawn = _screenshot(driver)
+    driver.execute_script(
+        "viewer.scene_tree.find(['drake', 'visualizer']).set_property('visible', false);"
+        "viewer.set_dirty();")
+    _frames(driver)
+    empty = _screenshot(driver)
+    assert np.abs(drawn - empty).sum(axis=2).astype(bool).sum() > 3000
     assert not _severe_errors(driver)
 
 
