@@ -129,9 +129,9 @@ def replay_html(tmp_path_factory):
     return html, result
 
 
-def test_replay_draws_the_robot_and_the_camera_follows_it(browser, replay_html):
-    html, result = replay_html
-    driver = browser
+def _drawn_and_empty(driver, html):
+    """Opens the replay ``html`` at its start: (a screenshot, the same view
+    without the robot: the scene's own colours), the robot shown again."""
     driver.get(html.as_uri())
     _wait(lambda: driver.execute_script(
         "return typeof viewer !== 'undefined' && viewer.animator.duration > 0"), 60,
@@ -139,15 +139,19 @@ def test_replay_draws_the_robot_and_the_camera_follows_it(browser, replay_html):
     _wait(lambda: _follow(driver), 30, "the camera follow loop")
     _seek(driver, 0.0)
     drawn = _screenshot(driver)
-    # The same view without the robot: the scene's own colours.
-    driver.execute_script(
-        "viewer.scene_tree.find(['drake', 'visualizer']).set_property('visible', false);"
-        "viewer.set_dirty();")
+    shown = ("viewer.scene_tree.find(['drake', 'visualizer']).set_property('visible', {});"
+             "viewer.set_dirty();")
+    driver.execute_script(shown.format("false"))
     _frames(driver)
     empty = _screenshot(driver)
-    driver.execute_script(
-        "viewer.scene_tree.find(['drake', 'visualizer']).set_property('visible', true);"
-        "viewer.set_dirty();")
+    driver.execute_script(shown.format("true"))
+    return drawn, empty
+
+
+def test_replay_draws_the_robot_and_the_camera_follows_it(browser, replay_html):
+    html, result = replay_html
+    driver = browser
+    drawn, empty = _drawn_and_empty(driver, html)
     assert drawn.std() > 10, "the screenshot is blank"
     assert _robot_pixels(drawn) > 2000, _robot_pixels(drawn)
     assert _robot_pixels(empty) < 50, _robot_pixels(empty)
@@ -195,21 +199,9 @@ def test_a_go1_replay_draws_its_meshes(browser, tmp_path):
     html = tmp_path / "go1.html"
     simulate_with_replay(s, html)
     assert html.stat().st_size < 10e6                 # simplified meshes, not 60 MB
-    driver = browser
-    driver.get(html.as_uri())
-    _wait(lambda: driver.execute_script(
-        "return typeof viewer !== 'undefined' && viewer.animator.duration > 0"), 60,
-        "the recording to load")
-    _wait(lambda: _follow(driver), 30, "the camera follow loop")
-    _seek(driver, 0.0)
-    drawn = _screenshot(driver)
-    driver.execute_script(
-        "viewer.scene_tree.find(['drake', 'visualizer']).set_property('visible', false);"
-        "viewer.set_dirty();")
-    _frames(driver)
-    empty = _screenshot(driver)
+    drawn, empty = _drawn_and_empty(browser, html)
     assert np.abs(drawn - empty).sum(axis=2).astype(bool).sum() > 3000
-    assert not _severe_errors(driver)
+    assert not _severe_errors(browser)
 
 
 def _free_port() -> int:
