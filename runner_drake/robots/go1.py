@@ -35,7 +35,7 @@ version, under the temporary directory) in which
   each) and the massless ``base`` root are dropped, and ``imu_link`` is
   kept as the IMU's mount; the visuals are the package's meshes, simplified
   once towards MESH_FACES triangles and written as OBJ beside the rewritten
-  URDF (the package's COLLADA files hold 0.5 M triangles, 60 MB in every
+  URDF (the package's COLLADA files hold 0.5 M triangles, 80 MB in every
   replay page; simplified, 36 k and 1.3 MB), the collision shapes where a
   link has none (the rotors' and the
   feet's small visuals are dropped).
