@@ -211,8 +211,7 @@ def _lateral_lever(leg) -> float:
     """Foot offset per unit of the lateral joint at joint zero (1 for a
     slide; the foot's height below the axis for an abduction): the in-plant
     PD's gains per metre of foot offset are its own over this squared."""
-    kind = 1.0 if leg.lateral_kind == "revolute" else 0.0
-    return lateral_rate(kind, leg.lateral_height, leg.lateral_offset, 0.0)
+    return lateral_rate(leg.lateral_code, leg.lateral_height, leg.lateral_offset, 0.0)
 
 
 def _f(v):
@@ -295,7 +294,7 @@ class JointMap(Block):
             "hip_to_foot": [g.hip_to_foot for g in legs],
             "rest_thigh_angle": [r[0] for r in rest],
             "rest_shank_angle": [r[1] for r in rest],
-            "lateral_kind": [1.0 if g.lateral_kind == "revolute" else 0.0 for g in legs],
+            "lateral_kind": [g.lateral_code for g in legs],
             "lateral_height": [g.lateral_height for g in legs],
             "lateral_offset": [g.lateral_offset for g in legs]}
         #: LEG_TABLE[leg, column]: the kernel's constants (LEG_COLUMNS).

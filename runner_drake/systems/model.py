@@ -331,12 +331,17 @@ class LegGeometry:
     lateral_height: float = 0.0   # revolute: foot centre below its axis, standing (m)
     lateral_offset: float = 0.0   # revolute: foot centre's y from its axis (m, + left)
 
+    @property
+    def lateral_code(self) -> float:
+        """lateral_kind as the compiled rules take it: 0 slide, 1 abduction
+        (core/joints.py lateral_offset)."""
+        return 1.0 if self.lateral_kind == "revolute" else 0.0
+
     def lateral_foot_offset(self, q):
         """The foot's lateral displacement (m, positive left) for the lateral
         joint's position ``q`` (m or rad; core/joints.py lateral_offset)."""
         from ..core.joints import lateral_offsets
-        kind = 1.0 if self.lateral_kind == "revolute" else 0.0
-        return lateral_offsets(kind, self.lateral_height, self.lateral_offset,
+        return lateral_offsets(self.lateral_code, self.lateral_height, self.lateral_offset,
                                np.ascontiguousarray(q, dtype=float))
 
 
