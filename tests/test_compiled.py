@@ -1,13 +1,16 @@
 """Where compiled kernels are cached: each under the key of its own
 dependency closure (core/compiled.py)."""
 
+import importlib
 import json
+import os
 import subprocess
 import sys
 import textwrap
 import types
 
 import numba
+import numpy as np
 import pytest
 
 from runner_drake.core import compiled as c
@@ -115,7 +118,8 @@ def test_every_kernel_of_the_package_has_a_key_that_reads_no_file(tmp_path):
     ).stdout) for seed in ("1", "2")]
     assert runs[0] == runs[1]
     assert len(runs[0]) > 50
-    assert "runner_drake.systems.fused_tick.fused_tick" in runs[0]
+    assert "runner_drake.systems.fused_tick.control_tick" in runs[0]
+    assert "runner_drake.systems.fused_tick.sensing_tick" in runs[0]
 
 
 CACHE_SCRIPT = """
@@ -206,3 +210,87 @@ def test_compiling_leaves_numba_s_own_setting_alone(cache):
 
     assert c.compiled(add)(2, 3) == 5
     assert numba.config.CACHE_DIR == before
+
+
+def test_a_slice_of_another_shape_is_refused_with_numba_s_plain_message(cache):
+    """Kernels raise numba's generic message for a slice assignment of the
+    wrong shape, which compiles no string formatting into them."""
+    from numba.np import arrayobj
+    assert arrayobj.raise_with_shape_context is c.plain_shape_mismatch
+
+    def assign(a, b):
+        a[0:3] = b
+        return a
+
+    kernel = c.compiled(assign)
+    np.testing.assert_array_equal(kernel(np.zeros(4), np.ones(3)), [1.0, 1.0, 1.0, 0.0])
+    with pytest.raises(ValueError, match="^cannot assign slice from input of different size$"):
+        kernel(np.zeros(4), np.ones(2))
+
+
+#: Two kernels that call nothing of each other's, in a module a helper
+#: process can import.
+SIDE_RULES = textwrap.dedent("""
+    from runner_drake.core.compiled import compiled
+    def scale(x, k):
+        return k * x
+    scale = compiled(scale)
+    def shift(x, d):
+        return x + d
+    shift = compiled(shift)
+""")
+
+
+@pytest.fixture
+def side_rules(tmp_path, monkeypatch):
+    """SIDE_RULES as an importable module whose kernels, here and in a
+    helper process, go to one fresh cache."""
+    src = tmp_path / "src"
+    src.mkdir()
+    name = f"side_rules_{tmp_path.name}"
+    (src / f"{name}.py").write_text(SIDE_RULES)
+    monkeypatch.syspath_prepend(str(src))
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(src), str(REPO)]))
+    monkeypatch.setenv("RUNNER_DRAKE_NUMBA_CACHE", str(tmp_path / "cache"))
+    kernels = tmp_path / "cache" / "kernels"
+    kernels.mkdir(parents=True)
+    monkeypatch.setattr(c, "CACHE_DIR", kernels)
+    return importlib.import_module(name)
+
+
+def test_kernels_side_by_side_compile_in_a_helper_then_load_from_the_cache(side_rules,
+                                                                            monkeypatch):
+    """The last kernel compiles here, the other in a helper process, which
+    leaves it in the cache: here it loads, never compiles; the wait counts as
+    compile time. Once all are held nothing starts."""
+    x = np.arange(3.0)
+    calls = [(side_rules.scale, (x, 2.0)), (side_rules.shift, (x, 1))]
+    types = [c.argument_types(args) for _, args in calls]
+    assert not side_rules.scale._cache.holds(types[0])
+    before = c.compile_seconds()
+    c.compile_side_by_side(calls)
+    assert c.compile_seconds() > before
+    assert types[1] in side_rules.shift.overloads            # compiled here
+    assert not side_rules.scale.overloads                     # not here,
+    assert side_rules.scale._cache.holds(types[0])            # by the helper
+    np.testing.assert_array_equal(side_rules.scale(x, 2.0), [0.0, 2.0, 4.0])
+    assert sum(side_rules.scale.stats.cache_hits.values()) == 1
+    assert sum(side_rules.scale.stats.cache_misses.values()) == 0
+    np.testing.assert_array_equal(side_rules.shift(x, 1), [1.0, 2.0, 3.0])
+
+    def no_helper(*args, **kwargs):
+        raise AssertionError("a helper started for kernels the cache holds")
+
+    monkeypatch.setattr(subprocess, "Popen", no_helper)
+    c.compile_side_by_side(calls)
+
+
+def test_a_helper_that_fails_leaves_its_kernel_to_this_process(cache):
+    """A kernel no helper can import (its module is not on a path): the
+    helper fails, the kernel compiles here when called."""
+    rules = _module("not_importable_rules", SIDE_RULES)
+    x = np.arange(2.0)
+    c.compile_side_by_side([(rules.scale, (x, 3.0)), (rules.shift, (x, 1.0))])
+    assert not rules.scale.overloads
+    np.testing.assert_array_equal(rules.scale(x, 3.0), [0.0, 3.0])
+    assert sum(rules.scale.stats.cache_misses.values()) == 1

@@ -89,3 +89,28 @@ def test_the_paper_planner_takes_the_python_tick_only_to_plan_a_step():
 def test_truth_sensing_runs_the_compiled_tick():
     built = build_diagram(with_overrides(Scenario(), **{"sensing.mode": "truth"}))
     assert built.systems["fused_controller"]._tick_args is not None
+
+
+@pytest.mark.parametrize("mode", ["onboard", "truth"])
+def test_the_first_compiled_tick_compiles_both_ticks_side_by_side(mode, monkeypatch):
+    """On onboard sensing the first compiled tick hands both ticks, with the
+    arguments it calls them with, to compile_side_by_side (so that a cold
+    cache compiles them in two processes): the types it gives are those
+    the calls are then compiled for. Once a run; on truth sensing, never
+    (one tick to compile)."""
+    import runner_drake.systems.fused as fused
+    from runner_drake.core.compiled import argument_types
+    from runner_drake.systems.fused_tick import control_tick, sensing_tick
+    seen = []
+    monkeypatch.setattr(fused, "compile_side_by_side", lambda calls: seen.append(
+        [(kernel, argument_types(args)) for kernel, args in calls]))
+    simulate(with_overrides(Scenario(), **{"sensing.mode": mode,
+                                           "simulation.sim_time": 0.05}))
+    if mode == "truth":
+        assert seen == []
+        return
+    assert len(seen) == 1
+    (first, first_types), (second, second_types) = seen[0]
+    assert first is sensing_tick and second is control_tick
+    assert first_types in sensing_tick.overloads
+    assert second_types in control_tick.overloads

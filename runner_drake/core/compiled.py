@@ -48,7 +48,9 @@ from pathlib import Path
 import numba
 import numpy as np
 from numba.core import caching, event
+from numba.core.extending import overload
 from numba.core.registry import CPUDispatcher
+from numba.np import arrayobj
 
 #: The package's root: the kernels cached under :func:`kernel_key` live here.
 PACKAGE = Path(__file__).resolve().parent.parent
@@ -192,11 +194,15 @@ class _CompileClock(event.Listener):
         self.seconds = 0.0
         self.callbacks = []
 
+    def announce(self):
+        """Calls the registered callbacks (once: they are then dropped)."""
+        callbacks, self.callbacks = self.callbacks, []
+        for callback in callbacks:
+            callback()
+
     def on_start(self, ev):
         if self.depth == 0:
-            callbacks, self.callbacks = self.callbacks, []
-            for callback in callbacks:
-                callback()
+            self.announce()
             self.start = time.perf_counter()
         self.depth += 1
 
@@ -262,10 +268,20 @@ class _KeyedCache:
     def __getattr__(self, name):
         if name.startswith("_"):
             raise AttributeError(name)
+        return getattr(self._function_cache(), name)
+
+    def _function_cache(self):
         if self._cache is None:
             key_of(self._kernel)
             self._cache = caching.FunctionCache(self._kernel.py_func)
-        return getattr(self._cache, name)
+        return self._cache
+
+    def holds(self, signature) -> bool:
+        """Whether the cache on disk holds the kernel for ``signature`` (a
+        tuple of numba types), without loading it."""
+        cache = self._function_cache()
+        key = cache._index_key(signature, self._kernel.targetctx.codegen())
+        return key in cache._cache_file._load_index()
 
 
 def key_of(kernel) -> str:
@@ -279,6 +295,31 @@ def key_of(kernel) -> str:
     return key
 
 
+def plain_shape_mismatch(src_shapes, index_shape):
+    """The error an array slice assignment raises in a kernel when the
+    shapes differ (its compiled overload below): numba's CPU target formats
+    both shapes into the message, which compiles its string machinery
+    (``str`` of integers, ``join``, f-strings) into every kernel that
+    assigns a slice and, since numba links each callee's code into its
+    caller and optimises the whole again, into every caller of one: about a
+    sixth of the controller's first compilation (``python
+    benchmarks/first_use.py``). This is numba's own generic target's
+    message; numba documents the hook (``raise_with_shape_context``) as the
+    one a target replaces to specialise the message."""
+    raise NotImplementedError
+
+
+@overload(plain_shape_mismatch)
+def _plain_shape_mismatch_overload(src_shapes, index_shape):
+    def impl(src_shapes, index_shape):
+        raise ValueError("cannot assign slice from input of different size")
+    return impl
+
+
+if hasattr(arrayobj, "raise_with_shape_context"):
+    arrayobj.raise_with_shape_context = plain_shape_mismatch
+
+
 def compiled(rule):
     """``rule`` compiled by numba in nopython mode, cached in :data:`CACHE_DIR`
     under its :func:`kernel_key` (computed at its first compilation)."""
@@ -286,3 +327,67 @@ def compiled(rule):
     if not numba.config.DISABLE_JIT:
         kernel._cache = _KeyedCache(kernel)
     return kernel
+
+
+#: How long (s) :func:`compile_side_by_side` waits for a helper before it
+#: stops it and leaves its kernel to this process.
+HELPER_TIMEOUT = 600.0
+
+
+def argument_types(args) -> tuple:
+    """The numba types a kernel called with ``args`` from Python is compiled
+    for (numba's own typing of call arguments)."""
+    from numba.core.typing.typeof import Purpose, typeof
+    return tuple(typeof(a, Purpose.argument) for a in args)
+
+
+def _needs_compiling(kernel, types) -> bool:
+    return (not numba.config.DISABLE_JIT and isinstance(kernel._cache, _KeyedCache)
+            and tuple(types) not in kernel.overloads and not kernel._cache.holds(tuple(types)))
+
+
+def compile_side_by_side(calls) -> None:
+    """Compiles the kernels of ``calls`` (pairs of a kernel made by
+    :func:`compiled` and the arguments it is about to be called with) that
+    neither this process nor the cache holds for those arguments' types:
+    the last of them here, the others at the same time in helper processes
+    (``python -m runner_drake.core.compile_worker``, at most one a core
+    beyond this one), which write them into the cache this process then
+    loads them from. Kernels that call none of each other's code gain the
+    most: a first run's two ticks (systems/fused_tick.py) compile in the
+    time of the larger. The results are the same kernels: the cache holds
+    what this process would have compiled. A helper that fails leaves its
+    kernel to this process. The wait for the helpers counts in
+    :func:`compile_seconds`."""
+    import pickle
+    import subprocess
+    todo = [(kernel, argument_types(args)) for kernel, args in calls]
+    todo = [(kernel, types) for kernel, types in todo if _needs_compiling(kernel, types)]
+    if not todo:
+        return
+    here = todo[-1]
+    helpers = []
+    for kernel, types in todo[:-1][:max(0, (os.cpu_count() or 1) - 1)]:
+        py = kernel.py_func
+        try:
+            proc = subprocess.Popen([sys.executable, "-m", "runner_drake.core.compile_worker"],
+                                    stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
+                                    stderr=subprocess.PIPE)
+            proc.stdin.write(pickle.dumps((py.__module__, py.__qualname__, types)))
+            proc.stdin.close()
+        except OSError:
+            continue
+        helpers.append(proc)
+    _CLOCK.announce()
+    kernel, types = here
+    kernel.compile(types)
+    start = time.perf_counter()
+    for proc in helpers:
+        try:
+            proc.wait(timeout=HELPER_TIMEOUT)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+        proc.stderr.close()
+    if helpers:
+        _CLOCK.seconds += time.perf_counter() - start

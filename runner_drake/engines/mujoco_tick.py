@@ -6,7 +6,7 @@ a step (engines/mujoco_sim.MujocoRun.step).
 * :func:`push_wrench`: the push's force at its point of the body, as
   MuJoCo's ``xfrc_applied`` (force, and its moment about the body's CoM);
 * :func:`mujoco_tick`: both, then the controller's tick (the fused
-  controller's compiled tick, systems/fused_tick.py) on the inputs MuJoCo's
+  controller's compiled ticks, systems/fused_tick.py) on the inputs MuJoCo's
   data give: on onboard sensing the encoders' shafts (the joints' qpos)
   and the IMU chain's output (engines/imu_chain.py), which then takes the
   step's accelerometer and gyro sample; on truth sensing the state and
@@ -20,7 +20,7 @@ import numpy as np
 from ..core.compiled import compiled
 from ..core.planner.paper import lm_crossed
 from ..metrics import fall_code
-from ..systems.fused_tick import fused_tick
+from ..systems.fused_tick import control_tick, sensing_tick
 from .imu_chain import channel_read, channel_sample
 
 
@@ -107,16 +107,15 @@ def mujoco_tick(k, t, old, new, onboard, sample_now, qpos, shaft_rows, sensordat
         w_B = np.empty(3)
         channel_read(a_times, a_values, a_counter, t, delay, period, f_B)
         channel_read(g_times, g_values, g_counter, t, delay, period, w_B)
-        fused_tick(old, new, t, k, shafts, f_B, w_B, none, none, index, F, f_table, J,
-                   j_table, q_kin, out)
+        sensing_tick(old, new, k, shafts, f_B, w_B, index, F, f_table, J, j_table, q_kin)
+        control_tick(old, new, t, k, none, none, index, F, f_table, J, j_table, out)
         if sample_now:
             channel_sample(a_times, a_values, a_counter, a_noise, a_bias, t,
                            sensordata[accel_adr:accel_adr + 3])
             channel_sample(g_times, g_values, g_counter, g_noise, 0.0, t,
                            sensordata[gyro_adr:gyro_adr + 3])
     else:
-        fused_tick(old, new, t, k, none, none, none, x_plant, vd_plant, index, F, f_table,
-                   J, j_table, q_kin, out)
+        control_tick(old, new, t, k, x_plant, vd_plant, index, F, f_table, J, j_table, out)
 
 
 mujoco_tick = compiled(mujoco_tick)

@@ -97,7 +97,8 @@ from ..core.planner.paper import PaperPlanner, lm_crossed
 from ..core.trigger import heading_lateral
 from ..frames import LATERAL_AXIS
 from ..core.encoders import encoder_sample, quantise
-from .fused_tick import fused_tick
+from ..core.compiled import compile_side_by_side
+from .fused_tick import control_tick, sensing_tick
 from .kinematics import RobotKinematics
 from .sensing import imu_signals, lm_state_rows
 from .zmp import ZmpEstimator, centre_of_pressure
@@ -223,9 +224,13 @@ class FusedController(LeafSystem):
         # (on truth sensing with the plant's LM joints, set at Initialize).
         x0[L.desired_state] = self._targets(
             x0, x0[L.estimated_state] if self.onboard else np.zeros(self.nq + nv))
-        #: The tick's arguments to fused_tick (the compiled tick), or None
-        #: when ``python_tick`` asks for the Python one.
+        #: The compiled ticks' constant arguments (index, F, f_table, J,
+        #: j_table, q_kin, out: fused_tick.py), or None when ``python_tick``
+        #: asks for the Python tick.
         self._tick_args = None if python_tick else self._compiled_tick_args()
+        #: Whether a compiled tick ran (the first compiles both ticks side by
+        #: side when the kernel cache holds neither).
+        self._ticked = False
         #: With the paper's planner the compiled tick runs on the ticks whose
         #: plan needs no pendulum (fused_tick.py): where it reads that (the
         #: trigger's active flag, the planner's memory, the oscillators' x);
@@ -346,14 +351,22 @@ class FusedController(LeafSystem):
                                             or not self._needs_pendulum(old)):
             # In place on the new state (Drake hands it over holding the old
             # values).
+            new = discrete_state.get_mutable_value(0)
+            tick = round(t / self.h)
+            index, F, f_table, J, j_table, q_kin, out = self._tick_args
             if self.onboard:
-                fused_tick(old, discrete_state.get_mutable_value(0), t, round(t / self.h),
-                           self.shaft_port.Eval(context), self.force_port.Eval(context),
-                           self.rate_port.Eval(context), _NONE, _NONE, *self._tick_args)
+                sensing = (old, new, tick, self.shaft_port.Eval(context),
+                           self.force_port.Eval(context), self.rate_port.Eval(context),
+                           index, F, f_table, J, j_table, q_kin)
+                control = (old, new, t, tick, _NONE, _NONE, index, F, f_table, J, j_table, out)
+                if not self._ticked:
+                    compile_side_by_side([(sensing_tick, sensing), (control_tick, control)])
+                sensing_tick(*sensing)
             else:
-                fused_tick(old, discrete_state.get_mutable_value(0), t, round(t / self.h),
-                           _NONE, _NONE, _NONE, self.state_port.Eval(context),
-                           self.acc_port.Eval(context), *self._tick_args)
+                control = (old, new, t, tick, self.state_port.Eval(context),
+                           self.acc_port.Eval(context), index, F, f_table, J, j_table, out)
+            self._ticked = True
+            control_tick(*control)
             return
         new = old.copy()
         tick = round(t / self.h)

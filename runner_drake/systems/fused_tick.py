@@ -1,27 +1,28 @@
-"""The fused controller's tick as one compiled call.
+"""The fused controller's tick as two compiled calls.
 
 FusedController's Python tick runs each core block's ``step`` in turn;
-this module's :func:`fused_tick` runs the same rules (the compiled
-functions the blocks' ``step`` methods call: encoder_sample,
-onboard_sample, filter_step, trigger_update, improved_planner_step,
-hip_update, knee_update and knee_lift_amplitudes, heun_hopf_steps and
-joint_targets) on the same state vector in the same order, with the block
-outputs written as each block's ``outputs`` define them, so that a tick
-costs one Python callback and one compiled call, on either sensing mode
-(onboard: the encoders and the estimator in the tick too; truth: the
-plant's state and accelerations as inputs). It covers the blocks that
-have compiled rules throughout: the trot without the reflex, and the
-reflex with the widen or brace strategy. The paper strategy's planner is
-Python where it plans a step (the pendulum needs Eq. 15's ZMP from the
-bodies' accelerations): with it the controller runs this tick on every
-tick that needs no pendulum (the reflex idle, or active with no LM zero
-crossing: core/planner/paper.py's paper_idle_step) and the Python tick on
-the others.
+this module's :func:`sensing_tick` and :func:`control_tick` run the same
+rules (the compiled functions the blocks' ``step`` methods call:
+encoder_sample and onboard_sample; filter_step, trigger_update,
+improved_planner_step, hip_update, knee_update and knee_lift_amplitudes,
+heun_hopf_steps and joint_targets) on the same state vector in the same
+order, with the block outputs written as each block's ``outputs`` define
+them, so that a tick costs one Python callback and, on onboard sensing,
+two compiled calls (the encoders and the estimator, then the blocks; on
+truth sensing only the second, with the plant's state and accelerations
+as inputs). They cover the blocks that have compiled rules throughout:
+the trot without the reflex, and the reflex with the widen or brace
+strategy. The paper strategy's planner is Python where it plans a step
+(the pendulum needs Eq. 15's ZMP from the bodies' accelerations): with it
+the controller runs these ticks on every tick that needs no pendulum (the
+reflex idle, or active with no LM zero crossing: core/planner/paper.py's
+paper_idle_step) and the Python tick on the others.
 tests/test_fused_tick.py checks that the two ticks give the same run.
 
-Where the tick reads and writes the state is one int vector (``index``,
-built by FusedController), by the names of :data:`TICK_INDEX`; its scalars
-are one float vector (``scalars``), by the names of :data:`TICK_SCALARS`.
+Where the ticks read and write the state is one int vector (``index``,
+built by FusedController), by the names of :data:`TICK_INDEX`; their
+scalars are one float vector (``scalars``), by the names of
+:data:`TICK_SCALARS`.
 """
 
 from __future__ import annotations
@@ -89,26 +90,86 @@ def _copy(src, a, dst, b, n):
 _copy = compiled(_copy)
 
 
-def _tick(old, new, t, tick, shaft, f_B, w_B, x_plant, vd_plant, index, scalars,
-               resolution, est_rows,
-               kin_ints, kin_R_PF, kin_p_PF, kin_axis, kin_R_MB, kin_p_MB, kin_mass,
-               kin_com_B, kin_feet, q_kin, est_params, filter_A, filter_B, filter_C,
-               trigger_params, planner_params, knee_table, K, heun_steps, mu0, leg_table,
-               lm_rows, defaults, lateral_axis, out):
-    """One tick of FusedController: ``new`` (a copy of ``old``, the state
-    before the tick) becomes the state after it. ``tick``: the tick's number
-    (t / its step). On onboard sensing shaft, f_B, w_B are the encoders'
-    shafts, the IMU's specific force and body rate; on truth sensing
-    x_plant and vd_plant the plant's state and generalized acceleration
-    (the unused ones: any array). ``defaults``:
-    the joint map's inputs without the reflex, [mu (n); knee_amplitude (4);
-    lm_gain (4); lm_force_limit (4)]; ``out``: a 2 na buffer."""
+#: The tick's constant arrays, packed into one float vector (FLOATS) and one
+#: int vector (INTS) so that a call passes a few arguments instead of some
+#: forty (numba's dispatch checks each): name -> number of dimensions.
+FLOATS = (("scalars", 1), ("resolution", 1), ("R_PF", 3), ("p_PF", 2), ("axis", 2),
+          ("R_MB", 3), ("p_MB", 2), ("mass", 1), ("com_B", 2), ("est_params", 1),
+          ("filter_A", 2), ("filter_B", 1), ("filter_C", 1), ("trigger", 1),
+          ("planner", 1), ("knee_table", 2), ("K", 2), ("heun_steps", 1), ("mu0", 1),
+          ("leg_table", 2), ("defaults", 1), ("lateral_axis", 1))
+INTS = (("est_rows", 1), ("kin_ints", 2), ("feet", 1), ("lm_rows", 1))
+(_F_SCALARS, _F_RES, _F_RPF, _F_PPF, _F_AXIS, _F_RMB, _F_PMB, _F_MASS, _F_COMB, _F_EST,
+ _F_FA, _F_FB, _F_FC, _F_TRIG, _F_PLAN, _F_KNEE, _F_K, _F_STEPS, _F_MU0, _F_LEGS,
+ _F_DEFAULTS, _F_LAT) = range(len(FLOATS))
+_J_ROWS, _J_INTS, _J_FEET, _J_LM = range(len(INTS))
+
+
+def pack(parts, dims, dtype):
+    """(the parts' concatenation, their (start, shape[3]) rows) for
+    fused_tick: ``parts`` maps each name of ``dims`` to its array."""
+    flat, table, start = [], [], 0
+    for name, ndim in dims:
+        a = np.ascontiguousarray(parts[name], dtype=dtype)
+        if a.ndim != ndim:
+            raise ValueError(f"{name}: {a.ndim} dimensions, expected {ndim}")
+        shape = list(a.shape) + [1] * (3 - a.ndim)
+        table.append([start] + shape)
+        flat.append(a.reshape(-1))
+        start += a.size
+    return np.concatenate(flat).astype(dtype), np.array(table, dtype=np.int64)
+
+
+def _v1(X, o):
+    return X[o[0]:o[0] + o[1]]
+
+
+_v1 = compiled(_v1)
+
+
+def _v2(X, o):
+    return X[o[0]:o[0] + o[1] * o[2]].reshape((o[1], o[2]))
+
+
+_v2 = compiled(_v2)
+
+
+def _v3(X, o):
+    return X[o[0]:o[0] + o[1] * o[2] * o[3]].reshape((o[1], o[2], o[3]))
+
+
+_v3 = compiled(_v3)
+
+
+def sensing_tick(old, new, tick, shaft, f_B, w_B, index, F, f_table, J, j_table, q_kin):
+    """The robot's sensing in one tick of FusedController on onboard
+    sensing (FusedController._sense), once an IMU period (nothing on the
+    other ticks): the encoders' sample of the shafts ``shaft`` (rad, m),
+    their lag line, and the onboard estimate (onboard_sample) from the IMU's
+    specific force ``f_B`` (m/s^2) and body rate ``w_B`` (rad/s), written
+    into ``new`` (a copy of ``old``, the state before the tick). The
+    constant arrays come packed in F and J (:func:`pack`, by the names of
+    FLOATS and INTS); ``q_kin``: scratch positions for the kinematics.
+
+    A call of its own, before :func:`control_tick`'s, rather than a part of
+    it: numba links every callee's code into its caller and optimises the
+    whole again, so the estimator inside the control tick would be
+    optimised twice; apart, each compiles once, and a first run can compile
+    the two in two processes (core/compiled.compile_elsewhere)."""
+    scalars = _v1(F, f_table[_F_SCALARS])
+    resolution = _v1(F, f_table[_F_RES])
+    est_rows = _v1(J, j_table[_J_ROWS])
+    kin_ints = _v2(J, j_table[_J_INTS])
+    kin_R_PF = _v3(F, f_table[_F_RPF])
+    kin_p_PF = _v2(F, f_table[_F_PPF])
+    kin_axis = _v2(F, f_table[_F_AXIS])
+    kin_R_MB = _v3(F, f_table[_F_RMB])
+    kin_p_MB = _v2(F, f_table[_F_PMB])
+    kin_feet = _v1(J, j_table[_J_FEET])
+    est_params = _v1(F, f_table[_F_EST])
     I = index
-    n = I[_N]
-    reflex = I[_REFLEX] > 0
-    onboard = I[_ONBOARD] > 0
     # --- the robot's sensing, once an IMU period (FusedController._sense).
-    if onboard and tick % I[_SENSE_RATIO] == 0:
+    if I[_ONBOARD] > 0 and tick % I[_SENSE_RATIO] == 0:
         nj = I[_NJ]
         encoders = old[I[_ENC]:I[_ENC] + 2 * nj]
         new[I[_ENC]:I[_ENC] + 2 * nj] = encoder_sample(encoders, shaft, resolution,
@@ -125,6 +186,51 @@ def _tick(old, new, t, tick, shaft, f_B, w_B, x_plant, vd_plant, index, scalars,
                        new[I[_EST_VD]:I[_EST_VD] + I[_NV]], f_B, w_B, encoders, aligned,
                        est_rows, kin_ints, kin_R_PF, kin_p_PF, kin_axis, kin_R_MB, kin_p_MB,
                        kin_feet, q_kin, est_params)
+
+
+sensing_tick = compiled(sensing_tick)
+
+
+def control_tick(old, new, t, tick, x_plant, vd_plant, index, F, f_table, J, j_table, out):
+    """The controller's blocks in one tick of FusedController, after
+    :func:`sensing_tick` on onboard sensing: ``new`` (a copy of ``old``, the
+    state before the tick, with the tick's sensing written) becomes the
+    state after it. ``tick``: the tick's number (t / its step). On truth
+    sensing ``x_plant`` and ``vd_plant`` are the plant's state and
+    generalized acceleration (on onboard sensing: any array). The constant
+    arrays come packed in F and J (:func:`pack`, by the names of FLOATS and
+    INTS); among them ``defaults``, the joint map's inputs without the
+    reflex, [mu (n); knee_amplitude (4); lm_gain (4); lm_force_limit (4)].
+    ``out``: a 2 na buffer."""
+    scalars = _v1(F, f_table[_F_SCALARS])
+    kin_ints = _v2(J, j_table[_J_INTS])
+    kin_R_PF = _v3(F, f_table[_F_RPF])
+    kin_p_PF = _v2(F, f_table[_F_PPF])
+    kin_axis = _v2(F, f_table[_F_AXIS])
+    kin_R_MB = _v3(F, f_table[_F_RMB])
+    kin_p_MB = _v2(F, f_table[_F_PMB])
+    kin_mass = _v1(F, f_table[_F_MASS])
+    kin_com_B = _v2(F, f_table[_F_COMB])
+    kin_feet = _v1(J, j_table[_J_FEET])
+    filter_A = _v2(F, f_table[_F_FA])
+    filter_B = _v1(F, f_table[_F_FB])
+    filter_C = _v1(F, f_table[_F_FC])
+    tp = _v1(F, f_table[_F_TRIG])
+    trigger_params = TriggerParams(tp[0], tp[1], tp[2], tp[3], tp[4], tp[5], tp[6], tp[7],
+                                   tp[8], tp[9], tp[10])
+    planner_params = _v1(F, f_table[_F_PLAN])
+    knee_table = _v2(F, f_table[_F_KNEE])
+    K = _v2(F, f_table[_F_K])
+    heun_steps = _v1(F, f_table[_F_STEPS])
+    mu0 = _v1(F, f_table[_F_MU0])
+    leg_table = _v2(F, f_table[_F_LEGS])
+    lm_rows = _v1(J, j_table[_J_LM])
+    defaults = _v1(F, f_table[_F_DEFAULTS])
+    lateral_axis = _v1(F, f_table[_F_LAT])
+    I = index
+    n = I[_N]
+    reflex = I[_REFLEX] > 0
+    onboard = I[_ONBOARD] > 0
     # --- the blocks, every controller period, on the signals before the tick.
     if tick % I[_RATIO] == 0:
         nq = I[_NQ]
@@ -265,77 +371,4 @@ def _tick(old, new, t, tick, shaft, f_B, w_B, x_plant, vd_plant, index, scalars,
     new[I[_DESIRED]:I[_DESIRED] + out.shape[0]] = out
 
 
-_tick = compiled(_tick)
-
-
-#: The tick's constant arrays, packed into one float vector (FLOATS) and one
-#: int vector (INTS) so that a call passes a few arguments instead of some
-#: forty (numba's dispatch checks each): name -> number of dimensions.
-FLOATS = (("scalars", 1), ("resolution", 1), ("R_PF", 3), ("p_PF", 2), ("axis", 2),
-          ("R_MB", 3), ("p_MB", 2), ("mass", 1), ("com_B", 2), ("est_params", 1),
-          ("filter_A", 2), ("filter_B", 1), ("filter_C", 1), ("trigger", 1),
-          ("planner", 1), ("knee_table", 2), ("K", 2), ("heun_steps", 1), ("mu0", 1),
-          ("leg_table", 2), ("defaults", 1), ("lateral_axis", 1))
-INTS = (("est_rows", 1), ("kin_ints", 2), ("feet", 1), ("lm_rows", 1))
-(_F_SCALARS, _F_RES, _F_RPF, _F_PPF, _F_AXIS, _F_RMB, _F_PMB, _F_MASS, _F_COMB, _F_EST,
- _F_FA, _F_FB, _F_FC, _F_TRIG, _F_PLAN, _F_KNEE, _F_K, _F_STEPS, _F_MU0, _F_LEGS,
- _F_DEFAULTS, _F_LAT) = range(len(FLOATS))
-_J_ROWS, _J_INTS, _J_FEET, _J_LM = range(len(INTS))
-
-
-def pack(parts, dims, dtype):
-    """(the parts' concatenation, their (start, shape[3]) rows) for
-    fused_tick: ``parts`` maps each name of ``dims`` to its array."""
-    flat, table, start = [], [], 0
-    for name, ndim in dims:
-        a = np.ascontiguousarray(parts[name], dtype=dtype)
-        if a.ndim != ndim:
-            raise ValueError(f"{name}: {a.ndim} dimensions, expected {ndim}")
-        shape = list(a.shape) + [1] * (3 - a.ndim)
-        table.append([start] + shape)
-        flat.append(a.reshape(-1))
-        start += a.size
-    return np.concatenate(flat).astype(dtype), np.array(table, dtype=np.int64)
-
-
-def _v1(X, o):
-    return X[o[0]:o[0] + o[1]]
-
-
-_v1 = compiled(_v1)
-
-
-def _v2(X, o):
-    return X[o[0]:o[0] + o[1] * o[2]].reshape((o[1], o[2]))
-
-
-_v2 = compiled(_v2)
-
-
-def _v3(X, o):
-    return X[o[0]:o[0] + o[1] * o[2] * o[3]].reshape((o[1], o[2], o[3]))
-
-
-_v3 = compiled(_v3)
-
-
-def fused_tick(old, new, t, tick, shaft, f_B, w_B, x_plant, vd_plant, index, F, f_table, J,
-               j_table, q_kin, out):
-    """_tick with its constants unpacked from F and J (pack): the call the
-    fused controller makes each tick."""
-    tp = _v1(F, f_table[_F_TRIG])
-    trigger_params = TriggerParams(tp[0], tp[1], tp[2], tp[3], tp[4], tp[5], tp[6], tp[7],
-                                   tp[8], tp[9], tp[10])
-    _tick(old, new, t, tick, shaft, f_B, w_B, x_plant, vd_plant, index,
-          _v1(F, f_table[_F_SCALARS]), _v1(F, f_table[_F_RES]), _v1(J, j_table[_J_ROWS]),
-          _v2(J, j_table[_J_INTS]), _v3(F, f_table[_F_RPF]), _v2(F, f_table[_F_PPF]),
-          _v2(F, f_table[_F_AXIS]), _v3(F, f_table[_F_RMB]), _v2(F, f_table[_F_PMB]),
-          _v1(F, f_table[_F_MASS]), _v2(F, f_table[_F_COMB]), _v1(J, j_table[_J_FEET]),
-          q_kin, _v1(F, f_table[_F_EST]), _v2(F, f_table[_F_FA]), _v1(F, f_table[_F_FB]),
-          _v1(F, f_table[_F_FC]), trigger_params, _v1(F, f_table[_F_PLAN]),
-          _v2(F, f_table[_F_KNEE]), _v2(F, f_table[_F_K]), _v1(F, f_table[_F_STEPS]),
-          _v1(F, f_table[_F_MU0]), _v2(F, f_table[_F_LEGS]), _v1(J, j_table[_J_LM]),
-          _v1(F, f_table[_F_DEFAULTS]), _v1(F, f_table[_F_LAT]), out)
-
-
-fused_tick = compiled(fused_tick)
+control_tick = compiled(control_tick)
