@@ -4,7 +4,7 @@
     python benchmarks/profile_push.py --summarise push.txt
 
 The second form prints the share of samples under the plant's step, the
-controller (fused: its tick, the compiled tick in it; block diagram: the
+controller (fused: its tick, the compiled ticks in it; block diagram: the
 block systems), the integrator and the logs. Extra arguments are scenario
 overrides, e.g. simulation.implementation=diagram.
 """
@@ -16,7 +16,7 @@ from collections import Counter
 GROUPS = {
     "plant step (SAP)": "SapDriver",
     "fused controller tick (FusedController._update)": "FusedController._update",
-    "of which the compiled tick (fused_tick)": "fused_tick",
+    "of which the compiled ticks (sensing_tick, control_tick)": "sensing_tick|control_tick",
     "block systems (BlockSystem)": "BlockSystem",
     "integrator": "IntegratorBase",
     "logging": "VectorLogSink",

@@ -7,6 +7,7 @@ import os
 import subprocess
 import sys
 import textwrap
+import time
 import types
 
 import numba
@@ -294,3 +295,47 @@ def test_a_helper_that_fails_leaves_its_kernel_to_this_process(cache):
     assert not rules.scale.overloads
     np.testing.assert_array_equal(rules.scale(x, 3.0), [0.0, 3.0])
     assert sum(rules.scale.stats.cache_misses.values()) == 1
+
+
+WAITER = """
+import json, sys
+import numpy as np
+from runner_drake.core.compiled import compile_seconds
+rules = __import__(sys.argv[1])
+print("calling", flush=True)
+rules.scale(np.arange(3.0), 2.0)
+print(json.dumps([sum(rules.scale.stats.cache_hits.values()),
+                  sum(rules.scale.stats.cache_misses.values()), compile_seconds()]))
+"""
+
+
+def test_a_process_waits_for_another_compiling_the_kernel_then_loads_it(side_rules):
+    """While this process holds a kernel's compile lock, another that needs
+    the kernel waits, then loads what this one compiled: one compilation
+    for the two. The wait counts as the other's compile time."""
+    key = c.key_of(side_rules.scale)
+    assert c._lock(key) is False                   # free: taken at once
+    proc = subprocess.Popen([sys.executable, "-c", WAITER, side_rules.__name__],
+                            stdout=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout.readline().strip() == "calling"
+        time.sleep(2.0)
+        assert proc.poll() is None                 # waiting for the lock
+        np.testing.assert_array_equal(side_rules.scale(np.arange(3.0), 2.0), [0.0, 2.0, 4.0])
+        assert key not in c._HELD                  # released once saved
+        out, _ = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    hits, misses, waited = json.loads(out)
+    assert (hits, misses) == (1, 0)                # loaded, not compiled
+    assert waited >= 0.5                           # of the 2 s this one held it
+
+
+def test_a_failed_compilation_releases_its_lock(cache):
+    def broken(x):
+        return x + "text"
+
+    kernel = c.compiled(broken)
+    with pytest.raises(numba.core.errors.TypingError):
+        kernel(1.0)
+    assert c.key_of(kernel) not in c._HELD

@@ -207,6 +207,13 @@ class _CompileClock(event.Listener):
         self.depth += 1
 
     def on_end(self, ev):
+        # A failed compilation saves nothing: its lock goes now. (Numba's
+        # Event.is_failed reads the other way round, True when no exception
+        # came; the exception itself is what tells.)
+        if getattr(ev, "_exc_details", None) is not None:
+            kernel = ev.data["dispatcher"]
+            if getattr(kernel, KEY, None) is not None:
+                _unlock(getattr(kernel, KEY))
         self.depth -= 1
         if self.depth == 0:
             self.seconds += time.perf_counter() - self.start
@@ -231,10 +238,11 @@ def _prune(directory: Path, max_age_days: float = 30.0) -> None:
     """Removes the cache files not used (read or written) for ``max_age_days``
     (the kernels of keys no source has any more), and beside the directory
     the cache directories named by a hash of the package's sources left as
-    long."""
+    long, and the compile locks (``locks`` beside it) of as old kernels."""
     cutoff = time.time() - max_age_days * 86400
     try:
-        for path in directory.iterdir():
+        locks = directory.parent / "locks"
+        for path in [*directory.iterdir(), *(locks.iterdir() if locks.is_dir() else ())]:
             st = path.stat()
             if max(st.st_atime, st.st_mtime) < cutoff:
                 path.unlink(missing_ok=True)
@@ -256,14 +264,84 @@ except OSError:
     pass
 
 
+#: The compile locks this process holds: kernel key -> the open lock file.
+_HELD: dict = {}
+
+
+def _lock(key: str) -> bool:
+    """Takes the compile lock of the kernel ``key`` (a file in ``locks``
+    beside the cache directory, held by one process at a time), waiting for
+    another process that holds it; True if it had to wait (the wait counts
+    in :func:`compile_seconds`). A lock this process holds already (a
+    kernel compiled again for another signature inside its own compilation)
+    is taken as it is."""
+    if key in _HELD:
+        return False
+    try:
+        import fcntl
+        locks = CACHE_DIR.parent / "locks"
+        locks.mkdir(parents=True, exist_ok=True)
+        handle = open(locks / f"{key}.lock", "a")
+    except (ImportError, OSError):
+        return False
+    waited = False
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        waited = True
+        if _CLOCK.depth == 0:           # outside a compilation, which counts it
+            _CLOCK.announce()
+        start = time.perf_counter()
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        if _CLOCK.depth == 0:
+            _CLOCK.seconds += time.perf_counter() - start
+    except OSError:
+        handle.close()
+        return False
+    _HELD[key] = handle
+    return waited
+
+
+def _unlock(key: str) -> None:
+    handle = _HELD.pop(key, None)
+    if handle is not None:
+        handle.close()                  # closing the file releases its lock
+
+
 class _KeyedCache:
     """A kernel's numba cache, made at the kernel's first compilation, when
     every global its rule loads is defined (a rule may call a kernel its
-    module defines further down)."""
+    module defines further down).
+
+    Processes compiling at once share the work: a process that finds a
+    kernel missing from the cache takes its compile lock (:func:`_lock`)
+    before it compiles it, and releases it once the kernel is saved (or its
+    compilation failed); another process that finds it missing meanwhile
+    waits for the lock, then loads what the first saved. Two processes
+    starting on an empty cache (a batch's workers, the test suite's, a
+    helper of :func:`compile_side_by_side`) so compile each kernel once.
+    Locks are taken in the order of the calls, callers before callees, and
+    kernels call each other without cycles, so no two processes wait for
+    each other."""
 
     def __init__(self, kernel):
         self._kernel = kernel
         self._cache = None
+
+    def load_overload(self, sig, target_context):
+        cache = self._function_cache()
+        found = cache.load_overload(sig, target_context)
+        if found is None and _lock(key_of(self._kernel)):
+            found = cache.load_overload(sig, target_context)
+            if found is not None:
+                _unlock(key_of(self._kernel))
+        return found
+
+    def save_overload(self, sig, data):
+        try:
+            self._function_cache().save_overload(sig, data)
+        finally:
+            _unlock(key_of(self._kernel))
 
     def __getattr__(self, name):
         if name.startswith("_"):

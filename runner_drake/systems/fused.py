@@ -29,8 +29,9 @@ sample, core/encoders.py; their alignment delay, a DiscreteTimeDelay's
 buffer; the estimator, systems/estimator.py's OnboardEstimate). On truth
 sensing they are the plant's: the tick at t reads the plant after its step
 at t, the state the step at t + h starts from. With widen, brace or no
-reflex the tick is one compiled call (systems/fused_tick.py); with the
-paper strategy the compiled call runs on every tick but those where its
+reflex the tick is compiled (systems/fused_tick.py: the sensing tick, then
+the control tick); with the
+paper strategy the compiled ticks run on every tick but those where its
 planner plans a step (the reflex active and an LM oscillator crossing
 zero), where the blocks run in Python (the plan needs Eq. 15's ZMP).
 
