@@ -4,6 +4,7 @@ state, acceleration and actuation are exact, the IMU chain is Drake's
 sample for sample, and the same controller gives each controller's push
 outcome."""
 
+import inspect
 import math
 
 import numpy as np
@@ -408,6 +409,41 @@ def test_the_compiled_loop_is_the_python_loop_bit_for_bit(overrides):
     for name, (t, data) in logs_b.items():
         np.testing.assert_array_equal(logs_a[name][0], t, err_msg=name)
         np.testing.assert_array_equal(logs_a[name][1], data, err_msg=name)
+
+
+def test_a_cold_compiled_loop_compiles_its_ticks_side_by_side_for_their_own_types(
+        monkeypatch):
+    """When run_steps must compile (here: as if the cache were empty) the
+    loop hands its two ticks to compile_side_by_side first, with arguments
+    of the types run_steps passes them through mujoco_tick: its own
+    arguments (the state and its scratch copy, the tick's constants) and
+    the step number (int64, from its counters) and the encoders' shafts,
+    specific force and rate (float arrays it makes)."""
+    import numba
+    import runner_drake.engines.mujoco_sim as mujoco_sim
+    from runner_drake.core.compiled import argument_types
+    from runner_drake.engines.mujoco_sim import run_to_end
+    from runner_drake.systems.fused_tick import control_tick, sensing_tick
+    seen = []
+    monkeypatch.setattr(mujoco_sim, "needs_compiling", lambda kernel, args: True)
+    monkeypatch.setattr(mujoco_sim, "compile_side_by_side", lambda calls: seen.append(
+        [(kernel, argument_types(args)) for kernel, args in calls]))
+    run = MujocoRun(_scenario(**{"simulation.sim_time": 0.05}))
+    run_to_end(run)
+    assert len(seen) == 1
+    (first, sensing), (second, control) = seen[0]
+    assert first is sensing_tick and second is control_tick
+    from runner_drake.engines.mujoco_tick import run_steps
+    names = list(inspect.signature(run_steps.py_func).parameters)
+    loop = dict(zip(names, (0, run._counters, *run._loop_args())))
+    x, scratch, none = argument_types((loop["x"], loop["scratch"], loop["none"]))
+    constants = argument_types([loop[name] for name in
+                                ("index", "F", "f_table", "J", "j_table", "q_kin", "out")])
+    floats = numba.typeof(np.empty(3))
+    step = numba.typeof(run._counters).dtype
+    assert sensing == (x, scratch, step, floats, floats, floats, *constants[:6])
+    assert control == (x, scratch, numba.float64, step, none, none, *constants[:5],
+                       constants[6])
 
 
 def test_logs_carry_the_drake_engines_names():

@@ -424,6 +424,13 @@ def _needs_compiling(kernel, types) -> bool:
             and tuple(types) not in kernel.overloads and not kernel._cache.holds(tuple(types)))
 
 
+def needs_compiling(kernel, args) -> bool:
+    """Whether calling ``kernel`` (made by :func:`compiled`) with ``args``
+    would compile it: neither this process nor the cache holds it for their
+    types."""
+    return _needs_compiling(kernel, argument_types(args))
+
+
 def compile_side_by_side(calls) -> None:
     """Compiles the kernels of ``calls`` (pairs of a kernel made by
     :func:`compiled` and the arguments it is about to be called with) that

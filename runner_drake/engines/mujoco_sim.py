@@ -38,6 +38,7 @@ import time
 
 import numpy as np
 
+from ..core.compiled import compile_side_by_side, needs_compiling
 from .mujoco_model import build_mujoco_robot, import_mujoco
 from .mujoco_tick import (actuate, drake_acceleration_into, drake_state_into, mujoco_tick,
                           push_wrench)
@@ -417,6 +418,10 @@ class MujocoRun:
         from .mujoco_tick import FELL, NON_FINITE, PYTHON_TICK, REACHED, run_steps
         leaf = self.leaf
         if self.compiled_loop and leaf._tick_args is not None and not self.python_signals:
+            if self.onboard and needs_compiling(run_steps, (k_stop, self._counters,
+                                                            *self._loop_args())):
+                # A cold cache: the loop's two ticks first, side by side.
+                compile_side_by_side(self._tick_calls())
             while True:
                 if self.onboard:
                     self.imu.reserve(k_stop - self.k + 2)
@@ -439,6 +444,19 @@ class MujocoRun:
             self.step()
             if self.diverged():
                 return NON_FINITE
+
+    def _tick_calls(self) -> list:
+        """The compiled ticks run_steps calls on onboard sensing (through
+        mujoco_tick), each with arguments of the types it passes them:
+        [(sensing_tick, args), (control_tick, args)]."""
+        from ..systems.fused_tick import control_tick, sensing_tick
+        loop = self._loop_args()
+        x, scratch = loop[1], loop[2]
+        index, F, f_table, J, j_table, q_kin, out = self.leaf._tick_args
+        return [(sensing_tick, (x, scratch, 0, np.empty(self._shaft_qpos.shape[0]), np.empty(3),
+                                np.empty(3), index, F, f_table, J, j_table, q_kin)),
+                (control_tick, (x, scratch, 0.0, 0, _NONE, _NONE, index, F, f_table, J,
+                                j_table, out))]
 
     def _loop_args(self) -> tuple:
         """run_steps' arguments after (k_stop, counters)."""
