@@ -451,28 +451,36 @@ def compile_side_by_side(calls) -> None:
     if not todo:
         return
     here = todo[-1]
+    # The helpers find the package as this process does.
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [str(PACKAGE.parent), *filter(None, [os.environ.get("PYTHONPATH")])]))
     helpers = []
-    for kernel, types in todo[:-1][:max(0, (os.cpu_count() or 1) - 1)]:
-        py = kernel.py_func
-        try:
-            proc = subprocess.Popen([sys.executable, "-m", "runner_drake.core.compile_worker"],
-                                    stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
-                                    stderr=subprocess.PIPE)
-            proc.stdin.write(pickle.dumps((py.__module__, py.__qualname__, types)))
-            proc.stdin.close()
-        except OSError:
-            continue
-        helpers.append(proc)
-    _CLOCK.announce()
-    kernel, types = here
-    kernel.compile(types)
-    start = time.perf_counter()
-    for proc in helpers:
-        try:
-            proc.wait(timeout=HELPER_TIMEOUT)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-        proc.stderr.close()
-    if helpers:
-        _CLOCK.seconds += time.perf_counter() - start
+    try:
+        for kernel, types in todo[:-1][:max(0, (os.cpu_count() or 1) - 1)]:
+            py = kernel.py_func
+            try:
+                proc = subprocess.Popen(
+                    [sys.executable, "-m", "runner_drake.core.compile_worker"], env=env,
+                    stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
+                    stderr=subprocess.DEVNULL)
+                helpers.append(proc)
+                proc.stdin.write(pickle.dumps((py.__module__, py.__qualname__, types)))
+                proc.stdin.close()
+            except OSError:
+                continue
+        _CLOCK.announce()
+        kernel, types = here
+        kernel.compile(types)
+        start = time.perf_counter()
+        for proc in helpers:
+            try:
+                proc.wait(timeout=HELPER_TIMEOUT)
+            except subprocess.TimeoutExpired:
+                pass
+        if helpers:
+            _CLOCK.seconds += time.perf_counter() - start
+    finally:
+        for proc in helpers:            # stopped if this process stops waiting
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
