@@ -12,7 +12,10 @@ range over the rounds), their ratio, and the ``compile_time`` each run's
 summary gives. Then one more process, on another empty cache, runs the same
 simulation with numba's compile events recorded: the compilation time of
 each kernel and signature, outermost (what the run waited for) and
-inclusive (with the kernels compiled inside it).
+inclusive (with the kernels compiled inside it). Only the run's own
+process is recorded: a kernel a helper compiled beside it
+(core/compiled.compile_side_by_side: the sensing tick on a cold cache) is
+not in the profile, and the run's ``compile_time`` counts the wait for it.
 """
 
 from __future__ import annotations
