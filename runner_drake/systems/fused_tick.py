@@ -155,7 +155,7 @@ def sensing_tick(old, new, tick, shaft, f_B, w_B, index, F, f_table, J, j_table,
     it: numba links every callee's code into its caller and optimises the
     whole again, so the estimator inside the control tick would be
     optimised twice; apart, each compiles once, and a first run can compile
-    the two in two processes (core/compiled.compile_elsewhere)."""
+    the two in two processes (core/compiled.compile_side_by_side)."""
     scalars = _v1(F, f_table[_F_SCALARS])
     resolution = _v1(F, f_table[_F_RES])
     est_rows = _v1(J, j_table[_J_ROWS])
