@@ -264,6 +264,7 @@ def test_kernels_side_by_side_compile_in_a_helper_then_load_from_the_cache(side_
     """The last kernel compiles here, the other in a helper process, which
     leaves it in the cache: here it loads, never compiles; the wait counts as
     compile time. Once all are held nothing starts."""
+    monkeypatch.setattr(os, "cpu_count", lambda: 2)     # one core for a helper
     x = np.arange(3.0)
     calls = [(side_rules.scale, (x, 2.0)), (side_rules.shift, (x, 1))]
     types = [c.argument_types(args) for _, args in calls]
