@@ -340,3 +340,19 @@ def test_a_failed_compilation_releases_its_lock(cache):
     with pytest.raises(numba.core.errors.TypingError):
         kernel(1.0)
     assert c.key_of(kernel) not in c._HELD
+
+
+def test_on_one_core_no_helper_starts(side_rules, monkeypatch):
+    """With no core to spare the last kernel compiles here and the others
+    are left to their first call."""
+    monkeypatch.setattr(os, "cpu_count", lambda: 1)
+
+    def no_helper(*args, **kwargs):
+        raise AssertionError("a helper started on one core")
+
+    monkeypatch.setattr(subprocess, "Popen", no_helper)
+    x = np.arange(3.0)
+    c.compile_side_by_side([(side_rules.scale, (x, 2.0)), (side_rules.shift, (x, 1))])
+    assert c.argument_types((x, 1)) in side_rules.shift.overloads
+    assert not side_rules.scale.overloads
+    assert not side_rules.scale._cache.holds(c.argument_types((x, 2.0)))
