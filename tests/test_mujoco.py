@@ -418,19 +418,22 @@ def test_a_cold_compiled_loop_compiles_its_ticks_side_by_side_for_their_own_type
     of the types run_steps passes them through mujoco_tick: its own
     arguments (the state and its scratch copy, the tick's constants) and
     the step number (int64, from its counters) and the encoders' shafts,
-    specific force and rate (float arrays it makes)."""
+    specific force and rate (float arrays it makes). The check runs once a
+    process."""
     import numba
     import runner_drake.engines.mujoco_sim as mujoco_sim
     from runner_drake.core.compiled import argument_types
     from runner_drake.engines.mujoco_sim import run_to_end
     from runner_drake.systems.fused_tick import control_tick, sensing_tick
     seen = []
+    monkeypatch.setattr(mujoco_sim, "_LOOP_CHECKED", False)
     monkeypatch.setattr(mujoco_sim, "needs_compiling", lambda kernel, args: True)
     monkeypatch.setattr(mujoco_sim, "compile_side_by_side", lambda calls: seen.append(
         [(kernel, argument_types(args)) for kernel, args in calls]))
     run = MujocoRun(_scenario(**{"simulation.sim_time": 0.05}))
     run_to_end(run)
-    assert len(seen) == 1
+    run_to_end(MujocoRun(_scenario(**{"simulation.sim_time": 0.05})))
+    assert len(seen) == 1                                      # once a process
     (first, sensing), (second, control) = seen[0]
     assert first is sensing_tick and second is control_tick
     from runner_drake.engines.mujoco_tick import run_steps

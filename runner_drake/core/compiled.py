@@ -379,11 +379,11 @@ def plain_shape_mismatch(src_shapes, index_shape):
     both shapes into the message, which compiles its string machinery
     (``str`` of integers, ``join``, f-strings) into every kernel that
     assigns a slice and, since numba links each callee's code into its
-    caller and optimises the whole again, into every caller of one: about a
-    sixth of the controller's first compilation (``python
-    benchmarks/first_use.py``). This is numba's own generic target's
-    message; numba documents the hook (``raise_with_shape_context``) as the
-    one a target replaces to specialise the message."""
+    caller and optimises the whole again, into every caller of one: 7 of the
+    46 s that compiling the push's first 0.2 s took (docs/RESULTS.md, "First
+    use"). This is numba's own generic target's message; numba documents
+    the hook (``raise_with_shape_context``) as the one a target replaces to
+    specialise the message."""
     raise NotImplementedError
 
 

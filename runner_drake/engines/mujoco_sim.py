@@ -45,6 +45,10 @@ from .mujoco_tick import (actuate, drake_acceleration_into, drake_state_into, mu
 
 _NONE = np.zeros(1)
 
+#: Whether this process has checked that run_steps on onboard sensing needs
+#: no compiling (or had its ticks compiled side by side first).
+_LOOP_CHECKED = False
+
 
 class _NoChannel:
     """An empty IMU channel: what the compiled step takes on truth sensing."""
@@ -418,10 +422,13 @@ class MujocoRun:
         from .mujoco_tick import FELL, NON_FINITE, PYTHON_TICK, REACHED, run_steps
         leaf = self.leaf
         if self.compiled_loop and leaf._tick_args is not None and not self.python_signals:
-            if self.onboard and needs_compiling(run_steps, (k_stop, self._counters,
-                                                            *self._loop_args())):
-                # A cold cache: the loop's two ticks first, side by side.
-                compile_side_by_side(self._tick_calls())
+            global _LOOP_CHECKED
+            if self.onboard and not _LOOP_CHECKED:
+                # Once a process: on a cold cache the loop's two ticks first,
+                # side by side (the check takes about 1 ms).
+                if needs_compiling(run_steps, (k_stop, self._counters, *self._loop_args())):
+                    compile_side_by_side(self._tick_calls())
+                _LOOP_CHECKED = True
             while True:
                 if self.onboard:
                     self.imu.reserve(k_stop - self.k + 2)
