@@ -1,16 +1,21 @@
 """What a fresh install pays before its first result: the kernels' compilation.
 
     python benchmarks/first_use.py [--command trot|push] [--sim-time S]
-        [--repeats N] [--cache DIR] [--json PATH]
+        [--repeats N] [--jit tiered|wait] [--cache DIR] [--json PATH]
 
 Each round runs ``runner-drake COMMAND [--sim-time S] --json`` (without
 ``--sim-time``, the command's own length) twice, each in a
-fresh process: first on an empty kernel cache (a new directory; ``--cache
-DIR`` uses DIR instead), then on the cache the first run filled. It reports
-both wall times from the command's start to its exit (medians and the
-range over the rounds), their ratio, and the ``compile_time`` each run's
-summary gives. Then one more process, on another empty cache, runs the same
-simulation with numba's compile events recorded: the compilation time of
+fresh process and with ``RUNNER_DRAKE_JIT`` set to ``--jit`` (default
+``tiered``, the package's default: core/compiled.jit_mode): first on an
+empty kernel cache (a new directory; ``--cache DIR`` uses DIR instead),
+then, once the background compilation the first run started has ended,
+on the cache it filled. It reports both wall times from the command's
+start to its exit (medians and the range over the rounds), their ratio,
+the ``compile_time`` each run's summary gives (the time the run waited
+for compilation), and, in ``tiered``, how long after the cold run's start
+the background compilation ended. Then one more process, on another empty
+cache and in ``wait``, runs the same simulation with numba's compile
+events recorded: the compilation time of
 each kernel and signature, outermost (what the run waited for) and
 inclusive (with the kernels compiled inside it). Only the run's own
 process is recorded: a kernel a helper compiled beside it
@@ -58,16 +63,47 @@ print(json.dumps(dict(records=records, cpu=time.process_time() - cpu0,
 """
 
 
-def _run_command(command, sim_time, cache):
-    env = dict(os.environ, RUNNER_DRAKE_NUMBA_CACHE=str(cache))
+def _background(cache) -> list:
+    """The process ids of the background compilers (core/compile_worker
+    --queue) working on ``cache``."""
+    found = []
+    for proc in Path("/proc").iterdir():
+        if not proc.name.isdigit():
+            continue
+        try:
+            cmdline = (proc / "cmdline").read_bytes()
+            if b"runner_drake.core.compile_worker" not in cmdline:
+                continue
+            environ = (proc / "environ").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        if f"RUNNER_DRAKE_NUMBA_CACHE={cache}".encode() in environ:
+            found.append(int(proc.name))
+    return found
+
+
+def _wait_for_background(cache, timeout=900.0) -> None:
+    end = time.perf_counter() + timeout
+    while _background(cache):
+        if time.perf_counter() > end:
+            raise TimeoutError(f"background compilation on {cache} still running")
+        time.sleep(0.2)
+
+
+def _run_command(command, sim_time, cache, jit):
+    env = dict(os.environ, RUNNER_DRAKE_NUMBA_CACHE=str(cache), RUNNER_DRAKE_JIT=jit)
     length = [] if sim_time is None else ["--sim-time", str(sim_time)]
     t0 = time.perf_counter()
     done = subprocess.run([sys.executable, "-m", "runner_drake.cli", command, *length,
                            "--json", "--quiet"], cwd=REPO, env=env,
                           capture_output=True, text=True, check=True)
     wall = time.perf_counter() - t0
+    _wait_for_background(cache)
+    background = time.perf_counter() - t0
     summary = json.loads(done.stdout)
     return dict(wall=wall, compile_time=summary["compile_time"], sim_time=summary["sim_time"],
+                real_time_factor=summary["real_time_factor"],
+                compiled_by=background if background > wall + 0.5 else None,
                 said_compiling="compiling the controller's kernels" in done.stderr)
 
 
@@ -75,7 +111,7 @@ def _profile(command, sim_time, cache):
     over = {} if sim_time is None else {"simulation.sim_time": sim_time}
     if command == "push":
         over["push.enabled"] = True
-    env = dict(os.environ, RUNNER_DRAKE_NUMBA_CACHE=str(cache))
+    env = dict(os.environ, RUNNER_DRAKE_NUMBA_CACHE=str(cache), RUNNER_DRAKE_JIT="wait")
     done = subprocess.run([sys.executable, "-c", PROFILE, json.dumps(over)], cwd=REPO, env=env,
                           capture_output=True, text=True, check=True)
     data = json.loads(done.stdout.splitlines()[-1])
@@ -101,6 +137,8 @@ def main(argv=None) -> int:
     parser.add_argument("--sim-time", type=float,
                         help="simulated time (s; default: the command's own)")
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--jit", choices=("tiered", "wait"), default="tiered",
+                        help="RUNNER_DRAKE_JIT for the runs (default tiered)")
     parser.add_argument("--cache", help="the 'cold' cache directory (default: a new one "
                                         "per round)")
     parser.add_argument("--no-profile", action="store_true",
@@ -111,18 +149,20 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         for k in range(args.repeats):
             cache = Path(args.cache) if args.cache else Path(tmp) / f"round{k}"
-            cold = _run_command(args.command, args.sim_time, cache)
-            warm = _run_command(args.command, args.sim_time, cache)
+            cold = _run_command(args.command, args.sim_time, cache, args.jit)
+            warm = _run_command(args.command, args.sim_time, cache, args.jit)
             rounds.append(dict(cold=cold, warm=warm, ratio=cold["wall"] / warm["wall"]))
-            print(f"round {k + 1}: cold {cold['wall']:.1f} s (compiled {cold['compile_time']:.1f}"
-                  f" s), warm {warm['wall']:.1f} s (compiled {warm['compile_time']:.1f} s), "
-                  f"ratio {rounds[-1]['ratio']:.1f}", flush=True)
+            behind = ("" if cold["compiled_by"] is None else
+                      f", compiled in the background by {cold['compiled_by']:.1f} s")
+            print(f"round {k + 1}: cold {cold['wall']:.1f} s (waited {cold['compile_time']:.1f}"
+                  f" s for compiling{behind}), warm {warm['wall']:.1f} s (waited "
+                  f"{warm['compile_time']:.1f} s), ratio {rounds[-1]['ratio']:.1f}", flush=True)
         profile = None if args.no_profile else _profile(
             args.command, args.sim_time, Path(args.cache) if args.cache else Path(tmp) / "profile")
     result = dict(
         command=f"runner-drake {args.command}"
         + ("" if args.sim_time is None else f" --sim-time {args.sim_time:g}"),
-        repeats=args.repeats, rounds=rounds,
+        jit=args.jit, repeats=args.repeats, rounds=rounds,
         cold_wall_s=_spread([r["cold"]["wall"] for r in rounds]),
         warm_wall_s=_spread([r["warm"]["wall"] for r in rounds]),
         cold_over_warm=_spread([r["ratio"] for r in rounds]),

@@ -144,7 +144,7 @@ def test_an_edit_recompiles_only_the_kernels_that_read_it(tmp_path):
     (src / "rules.py").write_text(rules)
     (src / "other.py").write_text('"""A module no kernel reads."""\n')
     env = {"PATH": "/usr/bin:/bin", "PYTHONPATH": str(REPO), "HOME": str(tmp_path),
-           "RUNNER_DRAKE_NUMBA_CACHE": str(tmp_path / "cache")}
+           "RUNNER_DRAKE_NUMBA_CACHE": str(tmp_path / "cache"), "RUNNER_DRAKE_JIT": "wait"}
 
     def run():
         out = subprocess.run([sys.executable, "-c", CACHE_SCRIPT, str(src)], env=env,

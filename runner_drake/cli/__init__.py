@@ -10,15 +10,24 @@ import os
 import sys
 
 from ..config import ConfigError
-from ..core.compiled import on_first_compile
+from ..core.compiled import jit_mode, on_background_compile, on_first_compile
 from .parser import build_parser
 
 COMPILING = ("runner-drake: compiling the controller's kernels, once per install "
              "(and after an edit of a rule); they are cached for the next runs")
 
 
+COMPILING_BEHIND = ("runner-drake: compiling the controller's kernels in the background, "
+                    "once per install (and after an edit of a rule); until they are ready "
+                    "the rules run interpreted: the same numbers, more slowly")
+
+
 def _say_compiling() -> None:
     print(COMPILING, file=sys.stderr, flush=True)
+
+
+def _say_compiling_behind() -> None:
+    print(COMPILING_BEHIND, file=sys.stderr, flush=True)
 
 __all__ = ["build_parser", "main"]
 
@@ -27,7 +36,9 @@ def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     on_first_compile(_say_compiling)
+    on_background_compile(_say_compiling_behind)
     try:
+        jit_mode()                      # a bad RUNNER_DRAKE_JIT fails here
         return args.func(args)
     except ConfigError as e:
         parser.exit(2, f"runner-drake: error: {e}\n")

@@ -36,6 +36,7 @@ compiling (the CLI says so once).
 
 from __future__ import annotations
 
+import atexit
 import dis
 import hashlib
 import os
@@ -51,6 +52,8 @@ from numba.core import caching, event
 from numba.core.extending import overload
 from numba.core.registry import CPUDispatcher
 from numba.np import arrayobj
+
+from ..errors import ConfigError
 
 #: The package's root: the kernels cached under :func:`kernel_key` live here.
 PACKAGE = Path(__file__).resolve().parent.parent
@@ -193,10 +196,18 @@ class _CompileClock(event.Listener):
         self.start = 0.0
         self.seconds = 0.0
         self.callbacks = []
+        self.background_callbacks = []
 
     def announce(self):
         """Calls the registered callbacks (once: they are then dropped)."""
         callbacks, self.callbacks = self.callbacks, []
+        for callback in callbacks:
+            callback()
+
+    def announce_background(self):
+        """Calls the callbacks registered for the first kernel sent to the
+        background (once)."""
+        callbacks, self.background_callbacks = self.background_callbacks, []
         for callback in callbacks:
             callback()
 
@@ -232,6 +243,12 @@ def on_first_compile(callback) -> None:
     """Calls ``callback()`` once, when this process next starts compiling a
     kernel (never, if it compiles none)."""
     _CLOCK.callbacks.append(callback)
+
+
+def on_background_compile(callback) -> None:
+    """Calls ``callback()`` once, when this process first sends a kernel to be
+    compiled in the background (:func:`jit_mode` ``tiered``)."""
+    _CLOCK.background_callbacks.append(callback)
 
 
 def _prune(directory: Path, max_age_days: float = 30.0) -> None:
@@ -300,6 +317,27 @@ def _lock(key: str) -> bool:
         return False
     _HELD[key] = handle
     return waited
+
+
+def lock_is_held(key: str) -> bool:
+    """Whether another process holds the compile lock of the kernel ``key``
+    (it is compiling that kernel)."""
+    if key in _HELD:
+        return False
+    try:
+        import fcntl
+        path = CACHE_DIR.parent / "locks" / f"{key}.lock"
+        if not path.exists():
+            return False
+        with open(path, "a") as handle:
+            try:
+                fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                return True
+            fcntl.flock(handle, fcntl.LOCK_UN)
+    except (ImportError, OSError):
+        pass
+    return False
 
 
 def _unlock(key: str) -> None:
@@ -400,11 +438,159 @@ if hasattr(arrayobj, "raise_with_shape_context"):
 
 def compiled(rule):
     """``rule`` compiled by numba in nopython mode, cached in :data:`CACHE_DIR`
-    under its :func:`kernel_key` (computed at its first compilation)."""
+    under its :func:`kernel_key` (computed at its first compilation). Called
+    from Python, a kernel the cache does not hold for the arguments' types
+    runs as :func:`jit_mode` says (``tiered``: interpreted, while a
+    background process compiles it)."""
     kernel = numba.njit(rule)
     if not numba.config.DISABLE_JIT:
         kernel._cache = _KeyedCache(kernel)
+        kernel._compile_for_args = _Tiered(kernel, kernel._compile_for_args)
     return kernel
+
+
+# ----------------------------------------------------------------------
+# Interpreted first, compiled in the background.
+
+#: The environment variable that chooses :func:`jit_mode`, and its values.
+JIT_MODE_VARIABLE = "RUNNER_DRAKE_JIT"
+JIT_MODES = ("tiered", "wait", "interpret")
+
+
+def jit_mode() -> str:
+    """How a kernel runs, called from Python, when neither this process nor
+    the kernel cache holds it for the arguments' types (the environment
+    variable ``RUNNER_DRAKE_JIT``):
+
+    ``tiered`` (the default)
+        interpreted (:func:`interpreted`: the rule's Python code, calling
+        its callees' Python code) while one background process per run
+        (``python -m runner_drake.core.compile_worker``, at low priority)
+        compiles it into the cache; the calls after it is there run the
+        compiled kernel. The process does not wait for it, and it goes on
+        compiling after the run has ended, so the next run finds it.
+    ``wait``
+        compiled in this process before the call returns (the first run's
+        ticks side by side, :func:`compile_side_by_side`).
+    ``interpret``
+        interpreted, and nothing compiled.
+
+    The numbers are the same each way: the rules are written so that
+    numba's code and the interpreter's do the same float operations in the
+    same order (tests/test_compiled.py runs a push both ways)."""
+    mode = os.environ.get(JIT_MODE_VARIABLE, "tiered").strip() or "tiered"
+    if mode not in JIT_MODES:
+        raise ConfigError(f"{JIT_MODE_VARIABLE}={mode!r}: expected one of "
+                         f"{', '.join(JIT_MODES)}")
+    return mode
+
+
+def interpreted(kernel):
+    """The Python function ``kernel`` (made by :func:`compiled`) runs as, the
+    kernels it calls replaced by theirs: the rule's own code on the
+    interpreter, no compilation anywhere below it. Made once a kernel, when
+    first asked for (all its globals are then defined)."""
+    fn = _INTERPRETED.get(kernel)
+    if fn is None:
+        py = kernel.py_func
+        scope = dict(py.__globals__)
+        fn = types.FunctionType(py.__code__, scope, py.__name__, py.__defaults__,
+                                py.__closure__)
+        fn.__qualname__, fn.__doc__ = py.__qualname__, py.__doc__
+        _INTERPRETED[kernel] = fn
+        for name in set(_global_names(py.__code__)):
+            value = scope.get(name)
+            if isinstance(value, CPUDispatcher) and isinstance(
+                    getattr(value, "_cache", None), _KeyedCache):
+                scope[name] = interpreted(value)
+    return fn
+
+
+_INTERPRETED: dict = {}
+
+#: How often (s) a kernel running interpreted looks whether the cache holds
+#: it yet.
+POLL_SECONDS = 0.25
+
+
+class _Tiered:
+    """A kernel's ``_compile_for_args``, which numba's dispatcher calls from
+    Python on a call whose argument types it has no compiled code for, and
+    whose returned callable it then calls with the arguments: numba's
+    (which compiles, or loads from the cache), or, as :func:`jit_mode` says,
+    the kernel's :func:`interpreted` function."""
+
+    def __init__(self, kernel, compile_for_args):
+        self.kernel, self.compile_for_args = kernel, compile_for_args
+        #: argument types -> the wall time (perf_counter) to look again
+        #: whether the cache holds the kernel for them.
+        self.pending = {}
+
+    def __call__(self, *args, **kws):
+        mode = jit_mode()
+        if mode == "wait" or kws:
+            return self.compile_for_args(*args, **kws)
+        if mode == "interpret":
+            return interpreted(self.kernel)
+        key = tuple(self.kernel.typeof_pyval(a) for a in args)
+        again = self.pending.get(key)
+        now = time.perf_counter()
+        if again is not None and now < again:
+            return interpreted(self.kernel)
+        if key in self.kernel.overloads or self.kernel._cache.holds(key):
+            self.pending.pop(key, None)
+            return self.compile_for_args(*args)
+        if again is None:
+            _BACKGROUND.request(self.kernel, key)
+        self.pending[key] = now + POLL_SECONDS
+        return interpreted(self.kernel)
+
+
+class _Background:
+    """The background process of the ``tiered`` mode (:func:`jit_mode`):
+    started at the first kernel this process asks it for, it compiles the
+    kernels it is sent, one after another, into the cache; it goes on when
+    this process ends (stdin closed), and then exits."""
+
+    def __init__(self):
+        self.proc = None
+        self.asked = set()
+        self.failed = False
+
+    def request(self, kernel, types) -> None:
+        import pickle
+        import subprocess
+        py = kernel.py_func
+        item = (py.__module__, py.__qualname__, tuple(types))
+        if item in self.asked or self.failed:
+            return
+        self.asked.add(item)
+        _CLOCK.announce_background()
+        try:
+            if self.proc is None:
+                env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+                    [str(PACKAGE.parent), *filter(None, [os.environ.get("PYTHONPATH")])]))
+                env[JIT_MODE_VARIABLE] = "wait"
+                self.proc = subprocess.Popen(
+                    [sys.executable, "-m", "runner_drake.core.compile_worker", "--queue"],
+                    env=env, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
+                    stderr=subprocess.DEVNULL, start_new_session=True)
+            self.proc.stdin.write(pickle.dumps(item))
+            self.proc.stdin.flush()
+        except OSError:
+            self.failed = True          # the kernels go on interpreted
+
+    def close(self) -> None:
+        """Closes the queue (the process finishes it, then exits)."""
+        if self.proc is not None and self.proc.stdin and not self.proc.stdin.closed:
+            try:
+                self.proc.stdin.close()
+            except OSError:
+                pass
+
+
+_BACKGROUND = _Background()
+atexit.register(_BACKGROUND.close)
 
 
 #: How long (s) :func:`compile_side_by_side` waits for a helper before it
@@ -443,9 +629,13 @@ def compile_side_by_side(calls) -> None:
     time of the larger. The results are the same kernels: the cache holds
     what this process would have compiled. A helper that fails leaves its
     kernel to this process. The wait for the helpers counts in
-    :func:`compile_seconds`."""
+    :func:`compile_seconds`. Only in :func:`jit_mode` ``wait``: in the
+    others the calls run interpreted until the background process has
+    compiled them."""
     import pickle
     import subprocess
+    if jit_mode() != "wait":
+        return                          # the calls themselves see to it
     todo = [(kernel, argument_types(args)) for kernel, args in calls]
     todo = [(kernel, types) for kernel, types in todo if _needs_compiling(kernel, types)]
     if not todo:

@@ -3,6 +3,8 @@ and the HopfNetwork block."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..errors import ConfigError
@@ -42,7 +44,10 @@ def hopf_rates(x, y, mu, K, a, b, tau, w_st, w_sw, lm_on, rate, out):
     w_i  = w_st / (exp(-tau y_i) + 1) + w_sw / (exp(tau y_i) + 1)
 
     The logistic functions are evaluated as 0.5 (1 +- tanh(tau y / 2)), the
-    same function without overflow. For n = 8, oscillators 5-8 (the LM ones)
+    same function without overflow (``math.tanh``, the C library's, which
+    numba's code calls too: numpy's own vectorised tanh may round the last
+    bit differently, and the interpreted rule must give numba's numbers,
+    core/compiled.py's jit_mode). For n = 8, oscillators 5-8 (the LM ones)
     follow Eq. 2 when ``lm_on`` is 1 and relax to rest, d/dt = -rate (x, y),
     when it is 0 (the blend is exact for floats: 1 a + 0 b = a).
 
@@ -53,7 +58,7 @@ def hopf_rates(x, y, mu, K, a, b, tau, w_st, w_sw, lm_on, rate, out):
     for i in range(n):
         xi, yi = x[i], y[i]
         r2 = xi * xi + yi * yi
-        s = 0.5 * (1.0 + np.tanh(0.5 * tau * yi))   # 1 / (exp(-tau y) + 1)
+        s = 0.5 * (1.0 + math.tanh(0.5 * tau * yi))   # 1 / (exp(-tau y) + 1)
         w = w_st * s + w_sw * (1.0 - s)
         grow = mu[i] - r2
         coupling = 0.0
