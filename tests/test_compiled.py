@@ -356,3 +356,148 @@ def test_on_one_core_no_helper_starts(side_rules, monkeypatch):
     assert c.argument_types((x, 1)) in side_rules.shift.overloads
     assert not side_rules.scale.overloads
     assert not side_rules.scale._cache.holds(c.argument_types((x, 2.0)))
+
+
+# ----------------------------------------------------------------------
+# jit_mode: interpreted first, compiled in the background.
+
+def test_the_jit_mode_is_read_from_its_variable_and_a_bad_one_is_refused(monkeypatch, capsys):
+    monkeypatch.setattr(c, "_DEFAULT_MODE", ["tiered"])
+    monkeypatch.delenv(c.JIT_MODE_VARIABLE, raising=False)
+    assert c.jit_mode() == "tiered"
+    for mode in c.JIT_MODES:
+        monkeypatch.setenv(c.JIT_MODE_VARIABLE, mode)
+        assert c.jit_mode() == mode
+    monkeypatch.setenv(c.JIT_MODE_VARIABLE, "fast")
+    with pytest.raises(c.ConfigError, match="RUNNER_DRAKE_JIT='fast'.*tiered, wait, interpret"):
+        c.jit_mode()
+    from runner_drake import cli
+    with pytest.raises(SystemExit) as exit_:
+        cli.main(["trot", "--sim-time", "0.1"])
+    assert exit_.value.code == 2
+    assert "RUNNER_DRAKE_JIT='fast'" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("command, mode", [("push", "tiered"), ("live", "tiered"),
+                                           ("limit", "wait"), ("robustness", "wait"),
+                                           ("bench", "wait")])
+def test_batch_commands_compile_first_and_single_runs_start_at_once(command, mode,
+                                                                    monkeypatch):
+    """Without RUNNER_DRAKE_JIT a command's process takes the CLI's choice;
+    with it, the variable's."""
+    from runner_drake import cli
+    monkeypatch.setattr(c, "_DEFAULT_MODE", ["tiered"])
+    monkeypatch.delenv(c.JIT_MODE_VARIABLE, raising=False)
+    build = cli.build_parser
+
+    def parser_with_stub():
+        parser = build()
+        parser.set_defaults(func=lambda args: seen.append(c.jit_mode()) or 0)
+        for action in parser._subparsers._group_actions:
+            for sub in action.choices.values():
+                sub.set_defaults(func=lambda args: seen.append(c.jit_mode()) or 0)
+        return parser
+
+    monkeypatch.setattr(cli, "build_parser", parser_with_stub)
+    seen = []
+    assert cli.main([command]) == 0
+    monkeypatch.setenv(c.JIT_MODE_VARIABLE, "interpret")
+    assert cli.main([command]) == 0
+    assert seen == [mode, "interpret"]
+
+
+def test_an_interpreted_kernel_runs_its_rule_and_its_callees_python_code(cache, monkeypatch):
+    """interpreted(outer) calls interpreted(inner): nothing compiles, here or
+    in the cache, and the numbers are the kernels'."""
+    monkeypatch.setenv(c.JIT_MODE_VARIABLE, "interpret")
+    rules = _module("rules_interpreted", RULES)
+    fn = c.interpreted(rules.outer)
+    assert fn is c.interpreted(rules.outer)
+    assert fn.__globals__["inner"] is c.interpreted(rules.inner)
+    assert fn(2.0) == 5.0
+    assert rules.outer(2.0) == 5.0                     # through the dispatcher
+    assert not rules.outer.overloads and not rules.inner.overloads
+    assert not list(cache.iterdir())
+    assert rules.outer.py_func.__globals__["inner"] is rules.inner   # the module's own
+
+
+@pytest.fixture
+def background(monkeypatch):
+    """A fresh background compiler for this test, its queue closed and its
+    process waited for at the end."""
+    queue = c._Background()
+    monkeypatch.setattr(c, "_BACKGROUND", queue)
+    monkeypatch.setattr(c, "POLL_SECONDS", 0.0)
+    monkeypatch.setenv(c.JIT_MODE_VARIABLE, "tiered")
+    yield queue
+    queue.close()
+    if queue.proc is not None:
+        queue.proc.wait(timeout=300)
+
+
+def test_tiered_runs_a_kernel_interpreted_until_the_background_has_compiled_it(
+        side_rules, background):
+    """On an empty cache the first call is interpreted (nothing compiles in
+    this process) and sends the kernel to the background process, which
+    compiles it into the cache; a call after that loads it from there."""
+    said = []
+    c.on_background_compile(lambda: said.append(1))
+    x = np.arange(3.0)
+    before = c.compile_seconds()
+    np.testing.assert_array_equal(side_rules.scale(x, 2.0), [0.0, 2.0, 4.0])
+    np.testing.assert_array_equal(side_rules.scale(x, 2.0), [0.0, 2.0, 4.0])
+    assert not side_rules.scale.overloads
+    assert c.compile_seconds() == before
+    assert said == [1]                                  # once
+    assert background.proc is not None
+    background.close()
+    assert background.proc.wait(timeout=300) == 0
+    types = c.argument_types((x, 2.0))
+    assert side_rules.scale._cache.holds(types)
+    np.testing.assert_array_equal(side_rules.scale(x, 2.0), [0.0, 2.0, 4.0])
+    assert types in side_rules.scale.overloads          # loaded,
+    assert sum(side_rules.scale.stats.cache_misses.values()) == 0   # not compiled here
+    assert c.compile_seconds() == before
+    assert said == [1]
+
+
+def test_tiered_keeps_a_kernel_the_background_cannot_compile_interpreted(cache, background):
+    """A kernel the background process cannot import: it exits 1, the calls
+    go on interpreted with the right numbers, nothing compiles here."""
+    rules = _module("rules_nowhere", SIDE_RULES)
+    x = np.arange(2.0)
+    np.testing.assert_array_equal(rules.shift(x, 1.0), [1.0, 2.0])
+    background.close()
+    assert background.proc.wait(timeout=300) == 1
+    np.testing.assert_array_equal(rules.shift(x, 1.0), [1.0, 2.0])
+    assert not rules.shift.overloads
+    assert sum(rules.shift.stats.cache_misses.values()) == 0
+
+
+def test_the_background_compiles_first_what_no_other_process_is_compiling(side_rules):
+    """The queue [scale, shift] while this process holds scale's compile
+    lock: the background process compiles shift, then, once the lock is
+    free, scale."""
+    x = np.arange(3.0)
+    scale_types, shift_types = c.argument_types((x, 2.0)), c.argument_types((x, 1))
+    key = c.key_of(side_rules.scale)
+    assert c._lock(key) is False
+    import pickle
+    proc = subprocess.Popen([sys.executable, "-m", "runner_drake.core.compile_worker",
+                             "--queue"], stdin=subprocess.PIPE)
+    try:
+        for kernel, types in ((side_rules.scale, scale_types), (side_rules.shift, shift_types)):
+            proc.stdin.write(pickle.dumps((kernel.py_func.__module__,
+                                           kernel.py_func.__qualname__, types)))
+        proc.stdin.close()
+        end = time.time() + 300
+        while not side_rules.shift._cache.holds(shift_types) and time.time() < end:
+            time.sleep(0.1)
+        assert side_rules.shift._cache.holds(shift_types)
+        assert not side_rules.scale._cache.holds(scale_types)
+        assert proc.poll() is None                      # scale still to do
+        assert c.lock_is_held(key) is False             # this process's own lock
+    finally:
+        c._unlock(key)
+    assert proc.wait(timeout=300) == 0
+    assert side_rules.scale._cache.holds(scale_types)

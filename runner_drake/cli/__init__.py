@@ -10,7 +10,8 @@ import os
 import sys
 
 from ..config import ConfigError
-from ..core.compiled import jit_mode, on_background_compile, on_first_compile
+from ..core.compiled import (jit_mode, on_background_compile, on_first_compile,
+                             set_default_jit_mode)
 from .parser import build_parser
 
 COMPILING = ("runner-drake: compiling the controller's kernels, once per install "
@@ -32,11 +33,19 @@ def _say_compiling_behind() -> None:
 __all__ = ["build_parser", "main"]
 
 
+#: The commands that run batches of simulations (or measure speed): their
+#: kernels compile before the first run (core/compiled.jit_mode ``wait``)
+#: rather than run interpreted meanwhile; the others start at once.
+BATCH_COMMANDS = frozenset({"limit", "sweep", "map", "ablation", "crosscheck", "robustness",
+                            "figures", "bench"})
+
+
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     on_first_compile(_say_compiling)
     on_background_compile(_say_compiling_behind)
+    set_default_jit_mode("wait" if args.command in BATCH_COMMANDS else "tiered")
     try:
         jit_mode()                      # a bad RUNNER_DRAKE_JIT fails here
         return args.func(args)

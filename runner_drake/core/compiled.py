@@ -477,12 +477,29 @@ def jit_mode() -> str:
 
     The numbers are the same each way: the rules are written so that
     numba's code and the interpreter's do the same float operations in the
-    same order (tests/test_compiled.py runs a push both ways)."""
-    mode = os.environ.get(JIT_MODE_VARIABLE, "tiered").strip() or "tiered"
+    same order (tests/test_interpreted.py runs pushes each way). Without
+    the variable the mode is ``tiered``, or what :func:`set_default_jit_mode`
+    chose (the CLI's batch commands: ``wait``)."""
+    mode = os.environ.get(JIT_MODE_VARIABLE, "").strip() or _DEFAULT_MODE[0]
     if mode not in JIT_MODES:
         raise ConfigError(f"{JIT_MODE_VARIABLE}={mode!r}: expected one of "
                          f"{', '.join(JIT_MODES)}")
     return mode
+
+
+#: The mode without RUNNER_DRAKE_JIT (one element, set_default_jit_mode's).
+_DEFAULT_MODE = ["tiered"]
+
+
+def set_default_jit_mode(mode: str) -> None:
+    """The :func:`jit_mode` of this process (and of the workers it forks)
+    when ``RUNNER_DRAKE_JIT`` is not set: ``wait`` for a batch of runs,
+    which gains more from compiled kernels than it loses waiting for them
+    (a cold ``runner-drake limit`` on MuJoCo: 57 s waiting, 81 s tiered;
+    docs/RESULTS.md, "First use")."""
+    if mode not in JIT_MODES:
+        raise ConfigError(f"jit mode {mode!r}: expected one of {', '.join(JIT_MODES)}")
+    _DEFAULT_MODE[0] = mode
 
 
 def interpreted(kernel):
@@ -540,8 +557,8 @@ class _Tiered:
         if key in self.kernel.overloads or self.kernel._cache.holds(key):
             self.pending.pop(key, None)
             return self.compile_for_args(*args)
-        if again is None:
-            _BACKGROUND.request(self.kernel, key)
+        if again is None and not _BACKGROUND.request(self.kernel, key):
+            return self.compile_for_args(*args)
         self.pending[key] = now + POLL_SECONDS
         return interpreted(self.kernel)
 
@@ -557,13 +574,22 @@ class _Background:
         self.asked = set()
         self.failed = False
 
-    def request(self, kernel, types) -> None:
-        import pickle
+    def request(self, kernel, types) -> bool:
+        """Sends ``kernel`` for ``types`` to the background process (started
+        at the first); False if it cannot go there (it then compiles here:
+        the caller's to do)."""
         import subprocess
+        from numba.core.serialize import dumps   # numba's pickler: its types all go
         py = kernel.py_func
         item = (py.__module__, py.__qualname__, tuple(types))
-        if item in self.asked or self.failed:
-            return
+        if item in self.asked:
+            return True
+        if self.failed:
+            return False
+        try:
+            message = dumps(item)
+        except Exception:               # noqa: BLE001 - a type numba cannot pickle
+            return False
         self.asked.add(item)
         _CLOCK.announce_background()
         try:
@@ -575,10 +601,11 @@ class _Background:
                     [sys.executable, "-m", "runner_drake.core.compile_worker", "--queue"],
                     env=env, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
                     stderr=subprocess.DEVNULL, start_new_session=True)
-            self.proc.stdin.write(pickle.dumps(item))
+            self.proc.stdin.write(message)
             self.proc.stdin.flush()
         except OSError:
             self.failed = True          # the kernels go on interpreted
+        return True
 
     def close(self) -> None:
         """Closes the queue (the process finishes it, then exits)."""

@@ -1,0 +1,93 @@
+"""The rules interpreted (core/compiled.py's jit_mode ``interpret``, and
+the ``tiered`` mode's first calls) give the compiled rules' runs to the
+bit: numba's code and the interpreter's do the same float operations in
+the same order, so a first run on an empty kernel cache, a run that
+switches from the one to the other halfway, and a run on a full cache
+log the same numbers."""
+
+import os
+import pickle
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+
+from runner_drake.config import Scenario, with_overrides
+from runner_drake.simulate import simulate
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+#: A 220 N push at 0.5 s, 1 s long, every signal logged, and the cases.
+BASE = {"push.enabled": True, "push.start": 0.5, "simulation.sim_time": 1.0,
+        "simulation.log_signals": "all"}
+CASES = {
+    "brace (default), onboard sensing": {},
+    "truth sensing": {"sensing.mode": "truth"},
+    "paper strategy (its Python planner ticks too)": {"reflex.strategy": "paper",
+                                                      "reflex.paper.threshold": "fixed"},
+    "no reflex": {"reflex.enabled": False},
+    "MuJoCo engine": {"simulation.engine": "mujoco"},
+}
+#: The case run interpreted up to this time, then compiled (s).
+SWITCH_CASE, SWITCH_AT = "brace (default), onboard sensing", 0.7
+
+#: Runs the cases interpreted in a process of its own (this one holds
+#: compiled kernels already, which numba's dispatcher would call), and the
+#: switch case up to SWITCH_AT, compiled from then on.
+SCRIPT = textwrap.dedent("""
+    import os, pickle, sys
+    os.environ["RUNNER_DRAKE_JIT"] = "interpret"
+    from runner_drake.config import Scenario, with_overrides
+    from runner_drake.simulate import simulate
+    from runner_drake.systems.fused import FusedController
+    base, cases, switch_case, switch_at, out = pickle.loads(bytes.fromhex(sys.argv[1]))
+
+    class Switching(FusedController):
+        def _update(self, context, discrete_state):
+            if context.get_time() >= switch_at - 1e-9:
+                os.environ["RUNNER_DRAKE_JIT"] = "wait"
+            return super()._update(context, discrete_state)
+
+    def logs(result):
+        return {k: (t.copy(), d.copy()) for k, (t, d) in result.logs.items()}
+
+    runs = {case: logs(simulate(with_overrides(Scenario(), **base, **over)))
+            for case, over in cases.items()}
+    from runner_drake.systems.fused_tick import control_tick
+    assert not control_tick.overloads, "a kernel compiled in interpret mode"
+    runs["switch"] = logs(simulate(with_overrides(Scenario(), **base, **cases[switch_case]),
+                                   fused_class=Switching))
+    assert control_tick.overloads, "the switch case never ran the compiled tick"
+    pickle.dump(runs, open(out, "wb"))
+""")
+
+
+@pytest.fixture(scope="module")
+def interpreted_runs(tmp_path_factory):
+    out = tmp_path_factory.mktemp("interpreted") / "runs.pkl"
+    arg = pickle.dumps((BASE, CASES, SWITCH_CASE, SWITCH_AT, str(out))).hex()
+    subprocess.run([sys.executable, "-c", SCRIPT, arg], cwd=REPO, check=True, timeout=900,
+                   env={**os.environ, "PYTHONPATH": REPO})
+    with open(out, "rb") as f:
+        return pickle.load(f)
+
+
+def _assert_same_logs(compiled, interpreted):
+    assert compiled.keys() == interpreted.keys()
+    for name, (t, data) in compiled.items():
+        np.testing.assert_array_equal(t, interpreted[name][0], err_msg=name)
+        assert data.tobytes() == interpreted[name][1].tobytes(), name
+
+
+@pytest.mark.parametrize("case", [*CASES, "switch"])
+def test_interpreted_rules_give_the_compiled_run_to_the_bit(case, interpreted_runs,
+                                                             monkeypatch):
+    monkeypatch.setenv("RUNNER_DRAKE_JIT", "wait")
+    over = CASES[SWITCH_CASE if case == "switch" else case]
+    result = simulate(with_overrides(Scenario(), **BASE, **over))
+    if over.get("reflex.enabled", True):
+        assert result.summary["reflex_firings"] >= 1
+    compiled = {k: (t, d) for k, (t, d) in result.logs.items()}
+    _assert_same_logs(compiled, interpreted_runs[case])
