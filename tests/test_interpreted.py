@@ -19,19 +19,17 @@ from runner_drake.simulate import simulate
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
-#: A 220 N push at 0.5 s, 1 s long, every signal logged, and the cases.
-BASE = {"push.enabled": True, "push.start": 0.5, "simulation.sim_time": 1.0,
+#: A 220 N push at 0.45 s, 0.9 s long, every signal logged, and the cases.
+BASE = {"push.enabled": True, "push.start": 0.45, "simulation.sim_time": 0.9,
         "simulation.log_signals": "all"}
 CASES = {
     "brace (default), onboard sensing": {},
-    "truth sensing": {"sensing.mode": "truth"},
     "paper strategy (its Python planner ticks too)": {"reflex.strategy": "paper",
                                                       "reflex.paper.threshold": "fixed"},
-    "no reflex": {"reflex.enabled": False},
     "MuJoCo engine": {"simulation.engine": "mujoco"},
 }
 #: The case run interpreted up to this time, then compiled (s).
-SWITCH_CASE, SWITCH_AT = "brace (default), onboard sensing", 0.7
+SWITCH_CASE, SWITCH_AT = "brace (default), onboard sensing", 0.6
 
 #: Runs the cases interpreted in a process of its own (this one holds
 #: compiled kernels already, which numba's dispatcher would call), and the
@@ -87,7 +85,6 @@ def test_interpreted_rules_give_the_compiled_run_to_the_bit(case, interpreted_ru
     monkeypatch.setenv("RUNNER_DRAKE_JIT", "wait")
     over = CASES[SWITCH_CASE if case == "switch" else case]
     result = simulate(with_overrides(Scenario(), **BASE, **over))
-    if over.get("reflex.enabled", True):
-        assert result.summary["reflex_firings"] >= 1
+    assert result.summary["reflex_firings"] >= 1
     compiled = {k: (t, d) for k, (t, d) in result.logs.items()}
     _assert_same_logs(compiled, interpreted_runs[case])

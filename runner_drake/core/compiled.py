@@ -28,6 +28,11 @@ the whole file of the function it compiled, so an edit of any rule in a
 module would recompile all of its kernels, and it would not see an edit of
 a callee in another module.) Cache entries unused for 30 days are removed.
 
+A kernel called from Python that neither the process nor the cache holds
+for the arguments' types runs as :func:`jit_mode` says: by default
+interpreted (:func:`interpreted`, the same numbers) while a background
+process compiles it into the cache.
+
 Compilation is timed (:func:`compile_seconds`: numba's outermost compile
 events, so a kernel compiled inside its caller's compilation counts once),
 and :func:`on_first_compile` registers what to do when a process starts
@@ -554,7 +559,11 @@ class _Tiered:
         now = time.perf_counter()
         if again is not None and now < again:
             return interpreted(self.kernel)
-        if key in self.kernel.overloads or self.kernel._cache.holds(key):
+        try:
+            held = key in self.kernel.overloads or self.kernel._cache.holds(key)
+        except Exception:               # noqa: BLE001 - no usable cache: numba's way
+            held = True
+        if held:
             self.pending.pop(key, None)
             return self.compile_for_args(*args)
         if again is None and not _BACKGROUND.request(self.kernel, key):
