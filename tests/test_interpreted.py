@@ -17,6 +17,9 @@ import pytest
 from runner_drake.config import Scenario, with_overrides
 from runner_drake.simulate import simulate
 
+#: One worker runs the module, so that its interpreted runs are made once.
+pytestmark = pytest.mark.xdist_group("interpreted")
+
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 #: A 220 N push at 0.45 s, 0.9 s long, every signal logged, and the cases.
