@@ -290,6 +290,12 @@ except OSError:
 _HELD: dict = {}
 
 
+def _lock_path(key: str) -> Path:
+    """The compile lock file of the kernel ``key`` (``locks`` beside the
+    cache directory)."""
+    return CACHE_DIR.parent / "locks" / f"{key}.lock"
+
+
 def _lock(key: str) -> bool:
     """Takes the compile lock of the kernel ``key`` (a file in ``locks``
     beside the cache directory, held by one process at a time), waiting for
@@ -301,9 +307,9 @@ def _lock(key: str) -> bool:
         return False
     try:
         import fcntl
-        locks = CACHE_DIR.parent / "locks"
-        locks.mkdir(parents=True, exist_ok=True)
-        handle = open(locks / f"{key}.lock", "a")
+        path = _lock_path(key)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        handle = open(path, "a")
     except (ImportError, OSError):
         return False
     waited = False
@@ -331,7 +337,7 @@ def lock_is_held(key: str) -> bool:
         return False
     try:
         import fcntl
-        path = CACHE_DIR.parent / "locks" / f"{key}.lock"
+        path = _lock_path(key)
         if not path.exists():
             return False
         with open(path, "a") as handle:
@@ -470,8 +476,8 @@ def jit_mode() -> str:
     ``tiered`` (the default)
         interpreted (:func:`interpreted`: the rule's Python code, calling
         its callees' Python code) while one background process per run
-        (``python -m runner_drake.core.compile_worker``, at low priority)
-        compiles it into the cache; the calls after it is there run the
+        (``python -m runner_drake.core.compile_worker --queue``) compiles
+        it into the cache; the calls after it is there run the
         compiled kernel. The process does not wait for it, and it goes on
         compiling after the run has ended, so the next run finds it.
     ``wait``
