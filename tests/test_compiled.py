@@ -379,7 +379,8 @@ def test_the_jit_mode_is_read_from_its_variable_and_a_bad_one_is_refused(monkeyp
 
 
 @pytest.mark.parametrize("command, mode", [("push", "tiered"), ("live", "tiered"),
-                                           ("limit", "wait"), ("robustness", "wait"),
+                                           ("compare", "wait"), ("limit", "wait"),
+                                           ("robustness", "wait"),
                                            ("bench", "wait")])
 def test_batch_commands_compile_first_and_single_runs_start_at_once(command, mode,
                                                                     monkeypatch):

@@ -36,8 +36,8 @@ __all__ = ["build_parser", "main"]
 #: The commands that run batches of simulations (or measure speed): their
 #: kernels compile before the first run (core/compiled.jit_mode ``wait``)
 #: rather than run interpreted meanwhile; the others start at once.
-BATCH_COMMANDS = frozenset({"limit", "sweep", "map", "ablation", "crosscheck", "robustness",
-                            "figures", "bench"})
+BATCH_COMMANDS = frozenset({"compare", "limit", "sweep", "map", "ablation", "crosscheck",
+                            "robustness", "figures", "bench"})
 
 
 def main(argv=None) -> int:
