@@ -502,3 +502,22 @@ def test_the_background_compiles_first_what_no_other_process_is_compiling(side_r
         c._unlock(key)
     assert proc.wait(timeout=300) == 0
     assert side_rules.scale._cache.holds(scale_types)
+
+
+def test_once_the_run_has_ended_the_background_shares_its_kernels_with_the_spare_cores(
+        side_rules, monkeypatch):
+    """_share: one helper per spare core (never more than kernels less one),
+    each sent every kernel; between them they compile all."""
+    from runner_drake.core import compile_worker
+    x = np.arange(3.0)
+    received = [(k.py_func.__module__, k.py_func.__qualname__, c.argument_types(args))
+                for k, args in ((side_rules.scale, (x, 2.0)), (side_rules.shift, (x, 1)))]
+    monkeypatch.setattr(os, "cpu_count", lambda: 1)
+    assert compile_worker._share(received) == []
+    monkeypatch.setattr(os, "cpu_count", lambda: 8)
+    assert compile_worker._share(received[:1]) == []
+    helpers = compile_worker._share(received)
+    assert len(helpers) == 1
+    assert helpers[0].wait(timeout=300) == 0
+    assert side_rules.scale._cache.holds(received[0][2])
+    assert side_rules.shift._cache.holds(received[1][2])

@@ -10,7 +10,8 @@ when it compiled.
 until stdin closes, one after another (the ``tiered`` mode's background
 process); a kernel another process is compiling waits at the back of the
 queue, and a kernel that fails to compile is skipped and makes the exit
-status 1.
+status 1. Once stdin closes (the run has ended) the kernels are shared
+with one more such process per spare core (``--queue --alone``).
 """
 
 from __future__ import annotations
@@ -39,22 +40,55 @@ def _kernel(module, qualname):
     return kernel
 
 
-def _queue() -> int:
+def _share(received) -> list:
+    """Helpers for the kernels ``received`` once the run has ended (stdin
+    closed) and left its core free: one more ``--queue --alone`` process
+    per spare core, each sent every kernel received. A helper passes over
+    what the cache holds already and, by the locks, what another process is
+    compiling, so the kernels left compile side by side."""
+    import os
+    import subprocess
+    from numba.core.serialize import dumps
+    helpers = []
+    for _ in range(min(max(0, (os.cpu_count() or 1) - 1), len(received) - 1)):
+        try:
+            proc = subprocess.Popen([sys.executable, "-m", "runner_drake.core.compile_worker",
+                                     "--queue", "--alone"], stdin=subprocess.PIPE,
+                                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            for item in received:
+                proc.stdin.write(dumps(item))
+            proc.stdin.close()
+        except OSError:
+            break
+        helpers.append(proc)
+    return helpers
+
+
+def _queue(alone: bool = False) -> int:
     """Compiles the kernels sent on stdin until it closes and all are done;
     one that another process is compiling goes to the back of the queue
-    (two runs starting together so compile different kernels first)."""
+    (two runs starting together so compile different kernels first). When
+    stdin closes, unless ``alone``, the kernels are shared with helpers on
+    the spare cores (:func:`_share`). Exit status 1 if any kernel failed
+    (here or in a helper)."""
     import queue
     import threading
     import time
     items: queue.Queue = queue.Queue()
+    helpers = []
 
     def read():
+        received = []
         while True:
             try:
-                items.put(pickle.load(sys.stdin.buffer))
+                item = pickle.load(sys.stdin.buffer)
             except (EOFError, pickle.UnpicklingError, OSError):
+                if not alone and len(received) > 1:
+                    helpers.extend(_share(received))
                 items.put(None)
                 return
+            received.append(item)
+            items.put(item)
 
     threading.Thread(target=read, daemon=True).start()
     status, todo, closed = 0, [], False
@@ -77,13 +111,15 @@ def _queue() -> int:
             _compile(*item)
         except Exception:               # noqa: BLE001 - that kernel stays interpreted
             status = 1
+    for proc in helpers:
+        status = max(status, 1 if proc.wait() else 0)
     return status
 
 
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
-    if argv == ["--queue"]:
-        return _queue()
+    if argv in (["--queue"], ["--queue", "--alone"]):
+        return _queue(alone="--alone" in argv)
     if argv:
         print(f"compile_worker: unknown arguments {argv}", file=sys.stderr)
         return 2
