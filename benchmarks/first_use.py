@@ -104,7 +104,9 @@ def _run_command(command, sim_time, cache, jit):
     return dict(wall=wall, compile_time=summary["compile_time"], sim_time=summary["sim_time"],
                 real_time_factor=summary["real_time_factor"],
                 compiled_by=background if background > wall + 0.5 else None,
-                said_compiling="compiling the controller's kernels" in done.stderr)
+                said_compiling="compiling the controller's kernels, once" in done.stderr,
+                said_compiling_behind=("compiling the controller's kernels in the background"
+                                       in done.stderr))
 
 
 def _profile(command, sim_time, cache):
