@@ -585,25 +585,31 @@ class _Background:
     this process ends (stdin closed), and then exits."""
 
     def __init__(self):
+        import threading
         self.proc = None
         self.asked = set()
         self.failed = False
+        self.lock = threading.Lock()
 
     def request(self, kernel, types) -> bool:
         """Sends ``kernel`` for ``types`` to the background process (started
         at the first); False if it cannot go there (it then compiles here:
         the caller's to do)."""
-        import subprocess
         from numba.core.serialize import dumps   # numba's pickler: its types all go
         py = kernel.py_func
         item = (py.__module__, py.__qualname__, tuple(types))
-        if item in self.asked:
-            return True
-        if self.failed:
-            return False
         try:
             message = dumps(item)
         except Exception:               # noqa: BLE001 - a type numba cannot pickle
+            return False
+        with self.lock:                 # one process, each kernel sent once
+            return self._send(item, message)
+
+    def _send(self, item, message) -> bool:
+        import subprocess
+        if item in self.asked:
+            return True
+        if self.failed:
             return False
         self.asked.add(item)
         _CLOCK.announce_background()
@@ -632,7 +638,21 @@ class _Background:
 
 
 _BACKGROUND = _Background()
-atexit.register(_BACKGROUND.close)
+
+
+def _close_background():
+    _BACKGROUND.close()
+
+
+def _fresh_background():
+    """A forked process (a batch's worker) starts its own background process
+    if it needs one, never writing into its parent's."""
+    global _BACKGROUND
+    _BACKGROUND = _Background()
+
+
+atexit.register(_close_background)
+os.register_at_fork(after_in_child=_fresh_background)
 
 
 #: How long (s) :func:`compile_side_by_side` waits for a helper before it
