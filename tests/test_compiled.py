@@ -477,15 +477,15 @@ def test_tiered_keeps_a_kernel_the_background_cannot_compile_interpreted(cache, 
 
 def test_the_background_compiles_first_what_no_other_process_is_compiling(side_rules):
     """The queue [scale, shift] while this process holds scale's compile
-    lock: the background process compiles shift, then, once the lock is
-    free, scale."""
+    lock: the background process (alone: no helper on a spare core)
+    compiles shift, then, once the lock is free, scale."""
     x = np.arange(3.0)
     scale_types, shift_types = c.argument_types((x, 2.0)), c.argument_types((x, 1))
     key = c.key_of(side_rules.scale)
     assert c._lock(key) is False
     import pickle
     proc = subprocess.Popen([sys.executable, "-m", "runner_drake.core.compile_worker",
-                             "--queue"], stdin=subprocess.PIPE)
+                             "--queue", "--alone"], stdin=subprocess.PIPE)
     try:
         for kernel, types in ((side_rules.scale, scale_types), (side_rules.shift, shift_types)):
             proc.stdin.write(pickle.dumps((kernel.py_func.__module__,

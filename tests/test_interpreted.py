@@ -16,6 +16,7 @@ import pytest
 
 from runner_drake.config import Scenario, with_overrides
 from runner_drake.simulate import simulate
+from runner_drake.systems.fused import FusedController
 
 #: One worker runs the module, so that its interpreted runs are made once.
 pytestmark = pytest.mark.xdist_group("interpreted")
@@ -82,12 +83,32 @@ def _assert_same_logs(compiled, interpreted):
         assert data.tobytes() == interpreted[name][1].tobytes(), name
 
 
+class PlanningTicks(FusedController):
+    """Counts the ticks on which the paper planner plans a step (the Python
+    tick's: systems/fused.py)."""
+    count = 0
+
+    def _needs_pendulum(self, x):
+        needs = super()._needs_pendulum(x)
+        type(self).count += needs
+        return needs
+
+
+#: The compiled runs, by case (the switch case's is its case's).
+_COMPILED: dict = {}
+
+
 @pytest.mark.parametrize("case", [*CASES, "switch"])
 def test_interpreted_rules_give_the_compiled_run_to_the_bit(case, interpreted_runs,
                                                              monkeypatch):
     monkeypatch.setenv("RUNNER_DRAKE_JIT", "wait")
-    over = CASES[SWITCH_CASE if case == "switch" else case]
-    result = simulate(with_overrides(Scenario(), **BASE, **over))
-    assert result.summary["reflex_firings"] >= 1
-    compiled = {k: (t, d) for k, (t, d) in result.logs.items()}
-    _assert_same_logs(compiled, interpreted_runs[case])
+    name = SWITCH_CASE if case == "switch" else case
+    if name not in _COMPILED:
+        PlanningTicks.count = 0
+        result = simulate(with_overrides(Scenario(), **BASE, **CASES[name]),
+                          **({"fused_class": PlanningTicks} if "paper" in name else {}))
+        assert result.summary["reflex_firings"] >= 1
+        if "paper" in name:
+            assert PlanningTicks.count >= 1          # the Python tick planned steps
+        _COMPILED[name] = {k: (t, d) for k, (t, d) in result.logs.items()}
+    _assert_same_logs(_COMPILED[name], interpreted_runs[case])
