@@ -82,12 +82,17 @@ def _background(cache) -> list:
     return found
 
 
-def _wait_for_background(cache, timeout=900.0) -> None:
+def _wait_for_background(cache, timeout=900.0) -> bool:
+    """Waits for the background compilers on ``cache`` to end; whether there
+    were any."""
     end = time.perf_counter() + timeout
+    found = False
     while _background(cache):
+        found = True
         if time.perf_counter() > end:
             raise TimeoutError(f"background compilation on {cache} still running")
         time.sleep(0.2)
+    return found
 
 
 def _run_command(command, sim_time, cache, jit):
@@ -98,12 +103,12 @@ def _run_command(command, sim_time, cache, jit):
                            "--json", "--quiet"], cwd=REPO, env=env,
                           capture_output=True, text=True, check=True)
     wall = time.perf_counter() - t0
-    _wait_for_background(cache)
+    behind = _wait_for_background(cache)
     background = time.perf_counter() - t0
     summary = json.loads(done.stdout)
     return dict(wall=wall, compile_time=summary["compile_time"], sim_time=summary["sim_time"],
                 real_time_factor=summary["real_time_factor"],
-                compiled_by=background if background > wall + 0.5 else None,
+                compiled_by=background if behind else None,
                 said_compiling="compiling the controller's kernels, once" in done.stderr,
                 said_compiling_behind=("compiling the controller's kernels in the background"
                                        in done.stderr))

@@ -578,6 +578,15 @@ class _Tiered:
         return interpreted(self.kernel)
 
 
+def _helper_env() -> dict:
+    """The environment of a compiling helper process: this one's, with the
+    package found as this process finds it, and compiling in ``wait``."""
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [str(PACKAGE.parent), *filter(None, [os.environ.get("PYTHONPATH")])]))
+    env[JIT_MODE_VARIABLE] = "wait"
+    return env
+
+
 class _Background:
     """The background process of the ``tiered`` mode (:func:`jit_mode`):
     started at the first kernel this process asks it for, it compiles the
@@ -615,12 +624,9 @@ class _Background:
         _CLOCK.announce_background()
         try:
             if self.proc is None:
-                env = dict(os.environ, PYTHONPATH=os.pathsep.join(
-                    [str(PACKAGE.parent), *filter(None, [os.environ.get("PYTHONPATH")])]))
-                env[JIT_MODE_VARIABLE] = "wait"
                 self.proc = subprocess.Popen(
                     [sys.executable, "-m", "runner_drake.core.compile_worker", "--queue"],
-                    env=env, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
+                    env=_helper_env(), stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
                     stderr=subprocess.DEVNULL, start_new_session=True)
             self.proc.stdin.write(message)
             self.proc.stdin.flush()
@@ -703,9 +709,7 @@ def compile_side_by_side(calls) -> None:
     if not todo:
         return
     here = todo[-1]
-    # The helpers find the package as this process does.
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
-        [str(PACKAGE.parent), *filter(None, [os.environ.get("PYTHONPATH")])]))
+    env = _helper_env()
     helpers = []
     try:
         for kernel, types in todo[:-1][:max(0, (os.cpu_count() or 1) - 1)]:
