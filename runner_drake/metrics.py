@@ -91,6 +91,28 @@ def _band(values_deg):
     return [float(np.min(values_deg)), float(np.max(values_deg))]
 
 
+def peak_joint_speed(plant, model, x: np.ndarray) -> tuple:
+    """(joint, ratio): the actuated joint whose |velocity| reached the
+    largest fraction of its rated speed (the URDF's velocity limit) over the
+    state samples ``x`` (Drake's state layout, one column per sample), and
+    that fraction. Neither engine limits a joint's speed, so a ratio over 1
+    is a motion the robot's motors are not rated for (whether driven by the
+    controller or back-driven by an impact). (None, None) without samples."""
+    if x.shape[1] == 0:
+        return None, None
+    nq = plant.num_positions()
+    best = (None, -1.0)
+    for a in plant.GetJointActuatorIndices(model):
+        joint = plant.get_joint_actuator(a).joint()
+        rated = float(joint.velocity_upper_limits()[0])
+        if not math.isfinite(rated) or rated <= 0.0:
+            continue
+        ratio = float(np.max(np.abs(x[nq + joint.velocity_start()]))) / rated
+        if ratio > best[1]:
+            best = (joint.name(), ratio)
+    return best if best[0] is not None else (None, None)
+
+
 def summarize(built, logs, *, wall_time, end_time, fall, diverged, stopped_on=None,
               start_time: float = 0.0, compile_time: float = 0.0) -> dict:
     """The run's JSON summary (docs/USAGE.md lists every key). ``stopped_on``:
@@ -128,6 +150,8 @@ def summarize(built, logs, *, wall_time, end_time, fall, diverged, stopped_on=No
         heading = np.array([math.cos(yaw0), math.sin(yaw0)])
         forward_speed = float(heading @ (p[:2, -1] - p[:2, 0]) / (ts[-1] - ts[0]))
 
+    peak_joint, peak_ratio = peak_joint_speed(plant, built.model, x[:, t >= t_judged])
+
     mapping = built.blocks["joint_mapping"]
     expected_speed = speed_from_hip_amplitude(
         mapping.hip_amplitude0, scenario.cpg.gait_period, built.geometry.hip_to_foot)
@@ -164,6 +188,8 @@ def summarize(built, logs, *, wall_time, end_time, fall, diverged, stopped_on=No
         contact_approximation=scenario.plant_config.discrete_contact_approximation,
         reflex_enabled=scenario.reflex.enabled,
         strategy=scenario.reflex.strategy if scenario.reflex.enabled else None,
+        peak_joint_speed_ratio=peak_ratio,
+        peak_joint_speed_joint=peak_joint,
     )
     if scenario.push.enabled:
         p = scenario.push

@@ -119,6 +119,43 @@ def test_lm_gain_and_force_limit(parts):
     assert qd[0] == 0.0 and vd[0] == 0.0           # inside the limit: unchanged
 
 
+@pytest.mark.parametrize("gain", [2.0, 7.0])
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_lm_damping_exponent_keeps_the_damping_ratio(parts, gain, sign):
+    """With exponent 0.5 the boosted LM joint acts G times stiffer and
+    sqrt(G) times more damped: the damping ratio kd' / (2 sqrt(kp' m)) of the
+    in-plant PD stays what it is. With 1 (the default) both scale by G. For
+    a foot moving either way, on a fore and a hind leg."""
+    geo, index = parts
+    q0, v0 = 0.02 * sign, 0.3 * sign
+    offset = np.full(4, 0.04 * sign)              # target q_lm = -0.04 sign
+    forces = {}
+    for e in (1.0, 0.5):
+        m = JointMap(CpgConfig(), GaitConfig(), geo, index, lm_damping_exponent=e)
+        meas = np.array([q0] * 4 + [v0] * 4)
+        q, v = evaluate(m, np.zeros(8), np.zeros(8), np.zeros(16), lm_foot_offset=offset,
+                        lm_joint_state=meas, lm_gain=np.full(4, gain))
+        for leg in ("lf", "rh"):
+            i = index.actuator[(leg, "lm")]
+            kp, kd = index.gains[(leg, "lm")]
+            # The PD force is kp G (q_t - q) + kd G^e (0 - v).
+            assert q[i] == pytest.approx(q0 + gain * (-0.04 * sign - q0))
+            assert v[i] == pytest.approx(v0 - gain ** e * v0)
+            forces[(e, leg)] = (kp * (q[i] - q0), kd * (v[i] - v0), kp, kd)
+    for leg in ("lf", "rh"):
+        spring1, damp1, kp, kd = forces[(1.0, leg)]
+        spring5, damp5, _, _ = forces[(0.5, leg)]
+        assert spring5 == pytest.approx(spring1)                  # stiffness: G either way
+        assert damp1 == pytest.approx(-gain * kd * v0)
+        assert damp5 == pytest.approx(-math.sqrt(gain) * kd * v0)
+
+
+def test_lm_damping_exponent_outside_its_range_is_refused(parts):
+    geo, index = parts
+    with pytest.raises(ValueError, match="lm_damping_exponent"):
+        JointMap(CpgConfig(), GaitConfig(), geo, index, lm_damping_exponent=1.5)
+
+
 @pytest.mark.parametrize("n", [4, 8])
 def test_the_leaf_system_gives_the_blocks_targets(parts, n):
     """The block diagram's joint_mapping system (the adapter over the block)

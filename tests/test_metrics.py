@@ -192,3 +192,27 @@ def test_the_attitude_about_a_slope_is_zero_on_it_at_any_heading(slope, yaw):
     roll, pitch = ground_relative_attitude(built, logs, np.array([0.0, 1.0]))
     np.testing.assert_allclose(np.degrees(roll), [0.0, 5.0], atol=1e-9)
     np.testing.assert_allclose(np.degrees(pitch), [0.0, 0.0], atol=1e-9)
+
+
+def test_peak_joint_speed_is_the_largest_fraction_of_a_rated_speed():
+    """Over the samples, per actuated joint |v| / its URDF velocity limit:
+    the joint with the largest, either sign, whatever the other joints do
+    below their own ratings; an unactuated floating base does not count."""
+    from pydrake.systems.framework import DiagramBuilder
+    from runner_drake.metrics import peak_joint_speed
+    from runner_drake.systems.model import add_runner
+    plant, _, model = add_runner(DiagramBuilder())
+    nq, nv = plant.num_positions(), plant.num_velocities()
+    x = np.zeros((nq + nv, 3))
+    knee = plant.GetJointByName("rh_knee_joint")
+    lm = plant.GetJointByName("lf_lm_joint")
+    x[nq + knee.velocity_start(), 1] = -18.0            # rated 15 rad/s: 1.2
+    x[nq + lm.velocity_start(), 2] = 3.3                # rated 3 m/s: 1.1
+    x[nq + plant.GetBodyByName("torso").floating_velocities_start_in_v(), 0] = 100.0
+    joint, ratio = peak_joint_speed(plant, model, x)
+    assert joint == "rh_knee_joint"
+    assert ratio == pytest.approx(18.0 / knee.velocity_upper_limits()[0])
+    assert knee.velocity_upper_limits()[0] == 15.0
+    x[nq + lm.velocity_start(), 2] = -4.5               # now 1.5
+    assert peak_joint_speed(plant, model, x) == ("lf_lm_joint", pytest.approx(1.5))
+    assert peak_joint_speed(plant, model, x[:, :0]) == (None, None)

@@ -689,9 +689,6 @@ def test_the_paper_planner_s_zero_crossing_test():
 # The default strategy's changes run by the paper's planner
 # (reflex.paper_additions) and the LM drive (reflex.lm_drive).
 
-from runner_drake.core.planner.base import PLANNER_LAYOUT as _PL
-from runner_drake.frames import GRAVITY
-
 
 @pytest.mark.parametrize("direction", [1.0, -1.0])
 def test_paper_with_the_widen_foothold_steps_the_push_side_out_and_the_far_side_home(
@@ -791,3 +788,23 @@ def test_paper_additions_on_another_strategy_or_twice_are_errors():
         with_overrides(ReflexConfig(), strategy="paper", paper_additions=["crouch", "crouch"])
     with pytest.raises(ConfigError, match="reflex.paper_additions"):
         with_overrides(ReflexConfig(), strategy="paper", paper_additions=["brace"])
+
+
+def test_lm_damping_runs_on_the_compliant_drive_only():
+    """'ratio' sets the joint map's damping exponent to 0.5 wherever the
+    compliant drive runs (the brace, or the paper's planner with
+    lm_drive compliant); on the lead screw it is an error, and without the
+    reflex nothing is boosted."""
+    from runner_drake.config import ConfigError
+    assert ReflexConfig().lm_damping_exponent == 1.0
+    brace = with_overrides(ReflexConfig(), **{"widen.lm_damping": "ratio"})
+    assert brace.lm_damping_exponent == 0.5
+    paper = with_overrides(ReflexConfig(), strategy="paper", lm_drive="compliant",
+                           **{"widen.lm_damping": "ratio"})
+    assert paper.lm_damping_exponent == 0.5
+    assert with_overrides(brace, enabled=False).lm_damping_exponent == 1.0
+    for strategy, drive in (("paper", "strategy"), ("brace", "lead_screw")):
+        with pytest.raises(ConfigError, match="reflex.widen.lm_damping = 'ratio' cannot "
+                                              "take effect with the lead_screw LM drive"):
+            with_overrides(ReflexConfig(), strategy=strategy, lm_drive=drive,
+                           **{"widen.lm_damping": "ratio"})

@@ -178,3 +178,35 @@ def test_the_paper_trigger_fires_where_an_independent_butterworth_crosses_the_th
     assert run.summary["reflex_on_time"] == pytest.approx(fired_at, abs=1e-9)
     # 0.1-0.3 s after the push: the filter's delay the fast trigger removes.
     assert 0.1 < fired_at - s.push.start < 0.3
+
+
+@pytest.mark.parametrize("direction", [0.0, 180.0])
+def test_the_ratio_damping_spreads_the_swinging_push_side_foot_sooner(direction):
+    """reflex.widen.lm_damping = 'ratio' (the boosted LM joint keeps the
+    in-plant PD's damping ratio) against 'boost' (damped as much more as it
+    is stiffer): 80 ms into a 300 N kick at 2.5 s the push-side feet are
+    further out, and the far side's are where the trot has them. Both
+    sides: the push-side legs are the right ones for a push to the right."""
+    from runner_drake.experiments.limit import protocol_scenario
+    from pydrake.systems.framework import DiagramBuilder
+    from runner_drake.systems.model import make_runner
+    base = protocol_scenario(Scenario(), "kick")
+    index = make_runner(DiagramBuilder(), base)[4]
+    push_side = ("rf", "rh") if direction == 0.0 else ("lf", "lh")
+    far_side = ("lf", "lh") if direction == 0.0 else ("rf", "rh")
+    spread, far = {}, {}
+    for mode in ("boost", "ratio"):
+        s = push_scenario(with_overrides(base, **{"reflex.widen.lm_damping": mode,
+                                                  "push.direction_deg": direction}),
+                          magnitude=300.0, start=2.5, after=0.1)
+        logs = simulate(s).logs
+        t, x = logs["plant_state"]
+        k = int(np.argmin(abs(t - 2.58)))
+        lm = {leg: x[index.position[(leg, "lm")], k] for leg in push_side + far_side}
+        # The joint's positive axis is the robot's left: outward is -q on the right.
+        out = -1.0 if direction == 0.0 else 1.0
+        spread[mode] = max(out * lm[leg] for leg in push_side)
+        far[mode] = [lm[leg] for leg in far_side]
+    assert spread["ratio"] > spread["boost"] + 0.03, spread
+    assert spread["ratio"] > 0.12, spread                 # of the 0.165 m fore reach
+    np.testing.assert_allclose(far["ratio"], far["boost"], atol=0.02)

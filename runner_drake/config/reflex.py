@@ -13,6 +13,9 @@ STRATEGIES = ("paper", "paper_literal", "widen", "brace")
 #: reflex.lm_drive).
 PAPER_ADDITIONS = ("crouch", "widen", "plant_yield")
 LM_DRIVES = ("lead_screw", "compliant")
+#: How the compliant drive's boost scales the in-plant PD's damping
+#: (reflex.widen.lm_damping).
+LM_DAMPINGS = ("boost", "ratio")
 #: The strategies that run the paper's planner (core/planner/paper.py).
 PAPER_STRATEGIES = ("paper", "paper_literal")
 TRIGGERS = ("paper", "fast")
@@ -120,6 +123,11 @@ class WidenConfig(_Section):
     lm_gain_boost: float = _param(5.0, lo=1.0, hi=10.0, doc=(
         "while the reflex is active the LM joints track this many times "
         "stiffer than the trot's compliant in-plant PD"))
+    lm_damping: str = _param("boost", choices=LM_DAMPINGS, doc=(
+        "how the boost scales the in-plant PD's damping: 'boost' by "
+        "lm_gain_boost, as its stiffness (the damping ratio grows sqrt(boost) "
+        "times: the foot creeps to its target), 'ratio' by sqrt(lm_gain_boost), "
+        "which keeps the in-plant PD's damping ratio (compliant LM drive only)"))
 
 
 @dataclass
@@ -244,6 +252,14 @@ class ReflexConfig(_Section):
         return "lead_screw" if self.paper_planner else "compliant"
 
     @property
+    def lm_damping_exponent(self) -> float:
+        """e in the joint map's LM tracking v_d <- v + G^e (v_d - v): 0.5 for
+        the compliant drive with widen.lm_damping 'ratio', else 1."""
+        if self.enabled and self.lm_drive_rule == "compliant" and self.widen.lm_damping == "ratio":
+            return 0.5
+        return 1.0
+
+    @property
     def trigger_rule(self) -> str:
         """The trigger that runs: ``trigger``, or the strategy's own."""
         if self.trigger != "strategy":
@@ -270,6 +286,12 @@ class ReflexConfig(_Section):
                 f"reflex.paper_additions = {self.paper_additions!r} cannot take effect with "
                 f"reflex.strategy = {self.strategy!r}: it adds to the paper's planner "
                 "(strategy paper or paper_literal)")
+        if self.widen.lm_damping != "boost" and self.lm_drive_rule != "compliant":
+            raise ConfigError(
+                f"reflex.widen.lm_damping = {self.widen.lm_damping!r} cannot take effect "
+                f"with the {self.lm_drive_rule} LM drive (reflex.strategy = "
+                f"{self.strategy!r}, reflex.lm_drive = {self.lm_drive!r}): it scales the "
+                "compliant drive's boost; set reflex.lm_drive = 'compliant'")
         if len(set(self.paper_additions)) != len(self.paper_additions):
             raise ConfigError(f"reflex.paper_additions = {self.paper_additions!r} names a "
                               "change twice")

@@ -29,7 +29,8 @@ def trot_blocks(scenario, geometry, index) -> dict:
     oscillators with the reflex, 4 without) and the joint map."""
     n = 8 if scenario.reflex.enabled else 4
     network = HopfNetwork(scenario.cpg, n)
-    mapping = JointMap(scenario.cpg, scenario.gait, geometry, index, n)
+    mapping = JointMap(scenario.cpg, scenario.gait, geometry, index, n,
+                       lm_damping_exponent=scenario.reflex.lm_damping_exponent)
     return {network.name: network, mapping.name: mapping}
 
 

@@ -99,9 +99,10 @@ def limit_pd_force(q_d, v_d, q, v, kp, kd, limit):
 #: the compiled kernel cheaply; the kernel reads it by these column names.
 LEG_COLUMNS = ("i_hip", "i_knee", "i_lm", "knee_sign", "ratio", "lm_lo", "lm_hi", "lm_kp",
                "lm_kd", "thigh_length", "shank_length", "hip_to_foot", "rest_thigh_angle",
-               "rest_shank_angle", "lateral_kind", "lateral_height", "lateral_offset")
+               "rest_shank_angle", "lateral_kind", "lateral_height", "lateral_offset",
+               "lm_damping_exponent")
 (I_HIP, I_KNEE, I_LM, KNEE_SIGN_COL, RATIO, LM_LO, LM_HI, LM_KP, LM_KD, THIGH, SHANK,
- HIP_TO_FOOT, REST_THETA, REST_GAMMA, LAT_KIND, LAT_HEIGHT, LAT_OFFSET) = \
+ HIP_TO_FOOT, REST_THETA, REST_GAMMA, LAT_KIND, LAT_HEIGHT, LAT_OFFSET, LM_DAMP_EXP) = \
     range(len(LEG_COLUMNS))
 
 
@@ -172,7 +173,7 @@ def joint_targets(P, hip_scale, unit, x, y, dx, dy, mu, knee_amplitude,
         q_meas = lateral_offset(kind, height, side, q_joint)
         v_meas = lm_joint_state[4 + i] * lateral_rate(kind, height, side, q_joint)
         q_lm = q_meas + lm_gain[i] * (q_lm - q_meas)
-        v_lm = v_meas + lm_gain[i] * (v_lm - v_meas)
+        v_lm = v_meas + lm_gain[i] ** P[i, LM_DAMP_EXP] * (v_lm - v_meas)
         # limit_pd_force, one joint.
         limit = lm_force_limit[i]
         force = P[i, LM_KP] * (q_lm - q_meas) + P[i, LM_KD] * (v_lm - v_meas)
@@ -242,9 +243,12 @@ class JointMap(Block):
       (robots/: 1 on the Go1, whose lateral joint is a hip abduction: the
       rules below run in foot offset and the target becomes the angle
       lateral_position at the end).
-    * LM tracking: q_d <- q + G (q_d - q), v_d <- v + G (v_d - v) (the
-      in-plant PD acts G times stiffer), then the PD force kp (q_d - q) +
-      kd (v_d - v) is kept within the force limit (limit_pd_force).
+    * LM tracking: q_d <- q + G (q_d - q), v_d <- v + G^e (v_d - v): the
+      in-plant PD acts G times stiffer and G^e times more damped
+      (lm_damping_exponent e: 1 scales both alike, so the damping ratio
+      grows sqrt(G) times; 0.5 keeps the in-plant PD's damping ratio,
+      reflex.widen.lm_damping), then the PD force kp (q_d - q) + kd (v_d -
+      v) is kept within the force limit (limit_pd_force).
     * crouch: body_drop lowers the hips with the feet under them
       (crouch_offsets), added to every leg's hip and knee, held legs too.
     * hold: leg_hold h in [0, 1] scales the leg's hip and knee swing by 1 - h.
@@ -265,7 +269,10 @@ class JointMap(Block):
     kind = "stateless"
     name = "joint_mapping"
 
-    def __init__(self, cpg, gait, geometry, index, num_oscillators: int = 8):
+    def __init__(self, cpg, gait, geometry, index, num_oscillators: int = 8, *,
+                 lm_damping_exponent: float = 1.0):
+        if not 0.0 <= lm_damping_exponent <= 1.0:
+            raise ValueError(f"lm_damping_exponent = {lm_damping_exponent!r} is outside [0, 1]")
         n = self.n = num_oscillators
         self.mu0 = cpg.mu0
         self.hip_amplitude0 = hip_amplitude(
@@ -296,7 +303,8 @@ class JointMap(Block):
             "rest_shank_angle": [r[1] for r in rest],
             "lateral_kind": [g.lateral_code for g in legs],
             "lateral_height": [g.lateral_height for g in legs],
-            "lateral_offset": [g.lateral_offset for g in legs]}
+            "lateral_offset": [g.lateral_offset for g in legs],
+            "lm_damping_exponent": [float(lm_damping_exponent)] * 4}
         #: LEG_TABLE[leg, column]: the kernel's constants (LEG_COLUMNS).
         self.leg_table = np.ascontiguousarray(
             np.array([columns[name] for name in LEG_COLUMNS], dtype=float).T)
