@@ -93,3 +93,27 @@ def test_runs_that_stop_at_their_outcome_find_the_same_limit(over, timings, grid
     stopped = [o for o in early["outcomes"] if o.get("stopped_on_outcome") == "recovered"]
     assert stopped and all(o["sim_time"] < o["start"] + base.push.duration + 2.0
                            for o in stopped)
+
+
+def test_the_limit_reports_the_fastest_joint_of_the_runs_it_stands_on(monkeypatch):
+    """peak_joint_speed_ratio: the largest over the withstood runs at or
+    below the limit; a faster run above the limit, or a fall, does not count."""
+    thresholds = {2.5: 127, 2.6: 200, 2.7: 162, 2.8: 300, 2.9: 150, 3.0: 140}
+
+    def fake_run_many(scenarios, jobs=1, progress=None, pool=None):
+        out = []
+        for s in scenarios:
+            m, t = s.push.magnitude, round(s.push.start, 3)
+            # Faster with the force; the 2.6 s timing fastest of all.
+            ratio = m / 100.0 * (2.0 if t == 2.6 else 1.0)
+            out.append({"fell": m > thresholds[t], "peak_joint_speed_ratio": ratio,
+                        "peak_joint_speed_joint": f"joint at {t}"})
+        return out
+    monkeypatch.setattr(limit, "run_many", fake_run_many)
+    monkeypatch.setattr(limit, "make_pool", lambda jobs: None)
+    r = limit.robust_limit(Scenario())
+    assert r["max_force"] == 125.0
+    # 2.6 s withstands up to 200 N, but the limit stands on its runs to 125 N.
+    assert r["peak_joint_speed_ratio"] == pytest.approx(1.25 * 2.0)
+    assert r["peak_joint_speed_joint"] == "joint at 2.6"
+    assert all("peak_joint_speed_ratio" in o for o in r["outcomes"])

@@ -17,7 +17,8 @@ PUSH_HEADLINE = ["engine", "robot", "push_force", "push_g", "push_direction_deg"
                  "pitch_deg", "lateral_travel_m", "compile_time", "real_time_factor"]
 LIMIT_HEADLINE = ["engine", "robot", "protocol", "push_point", "duration", "max_force",
                   "max_force_g", "max_impulse", "at_cap",
-                  "grid_limit", "simulations", "per_timing_limits",
+                  "grid_limit", "simulations", "per_timing_limits", "peak_joint_speed_ratio",
+                  "peak_joint_speed_joint",
                   "reflex_enabled", "strategy", "wall_time", "runs_per_minute"]
 BENCH_HEADLINE = ["trot_rtf", "push_rtf", "plant_only_rtf", "mujoco_push_rtf",
                   "mujoco_plant_only_rtf", "mujoco_over_drake_push",
@@ -49,6 +50,7 @@ UNITS = {
     "tipping_force_spread": "N", "tipping_force_spread_crouched": "N",
     "lateral_travel_m": "m", "push_impulse": "N s", "max_impulse": "N s", "duration": "s",
     "protocol": "", "at_cap": "", "push_point": "", "push_height_m": "m",
+    "peak_joint_speed_ratio": "x rated", "peak_joint_speed_joint": "",
 }
 
 COMPARE_COLUMNS = [("controller", "controller"), ("fell", "fell"), ("fall_time", "fall t (s)"),

@@ -136,6 +136,10 @@ def _search(base, timings, grid, resolution, max_force, run, results, wall0):
             per_timing_5[t] = cand if withstood(results[(cand, t)]) else g
         else:
             per_timing_5[t] = g
+    # The runs the limit stands on: withstood, at or below it.
+    under = [r for (m, t), r in results.items()
+             if m <= max_withstood and withstood(r) and r.get("peak_joint_speed_ratio") is not None]
+    fastest = max(under, key=lambda r: r["peak_joint_speed_ratio"], default={})
     from pydrake.systems.framework import DiagramBuilder
     from ..core.lipm import yardsticks
     from ..frames import GRAVITY
@@ -156,6 +160,8 @@ def _search(base, timings, grid, resolution, max_force, run, results, wall0):
         robot=base.robot.model,
         search_cap=float(max_force),
         at_cap=bool(max_withstood >= max_force),
+        peak_joint_speed_ratio=fastest.get("peak_joint_speed_ratio"),
+        peak_joint_speed_joint=fastest.get("peak_joint_speed_joint"),
         reflex_enabled=base.reflex.enabled,
         strategy=base.reflex.strategy if base.reflex.enabled else None,
         engine=base.simulation.engine,
@@ -166,6 +172,7 @@ def _search(base, timings, grid, resolution, max_force, run, results, wall0):
         outcomes=[dict(force=m, start=t, withstood=withstood(s), fell=s.get("fell"),
                        error=s.get("error"), sim_time=s.get("sim_time"),
                        impulse=s.get("push_impulse"), lateral_travel_m=s.get("lateral_travel_m"),
+                       peak_joint_speed_ratio=s.get("peak_joint_speed_ratio"),
                        stopped_on_outcome=s.get("stopped_on_outcome"))
                   for (m, t), s in sorted(results.items())],
     )
