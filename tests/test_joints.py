@@ -141,10 +141,11 @@ def test_lm_damping_exponent_keeps_the_damping_ratio(parts, gain, sign):
             # The PD force is kp G (q_t - q) + kd G^e (0 - v).
             assert q[i] == pytest.approx(q0 + gain * (-0.04 * sign - q0))
             assert v[i] == pytest.approx(v0 - gain ** e * v0)
-            forces[(e, leg)] = (kp * (q[i] - q0), kd * (v[i] - v0), kp, kd)
+            forces[(e, leg)] = (kp * (q[i] - q0), kd * (v[i] - v0))
     for leg in ("lf", "rh"):
-        spring1, damp1, kp, kd = forces[(1.0, leg)]
-        spring5, damp5, _, _ = forces[(0.5, leg)]
+        kd = index.gains[(leg, "lm")][1]
+        spring1, damp1 = forces[(1.0, leg)]
+        spring5, damp5 = forces[(0.5, leg)]
         assert spring5 == pytest.approx(spring1)                  # stiffness: G either way
         assert damp1 == pytest.approx(-gain * kd * v0)
         assert damp5 == pytest.approx(-math.sqrt(gain) * kd * v0)
